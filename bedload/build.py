@@ -1,0 +1,78 @@
+"""Initial particle placement, shared by every engine so that all start from the same bodies.
+
+Bed scenes: a fixed row of `columns` grains resting on y = 0 (centres at d/2), then
+`layers` loose rows, staggered by d/2, the top one holding columns - 1 grains
+(DESIGN.md 4.8). Rows are spaced d (1 + 2 jitter) + a small gap apart so that the
+random displacement of up to `jitter` d never creates an overlap (an incremental
+spring would forgive it). Grains of a full row touch their neighbours, so they are
+displaced vertically only; a row with room to spare is displaced in x as well.
+Ids are the array index: the fixed row first, then the loose rows bottom-up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scene import Scene
+
+ROW_GAP = 0.01  # d between rows, on top of the jitter margin
+
+
+@dataclass
+class Bodies:
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    omega: np.ndarray
+    fixed: np.ndarray  # bool
+
+    def __len__(self):
+        return len(self.x)
+
+
+def initial_bodies(scene: Scene) -> Bodies:
+    if scene.explicit:
+        b = scene.body
+        return Bodies(*(np.array([getattr(o, k) for o in b], dtype=float)
+                        for k in ("x", "y", "vx", "vy", "omega")),
+                      fixed=np.array([o.fixed for o in b], dtype=bool))
+    return _bed(scene)
+
+
+def _bed(scene: Scene) -> Bodies:
+    d, bed, width = scene.particles.diameter, scene.bed, scene.width
+    rng = np.random.default_rng(scene.run.seed)
+    xs, ys, fixed = [], [], []
+    if bed.fixed_row:
+        xs += list((np.arange(bed.columns) + 0.5) * width / bed.columns)
+        ys += [0.5 * d] * bed.columns
+        fixed += [True] * bed.columns
+    dy = d * (1.0 + 2.0 * bed.jitter + ROW_GAP)
+    y_first = 0.5 * d + (dy if bed.fixed_row else 0.0)
+    for layer in range(bed.layers):
+        n = bed.columns - 1 if layer == bed.layers - 1 else bed.columns
+        spacing = width / n
+        stagger = 0.5 * d if layer % 2 == 0 else 0.0
+        x = (np.arange(n) + 0.5) * spacing + stagger
+        room = max(0.0, 0.5 * (spacing - d) * 0.99)
+        x += rng.uniform(-1.0, 1.0, n) * min(bed.jitter * d, room)
+        y = y_first + layer * dy + rng.uniform(-1.0, 1.0, n) * bed.jitter * d
+        xs += list(np.mod(x, width))
+        ys += list(y)
+        fixed += [False] * n
+    n = len(xs)
+    zeros = np.zeros(n)
+    return Bodies(np.array(xs), np.array(ys), zeros.copy(), zeros.copy(), zeros.copy(),
+                  np.array(fixed, dtype=bool))
+
+
+def surface_origin(y: np.ndarray, fixed: np.ndarray, scene: Scene) -> float:
+    """Flow origin of a bed scene (DESIGN.md 4.5): the mean centre elevation of the
+    surface layer after packing, plus `origin_offset` d. The surface layer is taken as
+    the columns - 1 highest loose grains, the number the top layer was built with."""
+    loose = np.sort(y[~fixed])
+    top = loose[-(scene.bed.columns - 1):]
+    return float(top.mean() + scene.fluid.origin_offset * scene.particles.diameter)

@@ -1,0 +1,233 @@
+"""Drives the native kernel: packing stage, sheared stage, frames written as it goes.
+
+Time in results is t = 0 at the start of the sheared run; the packing frames have
+t in [-time.packing, 0]. Explicit-body scenes have no packing stage.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time as wallclock
+
+import numba
+import numpy as np
+
+from .. import __version__
+from ..build import initial_bodies, surface_origin
+from ..errors import BlowUpError, UnstableError
+from ..flow import FlowTable, log_law
+from ..results import ResultWriter, open_result
+from ..scene import A2, Scene
+from ..stability import verdict
+from . import kernel
+from .neighbours import build_pairs
+from .rng import seed_state
+
+SKIN = 0.3  # d: Verlet skin; a packed bed has no second neighbour within 1.3 d
+OVERLAP_LIMIT = 0.1  # d: an overlap beyond this is a blow-up
+REST_SPEED = 1e-3  # m/s: the packed bed is at rest when no grain moves faster
+FLUSH_FRAMES = 200  # frames per chunk at most
+FLUSH_SECONDS = 5.0  # wall seconds between chunks at most
+
+
+class NativeModel:
+    """The state of one native run and the compiled blocks the scene needs."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        b = initial_bodies(scene)
+        d = scene.particles.diameter
+        self.d, self.width, self.dt = d, scene.width, scene.time.dt
+        self.fixed = b.fixed
+        self.x = np.mod(b.x, self.width)
+        self.img = np.floor_divide(b.x, self.width).astype(np.int64)
+        self.y, self.vx, self.vy, self.w = b.y.copy(), b.vx.copy(), b.vy.copy(), b.omega.copy()
+        n = len(b)
+        self.invm = np.where(b.fixed, 0.0, 1.0 / scene.mass)
+        self.invI = np.where(b.fixed, 0.0, 1.0 / scene.inertia)
+        self.touched = np.zeros(n, np.uint8)
+        self.fdx, self.fdy = np.zeros(n), np.zeros(n)
+        self.xr, self.yr = self.x + self.img * self.width, self.y.copy()
+        empty_i, empty_f = np.zeros(0, np.int64), np.zeros(0)
+        *pairs, self.npairs = build_pairs(
+            self.x, self.y, self.invm, self.width, d * (1 + SKIN),
+            (empty_i, empty_i, empty_f, empty_f, np.zeros(0, np.uint8), empty_f, empty_f), 0)
+        self.pairs = tuple(pairs)
+        self.rebuilds = 0
+        self.steps = 0
+        c = scene.contact
+        self.contact_args = (d, c.kn, c.eta_n, self.dt, self.width, SKIN * d,
+                             c.normal_rule == "clip", scene.cap_n,
+                             (c.ks, c.eta_s, c.mu) if scene.friction_on else None,
+                             scene.cap_s if scene.friction_on else None,
+                             scene.weight if scene.run.gravity > 0 else None)
+        self.y_origin = scene.fluid.origin if scene.explicit else None
+        self.turb_state = None
+        if scene.turbulence_on:
+            self.turb_state = (np.zeros(n), np.zeros(n), np.full(n, -np.inf),
+                               seed_state(scene.run.seed))
+        self.limits = self._limits()
+
+    def _limits(self):
+        s = self.scene
+        speeds = [10.0, 10.0 * float(np.hypot(self.vx, self.vy).max(initial=0.0))]
+        if s.fluid_on:
+            u_top = float(log_law(s.fluid.depth, s.shear_velocity, s.fluid.ks_over_d * self.d))
+            speeds.append(10.0 * (u_top + 5 * 2.3 * s.shear_velocity))
+        y_floor = (self.y[self.fixed].min() - self.d) if self.fixed.any() else -np.inf
+        return (OVERLAP_LIMIT * self.d, max(speeds) ** 2, y_floor)
+
+    def fluid_block(self, still: bool):
+        """Drag parameters and the flow table; None when the scene has no fluid."""
+        s = self.scene
+        if not s.fluid_on:
+            return None
+        table = FlowTable(s, still=still)
+        area = 0.5 * s.fluid.density * A2 * self.d**2
+        return (table.table, table.y_lo, 1.0 / table.dy, area * s.fluid.cd_inf,
+                area * 24.0 * s.fluid.viscosity / self.d,
+                0.0 if self.y_origin is None else self.y_origin)
+
+    def advance(self, n_steps, t0, fluid, turb):
+        status, done, culprit, value, self.pairs, self.npairs, rebuilds = kernel.advance(
+            n_steps, t0, self.x, self.y, self.vx, self.vy, self.w, self.img, self.invm,
+            self.invI, self.touched, self.fdx, self.fdy, self.xr, self.yr, self.pairs,
+            self.npairs, *self.contact_args, fluid, turb, self.limits)
+        self.steps += done
+        self.rebuilds += rebuilds
+        return status, done, culprit, value
+
+    # -- what a frame holds ------------------------------------------------------------
+    def live_contacts(self):
+        pi, pj, en, es, act, fn, fs = (a[:self.npairs] for a in self.pairs)
+        live = (act == 1) & (en > 0)
+        return pi[live], pj[live], fn[live], fs[live]
+
+    def frame_columns(self, t):
+        n = self.x.size
+        i, j, _, _ = self.live_contacts()
+        ncontact = np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
+        cols = dict(t=np.full(n, t), id=np.arange(n), x=self.x.copy(),
+                    x_unwrapped=self.x + self.img * self.width, y=self.y.copy(),
+                    vx=self.vx.copy(), vy=self.vy.copy(), omega=self.w.copy(),
+                    fixed=self.fixed.copy(), ncontact=ncontact, touched=self.touched.copy())
+        if self.scene.fluid_on:
+            cols.update(fdx=self.fdx.copy(), fdy=self.fdy.copy())
+        self.touched[:] = 0
+        return cols
+
+    def contact_columns(self, t):
+        i, j, fn, fs = self.live_contacts()
+        dx = self.x[j] - self.x[i]
+        dx -= self.width * np.round(dx / self.width)
+        dy = self.y[j] - self.y[i]
+        dist = np.hypot(dx, dy)
+        nx, ny = dx / dist, dy / dist
+        return dict(t=np.full(i.size, t), i=i, j=j, fn=fn, fs=fs,
+                    fx=-fn * nx + fs * ny, fy=-fn * ny - fs * nx, overlap=self.d - dist)
+
+    def energy_columns(self, t):
+        loose = ~self.fixed
+        v2 = self.vx[loose] ** 2 + self.vy[loose] ** 2
+        ke = 0.5 * self.scene.mass * v2.sum() + 0.5 * self.scene.inertia * (self.w[loose] ** 2).sum()
+        return dict(t=np.array([t]), ke=np.array([ke]),
+                    vmax=np.array([math.sqrt(v2.max(initial=0.0))]))
+
+
+def _blow_up_message(scene, t, status, culprit, value):
+    ok, worst = verdict(scene)
+    what = kernel.STATUS[status]
+    unit = {kernel.OVERLAP: " m", kernel.SPEED: " m/s", kernel.LEFT: " m"}.get(status, "")
+    cause = (f"time.dt = {scene.time.dt:g} s is past dt_crit = {worst['dt_crit']:.3g} s "
+             f"({worst['kind']}); reduce time.dt" if not ok else
+             f"time.dt = {scene.time.dt:g} s is within dt_crit = {worst['dt_crit']:.3g} s "
+             f"({worst['kind']}); check the forcing (fluid.shields) and the contact constants")
+    return (f"blow-up at t = {t:.6g} s: particle {culprit} shows {what} ({value:.3g}{unit}); "
+            f"{cause}")
+
+
+def run_native(scene: Scene, out, force=False, overwrite=False, progress=False):
+    ok, worst = verdict(scene)
+    if not ok and not force:
+        raise UnstableError(
+            f"time.dt = {scene.time.dt:g} s is past the critical step {worst['dt_crit']:.3g} s "
+            f"of the {worst['kind']} mode; use a smaller time.dt or --force")
+    model = NativeModel(scene)
+    meta = dict(engine="native", engine_version=f"bedload {__version__}, numba {numba.__version__}",
+                dt=scene.time.dt, n_particles=int(model.x.size), steps=0,
+                y_origin=model.y_origin, forced=bool(force and not ok))
+    writer = ResultWriter(out, scene, meta, overwrite=overwrite)
+    start = wallclock.perf_counter()
+    every = max(1, round(scene.output.every / scene.time.dt))
+    stages = []
+    if not scene.explicit and scene.time.packing > 0:
+        stages.append(("packing", -scene.time.packing, scene.time.packing))
+    stages.append(("sheared", 0.0, scene.time.duration))
+    total = sum(round(s[2] / scene.time.dt) for s in stages)
+    bar = _progress_bar(total, progress)
+    last_flush = wallclock.perf_counter()
+    frames_buffered = 0
+
+    def record(t):
+        nonlocal frames_buffered, last_flush
+        writer.add("frames", model.frame_columns(t))
+        writer.add("energy", model.energy_columns(t))
+        if scene.output.contacts:
+            writer.add("contacts", model.contact_columns(t))
+        frames_buffered += 1
+        now = wallclock.perf_counter()
+        if frames_buffered >= FLUSH_FRAMES or now - last_flush > FLUSH_SECONDS:
+            writer.flush()
+            frames_buffered, last_flush = 0, now
+
+    try:
+        record(stages[0][1])
+        for name, t_start, duration in stages:
+            if name == "sheared" and model.y_origin is None:
+                model.y_origin = surface_origin(model.y, model.fixed, scene)
+                writer.write_meta(y_origin=model.y_origin)
+            still = name == "packing"
+            fluid = model.fluid_block(still)
+            turb = None if still else model.turb_state
+            n_total = round(duration / scene.time.dt)
+            done = 0
+            while done < n_total:
+                n = min(every, n_total - done)
+                t0 = t_start + done * scene.time.dt
+                status, ran, culprit, value = model.advance(n, t0, fluid, turb)
+                done += ran
+                if bar is not None:
+                    bar.update(ran)
+                t = t_start + done * scene.time.dt
+                if status != kernel.OK:
+                    record(t)
+                    msg = _blow_up_message(scene, t, status, culprit, value)
+                    writer.close("blown-up", error=msg, steps=model.steps,
+                                 wall_time_s=wallclock.perf_counter() - start)
+                    raise BlowUpError(msg)
+                record(t)
+            if name == "packing":
+                e = model.energy_columns(t_start + duration)
+                writer.write_meta(packing=dict(
+                    duration=duration, ke_final=float(e["ke"][0]),
+                    vmax_final=float(e["vmax"][0]), at_rest=bool(e["vmax"][0] < REST_SPEED),
+                    rest_speed=REST_SPEED))
+    except KeyboardInterrupt:
+        writer.close("interrupted", steps=model.steps,
+                     wall_time_s=wallclock.perf_counter() - start)
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = wallclock.perf_counter() - start
+    writer.close("finished", steps=model.steps, wall_time_s=wall, rebuilds=model.rebuilds,
+                 ns_per_particle_step=1e9 * wall / max(1, model.steps * model.x.size))
+    return open_result(out)
+
+
+def _progress_bar(total_steps, wanted):
+    if not wanted or not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+    return tqdm(total=total_steps, unit="step", unit_scale=True, leave=False)

@@ -1,0 +1,178 @@
+"""The one result format every engine produces (DESIGN.md 3, 6).
+
+A run directory holds
+
+    scene.toml        the resolved scene (all defaults filled)
+    meta.json         engine, version, steps, dt, wall time, scene hash, status, y_origin
+    frames/NNNNNN.npz columns of the saved frames, written in chunks as the run goes
+    contacts/...      the contacts at saved frames (when output.contacts)
+    energy/...        kinetic energy and maximum speed of the loose grains per frame
+
+Every file is written to a temporary name and renamed, so a killed run leaves only
+whole chunks; a half-written temporary file is never read. Chunks store y as the
+engine computed it; `y_origin` in meta.json (known once packing ends) turns it into
+flow coordinates when the result is read.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .errors import RunDirError
+from .scene import Scene, load_scene
+
+FRAME_COLUMNS = ("t", "id", "x", "x_unwrapped", "y", "vx", "vy", "omega", "fixed",
+                 "ncontact", "touched")
+CONTACT_COLUMNS = ("t", "i", "j", "fn", "fs", "fx", "fy", "overlap")
+STREAMS = ("frames", "contacts", "energy")
+LOCK = ".lock"
+
+
+def atomic_write_bytes(path: Path, data: bytes):
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def atomic_write_json(path: Path, obj):
+    atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=True) + "\n").encode())
+
+
+class ResultWriter:
+    """Writes a run directory chunk by chunk. Used by every engine's reader too."""
+
+    def __init__(self, out, scene: Scene, meta: dict, overwrite: bool = False):
+        self.dir = Path(out)
+        self._prepare(overwrite)
+        self.scene = scene
+        self.meta = dict(meta, scene_hash=scene.hash, status="running")
+        self._buffers = {s: [] for s in STREAMS}
+        self._counts = {s: 0 for s in STREAMS}
+        scene.save(self.dir / "scene.toml")
+        self.write_meta()
+
+    def _prepare(self, overwrite):
+        try:
+            self.dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise RunDirError(f"cannot create run directory {self.dir}: {exc.strerror}") \
+                from None
+        if not os.access(self.dir, os.W_OK):
+            raise RunDirError(f"run directory {self.dir} is not writable")
+        lock = self.dir / LOCK
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            raise RunDirError(f"run directory {self.dir} is in use by another run "
+                              f"(remove {lock} if that run is dead)") from None
+        os.write(fd, str(os.getpid()).encode())
+        os.close(fd)
+        self._lock = lock
+        existing = [s for s in STREAMS if any((self.dir / s).glob("*.npz"))]
+        if existing and not overwrite:
+            self._release()
+            raise RunDirError(f"run directory {self.dir} already holds results; "
+                              f"use --overwrite to replace them")
+        for s in STREAMS:
+            (self.dir / s).mkdir(exist_ok=True)
+            for old in (self.dir / s).glob("*.npz"):
+                old.unlink()
+
+    def _release(self):
+        if self._lock is not None:
+            self._lock.unlink(missing_ok=True)
+            self._lock = None
+
+    def write_meta(self, **updates):
+        self.meta.update(updates)
+        atomic_write_json(self.dir / "meta.json", self.meta)
+
+    def add(self, stream: str, columns: dict):
+        self._buffers[stream].append(columns)
+
+    def flush(self):
+        for stream, parts in self._buffers.items():
+            if not parts:
+                continue
+            merged = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+            path = self.dir / stream / f"{self._counts[stream]:06d}.npz"
+            tmp = path.with_name(f".{path.name}.tmp{os.getpid()}.npz")
+            np.savez(tmp, **merged)
+            os.replace(tmp, path)
+            self._counts[stream] += 1
+            parts.clear()
+
+    def close(self, status: str, **updates):
+        self.flush()
+        self.write_meta(status=status, **updates)
+        self._release()
+
+
+def _read_stream(directory: Path, stream: str) -> pd.DataFrame:
+    chunks = sorted((directory / stream).glob("[0-9]*.npz"))
+    parts = []
+    for c in chunks:
+        with np.load(c) as z:
+            parts.append(pd.DataFrame({k: z[k] for k in z.files}))
+    if not parts:
+        return pd.DataFrame()
+    return pd.concat(parts, ignore_index=True)
+
+
+class Result:
+    """A run read back: frames, contacts, energy as DataFrames; meta as a dict."""
+
+    def __init__(self, directory):
+        self.dir = Path(directory)
+        meta_path = self.dir / "meta.json"
+        if not meta_path.is_file():
+            raise RunDirError(f"{self.dir} is not a run directory (no meta.json)")
+        try:
+            self.meta = json.loads(meta_path.read_text())
+        except json.JSONDecodeError:
+            raise RunDirError(f"{meta_path} is damaged (not JSON)") from None
+        self._cache = {}
+
+    @property
+    def scene(self) -> Scene:
+        return load_scene(self.dir / "scene.toml")
+
+    def _stream(self, name):
+        if name not in self._cache:
+            df = _read_stream(self.dir, name)
+            if name == "frames" and len(df):
+                df["y"] = df["y"] - (self.meta.get("y_origin") or 0.0)
+                df["fixed"] = df["fixed"].astype(bool)
+                df["touched"] = df["touched"].astype(bool)
+            self._cache[name] = df
+        return self._cache[name]
+
+    @property
+    def frames(self) -> pd.DataFrame:
+        return self._stream("frames")
+
+    @property
+    def contacts(self) -> pd.DataFrame:
+        return self._stream("contacts")
+
+    @property
+    def energy(self) -> pd.DataFrame:
+        return self._stream("energy")
+
+    def frame(self, t) -> pd.DataFrame:
+        """The saved frame nearest to time t."""
+        times = self.frames["t"].unique()
+        t_near = times[np.abs(times - t).argmin()]
+        return self.frames[self.frames["t"] == t_near]
+
+
+def open_result(directory) -> Result:
+    return Result(directory)
