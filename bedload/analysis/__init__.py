@@ -1,0 +1,1 @@
+"""Analyses of results; they know frames and contacts, never engines."""

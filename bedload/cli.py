@@ -1,0 +1,141 @@
+"""The `bedload` command. Anything a user can get wrong ends as one line on stderr and a
+non-zero exit code, never a traceback."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import BedloadError
+
+
+def _scene(path):
+    from .scene import load_scene
+    return load_scene(path)
+
+
+def cmd_run(args):
+    from .engines import run
+    scene = _scene(args.scene)
+    out = Path(args.out or Path("runs") / Path(args.scene).stem)
+    options = {}
+    if args.engine != "native":
+        options = dict(mpi=args.mpi, timeout=args.timeout)
+    result = run(scene, engine=args.engine, out=out, force=args.force,
+                 overwrite=args.overwrite, progress=True, **options)
+    for fmt in args.export or []:
+        _export(result, fmt)
+    meta = result.meta
+    print(f"{meta['engine']}: {meta['steps']} steps in {meta['wall_time_s']:.1f} s -> {out}")
+    return 0
+
+
+def cmd_check(args):
+    import pandas as pd
+
+    from .stability import stability, verdict
+    scene = _scene(args.scene)
+    table = stability(scene)
+    with pd.option_context("display.width", 160, "display.float_format", "{:.4g}".format):
+        print(table.to_string(index=False))
+    ok, worst = verdict(scene)
+    limit = f"dt = {scene.time.dt:g} s against dt_crit = {worst['dt_crit']:.3g} s ({worst['kind']})"
+    if ok:
+        print(f"stable: {limit}")
+        return 0
+    print(f"bedload: unstable: {limit}", file=sys.stderr)
+    return 1
+
+
+def cmd_generate(args):
+    from . import engines
+    if args.explain:
+        print(engines.explain(args.engine))
+        return 0
+    if not args.out:
+        raise BedloadError("generate needs --out DIR (or --explain)")
+    for path in engines.generate(_scene(args.scene), args.engine, Path(args.out)):
+        print(path)
+    return 0
+
+
+def cmd_export(args):
+    from .results import open_result
+    result = open_result(args.run_dir)
+    for fmt in args.format:
+        _export(result, fmt)
+    return 0
+
+
+def _export(result, fmt):
+    from . import export
+    path = export.write(result, fmt)
+    print(f"exported {fmt}: {path}")
+
+
+def cmd_demo(args):
+    from .demo import demo
+    for path in demo(Path(args.out), duration=args.duration, overwrite=args.overwrite):
+        print(path)
+    return 0
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="bedload", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="run a scene with an engine into a run directory")
+    r.add_argument("scene", help="scene TOML file")
+    r.add_argument("--engine", default="native", choices=("native", "yade", "liggghts"))
+    r.add_argument("--out", help="run directory (default runs/<scene name>)")
+    r.add_argument("--force", action="store_true", help="run even if dt is past dt_crit")
+    r.add_argument("--overwrite", action="store_true", help="replace results already there")
+    r.add_argument("--mpi", type=int, default=1, help="LIGGGHTS ranks / YADE threads")
+    r.add_argument("--timeout", type=float, default=None, help="engine time limit, s")
+    r.add_argument("--export", action="append", choices=("lammps", "vtk"),
+                   help="also write a LAMMPS dump (OVITO) or VTK files (ParaView)")
+    r.set_defaults(func=cmd_run)
+
+    c = sub.add_parser("check", help="stability table; exit 1 where dt is past the limit")
+    c.add_argument("scene")
+    c.set_defaults(func=cmd_check)
+
+    g = sub.add_parser("generate", help="write the YADE script or LIGGGHTS deck only")
+    g.add_argument("scene", nargs="?")
+    g.add_argument("--engine", required=True, choices=("yade", "liggghts"))
+    g.add_argument("--out", help="directory for the generated input")
+    g.add_argument("--explain", action="store_true",
+                   help="print how the engine treats each element of the model")
+    g.set_defaults(func=cmd_generate)
+
+    e = sub.add_parser("export", help="write a finished run as LAMMPS dump or VTK")
+    e.add_argument("run_dir")
+    e.add_argument("--format", action="append", required=True, choices=("lammps", "vtk"))
+    e.set_defaults(func=cmd_export)
+
+    d = sub.add_parser("demo", help="a short paper case end to end, with figures")
+    d.add_argument("--out", default="demo")
+    d.add_argument("--duration", type=float, default=1.0, help="s of sheared flow")
+    d.add_argument("--overwrite", action="store_true", default=True, help=argparse.SUPPRESS)
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    if args.command == "generate" and not args.explain and not args.scene:
+        print("bedload: error: generate needs a SCENE (or --explain)", file=sys.stderr)
+        return 2
+    try:
+        return args.func(args)
+    except BedloadError as exc:
+        print(f"bedload: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("bedload: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,29 @@
+"""`bedload demo`: a short paper case end to end, with its figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .analysis import figures
+from .analysis.transport import transport_rate
+from .engines import run
+from .scene import load_scene
+
+REFERENCE = Path(__file__).resolve().parent.parent / "reference" / "scenes"
+DEMO_SCENE = "paper_tau1.50.toml"
+
+
+def demo(out: Path, duration: float = 1.0, overwrite: bool = True):
+    """Run the paper's tau* = 1.5 case for `duration` s of sheared flow and draw it."""
+    scene = load_scene(REFERENCE / DEMO_SCENE).replace(**{"time.duration": duration})
+    out.mkdir(parents=True, exist_ok=True)
+    result = run(scene, engine="native", out=out / "run", overwrite=overwrite, progress=True)
+    paths = [figures.snapshots(result, out / "snapshots.png"),
+             figures.trajectories(result, out / "trajectories.png"),
+             figures.packing_energy(result, out / "energy.png")]
+    summary = dict(scene=DEMO_SCENE, duration_s=duration, q_star=transport_rate(result),
+                   packing=result.meta.get("packing"),
+                   ns_per_particle_step=result.meta.get("ns_per_particle_step"))
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return [result.dir, *paths, out / "summary.json"]
