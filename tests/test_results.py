@@ -1,0 +1,58 @@
+"""The result format: columns, chunking, partial files, locks."""
+
+import numpy as np
+import pytest
+
+import bedload
+from bedload.errors import RunDirError
+from bedload.results import CONTACT_COLUMNS, FRAME_COLUMNS, ResultWriter
+
+REF = "reference/scenes"
+
+
+@pytest.fixture(scope="module")
+def collision(tmp_path_factory):
+    out = tmp_path_factory.mktemp("r") / "c"
+    return bedload.run(bedload.load_scene(f"{REF}/collision_pair.toml"), out=out)
+
+
+def test_columns_and_meta(collision):
+    assert tuple(collision.frames.columns) == FRAME_COLUMNS  # no fluid: no drag columns
+    assert tuple(collision.contacts.columns) == CONTACT_COLUMNS
+    meta = collision.meta
+    for key in ("engine", "engine_version", "steps", "dt", "wall_time_s", "scene_hash"):
+        assert key in meta
+    assert meta["status"] == "finished" and meta["steps"] == 10000
+    assert meta["scene_hash"] == collision.scene.hash
+    assert (collision.dir / "scene.toml").is_file()
+
+
+def test_touched_and_ncontact_and_force_pairing(collision):
+    f, c = collision.frames, collision.contacts
+    during = f[f["ncontact"] > 0]
+    assert set(during["id"]) == {0, 1} and during["touched"].all()
+    # the contact force on i is along -n: i = 0 sits left of j = 1, so fx < 0 on it
+    assert (c["fx"] < 0).all() and np.allclose(c["fn"], -c["fx"])
+    assert (c["overlap"] > 0).all()
+
+
+def test_partial_chunk_is_ignored(collision, tmp_path):
+    import shutil
+    copy = tmp_path / "copy"
+    shutil.copytree(collision.dir, copy)
+    (copy / "frames" / ".000099.npz.tmp123.npz").write_bytes(b"half a chunk")
+    assert len(bedload.open_result(copy).frames) == len(collision.frames)
+
+
+def test_lock_refuses_a_second_writer(tmp_path):
+    scene = bedload.load_scene(f"{REF}/collision_pair.toml")
+    w = ResultWriter(tmp_path / "r", scene, {})
+    with pytest.raises(RunDirError, match="in use by another run"):
+        ResultWriter(tmp_path / "r", scene, {})
+    w.close("finished")
+    ResultWriter(tmp_path / "r", scene, {}).close("finished")
+
+
+def test_not_a_run_directory(tmp_path):
+    with pytest.raises(RunDirError, match="not a run directory"):
+        bedload.open_result(tmp_path)
