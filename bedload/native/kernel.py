@@ -22,9 +22,10 @@ from numba import njit
 from .neighbours import build_pairs
 from .rng import next_normal_pair
 
-OK, NAN, OVERLAP, SPEED, LEFT = 0, 1, 2, 3, 4
+OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
 STATUS = {NAN: "a non-finite position or velocity", OVERLAP: "an overlap beyond the bound",
-          SPEED: "a speed beyond the bound", LEFT: "a grain below the fixed bed"}
+          SPEED: "a speed beyond the bound", LEFT: "a grain below the fixed bed",
+          ENERGY: "kinetic energy growing without a source"}
 
 
 @njit(cache=True)

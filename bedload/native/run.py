@@ -27,6 +27,7 @@ from .rng import seed_state
 SKIN = 0.3  # d: Verlet skin; a packed bed has no second neighbour within 1.3 d
 OVERLAP_LIMIT = 0.1  # d: an overlap beyond this is a blow-up
 REST_SPEED = 1e-3  # m/s: the packed bed is at rest when no grain moves faster
+ENERGY_SLACK = 0.05  # without a flow source, kinetic + potential energy may not grow more
 FLUSH_FRAMES = 200  # frames per chunk at most
 FLUSH_SECONDS = 5.0  # wall seconds between chunks at most
 
@@ -127,23 +128,41 @@ class NativeModel:
         return dict(t=np.full(i.size, t), i=i, j=j, fn=fn, fs=fs,
                     fx=-fn * nx + fs * ny, fy=-fn * ny - fs * nx, overlap=self.d - dist)
 
-    def energy_columns(self, t):
+    def kinetic_energy(self):
         loose = ~self.fixed
         v2 = self.vx[loose] ** 2 + self.vy[loose] ** 2
         ke = 0.5 * self.scene.mass * v2.sum() + 0.5 * self.scene.inertia * (self.w[loose] ** 2).sum()
-        return dict(t=np.array([t]), ke=np.array([ke]),
-                    vmax=np.array([math.sqrt(v2.max(initial=0.0))]))
+        return float(ke), math.sqrt(v2.max(initial=0.0))
+
+    def energy_columns(self, t):
+        ke, vmax = self.kinetic_energy()
+        return dict(t=np.array([t]), ke=np.array([ke]), vmax=np.array([vmax]))
+
+    def mechanical_energy(self):
+        """Kinetic plus gravitational energy of the loose grains (springs hold none at the
+        start, so without a flow source this can only fall)."""
+        return self.kinetic_energy()[0] + self.scene.weight * self.y[~self.fixed].sum()
+
+    def energy_budget(self):
+        """(start energy, allowed scale): the kinetic energy now plus the potential the
+        grains could release by falling to the floor."""
+        drop = 0.0
+        if np.isfinite(self.limits[2]):
+            drop = self.scene.weight * (self.y[~self.fixed] - self.limits[2]).clip(0).sum()
+        return self.mechanical_energy(), self.kinetic_energy()[0] + drop + 1e-12
 
 
 def _blow_up_message(scene, t, status, culprit, value):
     ok, worst = verdict(scene)
     what = kernel.STATUS[status]
-    unit = {kernel.OVERLAP: " m", kernel.SPEED: " m/s", kernel.LEFT: " m"}.get(status, "")
+    unit = {kernel.OVERLAP: " m", kernel.SPEED: " m/s", kernel.LEFT: " m",
+            kernel.ENERGY: " J"}.get(status, "")
+    who = f"particle {culprit}" if culprit >= 0 else "the system"
     cause = (f"time.dt = {scene.time.dt:g} s is past dt_crit = {worst['dt_crit']:.3g} s "
              f"({worst['kind']}); reduce time.dt" if not ok else
              f"time.dt = {scene.time.dt:g} s is within dt_crit = {worst['dt_crit']:.3g} s "
              f"({worst['kind']}); check the forcing (fluid.shields) and the contact constants")
-    return (f"blow-up at t = {t:.6g} s: particle {culprit} shows {what} ({value:.3g}{unit}); "
+    return (f"blow-up at t = {t:.6g} s: {who} shows {what} ({value:.3g}{unit}); "
             f"{cause}")
 
 
@@ -192,6 +211,9 @@ def run_native(scene: Scene, out, force=False, overwrite=False, progress=False):
             turb = None if still else model.turb_state
             n_total = round(duration / scene.time.dt)
             done = 0
+            budget = None
+            if still or not scene.fluid_on or scene.fluid.shields == 0.0:
+                budget = model.energy_budget()  # no flow source: energy can only fall
             while done < n_total:
                 n = min(every, n_total - done)
                 t0 = t_start + done * scene.time.dt
@@ -200,6 +222,10 @@ def run_native(scene: Scene, out, force=False, overwrite=False, progress=False):
                 if bar is not None:
                     bar.update(ran)
                 t = t_start + done * scene.time.dt
+                if status == kernel.OK and budget is not None:
+                    gain = model.mechanical_energy() - budget[0]
+                    if gain > ENERGY_SLACK * budget[1]:
+                        status, culprit, value = kernel.ENERGY, -1, gain
                 if status != kernel.OK:
                     record(t)
                     msg = _blow_up_message(scene, t, status, culprit, value)
@@ -208,11 +234,9 @@ def run_native(scene: Scene, out, force=False, overwrite=False, progress=False):
                     raise BlowUpError(msg)
                 record(t)
             if name == "packing":
-                e = model.energy_columns(t_start + duration)
-                writer.write_meta(packing=dict(
-                    duration=duration, ke_final=float(e["ke"][0]),
-                    vmax_final=float(e["vmax"][0]), at_rest=bool(e["vmax"][0] < REST_SPEED),
-                    rest_speed=REST_SPEED))
+                ke, vmax = model.kinetic_energy()
+                writer.write_meta(packing=dict(duration=duration, ke_final=ke, vmax_final=vmax,
+                                               at_rest=vmax < REST_SPEED, rest_speed=REST_SPEED))
     except KeyboardInterrupt:
         writer.close("interrupted", steps=model.steps,
                      wall_time_s=wallclock.perf_counter() - start)
