@@ -17,9 +17,15 @@ def _scene(path):
 
 def cmd_run(args):
     from .engines import run
-    scene = _scene(args.scene)
-    out = Path(args.out or Path("runs") / Path(args.scene).stem)
-    options = {}
+    if args.resume:
+        out = Path(args.resume)
+        scene = _scene(out / "scene.toml")
+    elif args.scene:
+        scene = _scene(args.scene)
+        out = Path(args.out or Path("runs") / Path(args.scene).stem)
+    else:
+        raise BedloadError("run needs a SCENE (or --resume RUN_DIR)")
+    options = dict(resume=True) if args.resume else {}
     if args.engine != "native":
         options = dict(mpi=args.mpi, timeout=args.timeout)
     result = run(scene, engine=args.engine, out=out, force=args.force,
@@ -86,7 +92,9 @@ def parser():
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run a scene with an engine into a run directory")
-    r.add_argument("scene", help="scene TOML file")
+    r.add_argument("scene", nargs="?", help="scene TOML file")
+    r.add_argument("--resume", metavar="RUN_DIR",
+                   help="continue a stopped native run from its last checkpoint")
     r.add_argument("--engine", default="native", choices=("native", "yade", "liggghts"))
     r.add_argument("--out", help="run directory (default runs/<scene name>)")
     r.add_argument("--force", action="store_true", help="run even if dt is past dt_crit")

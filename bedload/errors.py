@@ -31,3 +31,9 @@ class EngineError(BedloadError):
 
 class RunDirError(BedloadError):
     """The run directory is locked, finished, unwritable or not a run."""
+
+
+class InterruptedRun(BedloadError):
+    """Ctrl-C: the run wrote a checkpoint and can be resumed."""
+
+    exit_code = 130

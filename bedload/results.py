@@ -31,6 +31,7 @@ FRAME_COLUMNS = ("t", "id", "x", "x_unwrapped", "y", "vx", "vy", "omega", "fixed
 CONTACT_COLUMNS = ("t", "i", "j", "fn", "fs", "fx", "fy", "overlap")
 STREAMS = ("frames", "contacts", "energy")
 LOCK = ".lock"
+CHECKPOINT = "checkpoint.npz"
 
 
 def atomic_write_bytes(path: Path, data: bytes):
@@ -46,20 +47,79 @@ def atomic_write_json(path: Path, obj):
     atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=True) + "\n").encode())
 
 
-class ResultWriter:
-    """Writes a run directory chunk by chunk. Used by every engine's reader too."""
+def _stale(lock: Path) -> bool:
+    """A lock left by a process that no longer exists (a killed run)."""
+    try:
+        pid = int(lock.read_text().strip())
+    except (FileNotFoundError, ValueError):
+        return False
+    if pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:
+        return False
+    return False
 
-    def __init__(self, out, scene: Scene, meta: dict, overwrite: bool = False):
+
+class ResultWriter:
+    """Writes a run directory chunk by chunk. Used by every engine's reader too.
+
+    With resume=True it reopens a run that stopped: `resumed` holds its last checkpoint,
+    and chunks written after that checkpoint are removed (the resumed run writes them
+    again, identically)."""
+
+    def __init__(self, out, scene: Scene, meta: dict, overwrite: bool = False,
+                 resume: bool = False):
         self.dir = Path(out)
-        self._prepare(overwrite)
-        self.scene = scene
-        self.meta = dict(meta, scene_hash=scene.hash, status="running")
+        self._lock = None
         self._buffers = {s: [] for s in STREAMS}
         self._counts = {s: 0 for s in STREAMS}
-        scene.save(self.dir / "scene.toml")
-        self.write_meta()
+        self.scene = scene
+        self.resumed = None
+        self._take_lock()
+        try:
+            if resume:
+                self._reopen(scene)
+            else:
+                self._prepare(overwrite)
+                self.meta = dict(meta, scene_hash=scene.hash, status="running")
+                scene.save(self.dir / "scene.toml")
+                self.write_meta()
+        except BaseException:
+            self._release()
+            raise
 
-    def _prepare(self, overwrite):
+    def _reopen(self, scene):
+        ckpt = self.dir / CHECKPOINT
+        if not ckpt.is_file():
+            raise RunDirError(f"{self.dir} has no checkpoint to resume from")
+        self.meta = json.loads((self.dir / "meta.json").read_text())
+        if self.meta.get("scene_hash") != scene.hash:
+            raise RunDirError(f"{self.dir} was run with another scene "
+                              f"(hash {self.meta.get('scene_hash')}, not {scene.hash})")
+        if self.meta.get("status") == "finished":
+            raise RunDirError(f"{self.dir} holds a finished run; nothing to resume")
+        with np.load(ckpt) as z:
+            self.resumed = {k: z[k] for k in z.files}
+        for s in STREAMS:
+            self._counts[s] = int(self.resumed.pop(f"count_{s}"))
+            for chunk in (self.dir / s).glob("[0-9]*.npz"):
+                if int(chunk.stem) >= self._counts[s]:
+                    chunk.unlink()
+        self.write_meta(status="running", resumed=self.meta.get("resumed", 0) + 1)
+
+    def checkpoint(self, state: dict, **extra):
+        """Save the state the written chunks end at (call right after flush)."""
+        counts = {f"count_{s}": n for s, n in self._counts.items()}
+        path = self.dir / CHECKPOINT
+        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}.npz")
+        np.savez(tmp, **state, **extra, **counts)
+        os.replace(tmp, path)
+
+    def _take_lock(self):
         try:
             self.dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -68,19 +128,23 @@ class ResultWriter:
         if not os.access(self.dir, os.W_OK):
             raise RunDirError(f"run directory {self.dir} is not writable")
         lock = self.dir / LOCK
+        if _stale(lock):
+            lock.unlink(missing_ok=True)
         try:
             fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
         except FileExistsError:
             raise RunDirError(f"run directory {self.dir} is in use by another run "
-                              f"(remove {lock} if that run is dead)") from None
+                              f"(process {lock.read_text().strip() or '?'})") from None
         os.write(fd, str(os.getpid()).encode())
         os.close(fd)
         self._lock = lock
+
+    def _prepare(self, overwrite):
         existing = [s for s in STREAMS if any((self.dir / s).glob("*.npz"))]
         if existing and not overwrite:
-            self._release()
             raise RunDirError(f"run directory {self.dir} already holds results; "
-                              f"use --overwrite to replace them")
+                              f"use --overwrite to replace them (or --resume to continue)")
+        (self.dir / CHECKPOINT).unlink(missing_ok=True)
         for s in STREAMS:
             (self.dir / s).mkdir(exist_ok=True)
             for old in (self.dir / s).glob("*.npz"):

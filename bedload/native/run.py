@@ -7,7 +7,9 @@ t in [-time.packing, 0]. Explicit-body scenes have no packing stage.
 from __future__ import annotations
 
 import math
+import signal
 import sys
+import threading
 import time as wallclock
 
 import numba
@@ -15,7 +17,7 @@ import numpy as np
 
 from .. import __version__
 from ..build import initial_bodies, surface_origin
-from ..errors import BlowUpError, UnstableError
+from ..errors import BlowUpError, InterruptedRun, UnstableError
 from ..flow import FlowTable, log_law
 from ..results import ResultWriter, open_result
 from ..scene import A2, Scene
@@ -29,7 +31,7 @@ OVERLAP_LIMIT = 0.1  # d: an overlap beyond this is a blow-up
 REST_SPEED = 1e-3  # m/s: the packed bed is at rest when no grain moves faster
 ENERGY_SLACK = 0.05  # without a flow source, kinetic + potential energy may not grow more
 FLUSH_FRAMES = 200  # frames per chunk at most
-FLUSH_SECONDS = 5.0  # wall seconds between chunks at most
+FLUSH_SECONDS = 2.0  # wall seconds between chunks (and checkpoints) at most
 
 
 class NativeModel:
@@ -99,6 +101,36 @@ class NativeModel:
         self.rebuilds += rebuilds
         return status, done, culprit, value
 
+    # -- checkpoint -----------------------------------------------------------------------
+    STATE = ("x", "y", "vx", "vy", "w", "img", "touched", "fdx", "fdy", "xr", "yr")
+
+    def state(self) -> dict:
+        """Everything a resumed run needs to continue bit-identically."""
+        out = {k: getattr(self, k) for k in self.STATE}
+        out.update({f"pair_{k}": a for k, a in enumerate(self.pairs)})
+        out.update(npairs=self.npairs, rebuilds=self.rebuilds, steps=self.steps,
+                   limits=np.array(self.limits),
+                   y_origin=np.nan if self.y_origin is None else self.y_origin)
+        if self.turb_state is not None:
+            out.update({f"turb_{k}": a for k, a in enumerate(self.turb_state)})
+        return out
+
+    def restore(self, saved: dict) -> dict:
+        """Load a checkpoint; returns the entries that are not model state."""
+        saved = dict(saved)
+        for k in self.STATE:
+            getattr(self, k)[:] = saved.pop(k)
+        self.pairs = tuple(saved.pop(f"pair_{k}") for k in range(len(self.pairs)))
+        self.npairs, self.rebuilds, self.steps = (int(saved.pop(k))
+                                                  for k in ("npairs", "rebuilds", "steps"))
+        self.limits = tuple(float(v) for v in saved.pop("limits"))
+        y0 = float(saved.pop("y_origin"))
+        self.y_origin = None if np.isnan(y0) else y0
+        if self.turb_state is not None:
+            for k, a in enumerate(self.turb_state):
+                a[:] = saved.pop(f"turb_{k}")
+        return saved
+
     # -- what a frame holds ------------------------------------------------------------
     def live_contacts(self):
         pi, pj, en, es, act, fn, fs = (a[:self.npairs] for a in self.pairs)
@@ -166,7 +198,17 @@ def _blow_up_message(scene, t, status, culprit, value):
             f"{cause}")
 
 
-def run_native(scene: Scene, out, force=False, overwrite=False, progress=False):
+def stages_of(scene: Scene):
+    """(name, t_start, steps) of each stage: packing (bed scenes), then the sheared run."""
+    dt = scene.time.dt
+    stages = []
+    if not scene.explicit and scene.time.packing > 0:
+        stages.append(("packing", -scene.time.packing, round(scene.time.packing / dt)))
+    stages.append(("sheared", 0.0, round(scene.time.duration / dt)))
+    return stages
+
+
+def run_native(scene: Scene, out, force=False, overwrite=False, progress=False, resume=False):
     ok, worst = verdict(scene)
     if not ok and not force:
         raise UnstableError(
@@ -176,78 +218,136 @@ def run_native(scene: Scene, out, force=False, overwrite=False, progress=False):
     meta = dict(engine="native", engine_version=f"bedload {__version__}, numba {numba.__version__}",
                 dt=scene.time.dt, n_particles=int(model.x.size), steps=0,
                 y_origin=model.y_origin, forced=bool(force and not ok))
-    writer = ResultWriter(out, scene, meta, overwrite=overwrite)
-    start = wallclock.perf_counter()
-    every = max(1, round(scene.output.every / scene.time.dt))
-    stages = []
-    if not scene.explicit and scene.time.packing > 0:
-        stages.append(("packing", -scene.time.packing, scene.time.packing))
-    stages.append(("sheared", 0.0, scene.time.duration))
-    total = sum(round(s[2] / scene.time.dt) for s in stages)
-    bar = _progress_bar(total, progress)
-    last_flush = wallclock.perf_counter()
-    frames_buffered = 0
+    writer = ResultWriter(out, scene, meta, overwrite=overwrite, resume=resume)
+    with _Interrupts() as interrupts:
+        try:
+            _Driver(scene, model, writer, progress, interrupts).run()
+        except BaseException as exc:
+            if not isinstance(exc, (BlowUpError, InterruptedRun)):
+                writer.close("failed", error=f"{type(exc).__name__}: {exc}")
+            raise
+    return open_result(out)
 
-    def record(t):
-        nonlocal frames_buffered, last_flush
-        writer.add("frames", model.frame_columns(t))
-        writer.add("energy", model.energy_columns(t))
-        if scene.output.contacts:
-            writer.add("contacts", model.contact_columns(t))
-        frames_buffered += 1
+
+class _Driver:
+    """Steps the model frame by frame through the stages, recording and checkpointing."""
+
+    def __init__(self, scene, model, writer, progress, interrupts):
+        self.scene, self.model, self.writer, self.interrupts = scene, model, writer, interrupts
+        self.every = max(1, round(scene.output.every / scene.time.dt))
+        self.stages = stages_of(scene)
+        self.position = (0, 0)  # (stage index, steps done in it)
+        self.budget = None
+        self.wall_before = 0.0
+        if writer.resumed is not None:
+            self._restore(writer.resumed)
+        self.bar = _progress_bar(sum(s[2] for s in self.stages), progress)
+        self.frames_buffered = 0
+        self.last_flush = wallclock.perf_counter()
+
+    def _restore(self, saved):
+        extra = self.model.restore(saved)
+        self.position = (int(extra["stage"]), int(extra["done"]))
+        self.budget = None if np.isnan(extra["budget"]).any() else tuple(extra["budget"])
+        self.wall_before = float(extra["wall"])
+
+    def record(self, t):
+        m, w = self.model, self.writer
+        w.add("frames", m.frame_columns(t))
+        w.add("energy", m.energy_columns(t))
+        if self.scene.output.contacts:
+            w.add("contacts", m.contact_columns(t))
+        self.frames_buffered += 1
         now = wallclock.perf_counter()
-        if frames_buffered >= FLUSH_FRAMES or now - last_flush > FLUSH_SECONDS:
-            writer.flush()
-            frames_buffered, last_flush = 0, now
+        if self.frames_buffered >= FLUSH_FRAMES or now - self.last_flush > FLUSH_SECONDS:
+            self.checkpoint()
 
-    try:
-        record(stages[0][1])
-        for name, t_start, duration in stages:
-            if name == "sheared" and model.y_origin is None:
+    def checkpoint(self):
+        """Flush the chunks, then save the state they end at (a resume starts there)."""
+        self.writer.flush()
+        budget = np.array(self.budget if self.budget is not None else (np.nan, np.nan))
+        self.writer.checkpoint(self.model.state(), stage=self.position[0],
+                               done=self.position[1], budget=budget, wall=self.wall())
+        self.frames_buffered, self.last_flush = 0, wallclock.perf_counter()
+
+    def wall(self):
+        return self.wall_before + wallclock.perf_counter() - self.started
+
+    def run(self):
+        scene, model, writer = self.scene, self.model, self.writer
+        self.started = wallclock.perf_counter()
+        dt = scene.time.dt
+        first_stage, done = self.position
+        if writer.resumed is None:
+            self.record(self.stages[0][1])
+        for index in range(first_stage, len(self.stages)):
+            name, t_start, n_total = self.stages[index]
+            still = name == "packing"
+            if not still and model.y_origin is None:
                 model.y_origin = surface_origin(model.y, model.fixed, scene)
                 writer.write_meta(y_origin=model.y_origin)
-            still = name == "packing"
             fluid = model.fluid_block(still)
             turb = None if still else model.turb_state
-            n_total = round(duration / scene.time.dt)
-            done = 0
-            budget = None
-            if still or not scene.fluid_on or scene.fluid.shields == 0.0:
-                budget = model.energy_budget()  # no flow source: energy can only fall
+            if index != first_stage or writer.resumed is None:
+                done = 0
+                self.budget = None
+                if still or not scene.fluid_on or scene.fluid.shields == 0.0:
+                    self.budget = model.energy_budget()  # no flow source: energy can only fall
             while done < n_total:
-                n = min(every, n_total - done)
-                t0 = t_start + done * scene.time.dt
-                status, ran, culprit, value = model.advance(n, t0, fluid, turb)
+                status, ran, culprit, value = model.advance(
+                    min(self.every, n_total - done), t_start + done * dt, fluid, turb)
                 done += ran
-                if bar is not None:
-                    bar.update(ran)
-                t = t_start + done * scene.time.dt
-                if status == kernel.OK and budget is not None:
-                    gain = model.mechanical_energy() - budget[0]
-                    if gain > ENERGY_SLACK * budget[1]:
+                self.position = (index, done)
+                if self.bar is not None:
+                    self.bar.update(ran)
+                t = t_start + done * dt
+                if status == kernel.OK and self.budget is not None:
+                    gain = model.mechanical_energy() - self.budget[0]
+                    if gain > ENERGY_SLACK * self.budget[1]:
                         status, culprit, value = kernel.ENERGY, -1, gain
+                self.record(t)
                 if status != kernel.OK:
-                    record(t)
                     msg = _blow_up_message(scene, t, status, culprit, value)
-                    writer.close("blown-up", error=msg, steps=model.steps,
-                                 wall_time_s=wallclock.perf_counter() - start)
+                    self._close("blown-up", error=msg)
                     raise BlowUpError(msg)
-                record(t)
-            if name == "packing":
+                if self.interrupts.caught:
+                    self.checkpoint()
+                    self._close("interrupted")
+                    raise InterruptedRun(f"interrupted at t = {t:.6g} s; continue with "
+                                         f"bedload run --resume {writer.dir}")
+            if still:
                 ke, vmax = model.kinetic_energy()
-                writer.write_meta(packing=dict(duration=duration, ke_final=ke, vmax_final=vmax,
-                                               at_rest=vmax < REST_SPEED, rest_speed=REST_SPEED))
-    except KeyboardInterrupt:
-        writer.close("interrupted", steps=model.steps,
-                     wall_time_s=wallclock.perf_counter() - start)
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-    wall = wallclock.perf_counter() - start
-    writer.close("finished", steps=model.steps, wall_time_s=wall, rebuilds=model.rebuilds,
-                 ns_per_particle_step=1e9 * wall / max(1, model.steps * model.x.size))
-    return open_result(out)
+                writer.write_meta(packing=dict(duration=scene.time.packing, ke_final=ke,
+                                               vmax_final=vmax, at_rest=vmax < REST_SPEED,
+                                               rest_speed=REST_SPEED))
+        wall = self.wall()
+        self._close("finished", rebuilds=model.rebuilds,
+                    ns_per_particle_step=1e9 * wall / max(1, model.steps * model.x.size))
+
+    def _close(self, status, **extra):
+        if self.bar is not None:
+            self.bar.close()
+        self.writer.close(status, steps=self.model.steps, wall_time_s=self.wall(), **extra)
+
+
+class _Interrupts:
+    """Turns Ctrl-C into a flag the driver checks between frames, so the state it
+    checkpoints is whole."""
+
+    def __enter__(self):
+        self.caught = False
+        self._previous = None
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._catch)
+        return self
+
+    def _catch(self, signum, frame):
+        self.caught = True
+
+    def __exit__(self, *exc):
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+        return False
 
 
 def _progress_bar(total_steps, wanted):

@@ -1,0 +1,124 @@
+"""Nothing lost: a killed run keeps whole chunks and resumes bit-identically; Ctrl-C
+checkpoints; a finished or busy directory is not overwritten by accident."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+import bedload
+from bedload.errors import RunDirError
+
+REF = "reference/scenes"
+
+
+@pytest.fixture(scope="module")
+def short_scene(tmp_path_factory):
+    """A sheared paper bed that runs ~2 s: long enough to be killed in the middle."""
+    scene = bedload.load_scene(f"{REF}/paper_tau1.50.toml").replace(**{
+        "time.packing": 0.05, "time.duration": 0.6, "time.dt": 2e-6, "output.contacts": True})
+    path = tmp_path_factory.mktemp("scene") / "s.toml"
+    scene.save(path)
+    full = bedload.run(scene, out=path.parent / "full")
+    return scene, path, full
+
+
+def _start(path, out, *extra):
+    return subprocess.Popen([sys.executable, "-m", "bedload.cli", "run", str(path), "--out",
+                             str(out), *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+def _wait_for_chunks(out, proc, count=2, limit=60.0):
+    start = time.time()
+    while time.time() - start < limit and proc.poll() is None:
+        if (out / "checkpoint.npz").exists() and \
+                len(list((out / "frames").glob("[0-9]*.npz"))) >= count:
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def _resume(out):
+    return subprocess.run([sys.executable, "-m", "bedload.cli", "run", "--resume", str(out)],
+                          capture_output=True, text=True)
+
+
+def _same(a, b):
+    for name in ("frames", "contacts", "energy"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.equals(y), name
+
+
+def test_sigkill_keeps_whole_chunks_and_resume_is_bit_identical(short_scene, tmp_path):
+    scene, path, full = short_scene
+    out = tmp_path / "killed"
+    proc = _start(path, out)
+    assert _wait_for_chunks(out, proc, count=1), "the run ended before it could be killed"
+    proc.kill()
+    proc.wait()
+    partial = bedload.open_result(out)
+    assert partial.meta["status"] == "running"  # it never closed
+    n = len(partial.frames)
+    assert 0 < n < len(full.frames)
+    assert partial.frames.equals(full.frames.iloc[:n].reset_index(drop=True))
+    done = _resume(out)
+    assert done.returncode == 0, done.stderr
+    resumed = bedload.open_result(out)
+    assert resumed.meta["status"] == "finished" and resumed.meta["resumed"] == 1
+    assert resumed.meta["steps"] == full.meta["steps"]
+    _same(resumed, full)
+
+
+def test_ctrl_c_checkpoints_and_resumes(short_scene, tmp_path):
+    scene, path, full = short_scene
+    out = tmp_path / "interrupted"
+    proc = _start(path, out)
+    assert _wait_for_chunks(out, proc, count=1)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert "Traceback" not in err and f"bedload run --resume {out}" in err
+    assert bedload.open_result(out).meta["status"] == "interrupted"
+    assert not (out / ".lock").exists()
+    assert _resume(out).returncode == 0
+    _same(bedload.open_result(out), full)
+
+
+def test_finished_run_is_protected(short_scene):
+    scene, path, full = short_scene
+    with pytest.raises(RunDirError, match="already holds results"):
+        bedload.run(scene, out=full.dir)
+    with pytest.raises(RunDirError, match="finished run; nothing to resume"):
+        bedload.run(scene, out=full.dir, resume=True)
+    other = scene.replace(**{"run.seed": 2})
+    with pytest.raises(RunDirError, match="another scene"):
+        bedload.run(other, out=full.dir, resume=True)
+
+
+def test_stale_lock_of_a_dead_process_is_taken_over(tmp_path):
+    scene = bedload.load_scene(f"{REF}/collision_pair.toml")
+    out = tmp_path / "r"
+    out.mkdir()
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    (out / ".lock").write_text(str(dead.pid))
+    assert bedload.run(scene, out=out).meta["status"] == "finished"
+    (out / ".lock").write_text(str(os.getppid()))  # a live process holds it
+    with pytest.raises(RunDirError, match="in use by another run"):
+        bedload.run(scene, out=out, overwrite=True)
+
+
+def test_unwritable_directory(tmp_path):
+    if os.geteuid() == 0:
+        target = "/proc/bedload-run"  # root may write anywhere on a normal file system
+    else:
+        locked = tmp_path / "locked"
+        locked.mkdir(mode=0o500)
+        target = str(locked / "r")
+    scene = bedload.load_scene(f"{REF}/collision_pair.toml")
+    with pytest.raises(RunDirError, match="cannot create run directory|not writable"):
+        bedload.run(scene, out=target)
