@@ -1,0 +1,121 @@
+"""Fluid forces against analytic solutions (DESIGN.md 4.4, 4.5, 7).
+
+* Settling in still water: the grain reaches the terminal speed of the drag law,
+  W = 1/2 rho A2 d^2 (C_Dinf w + 24 nu / d) w, along the closed-form transient of
+  m dv/dt = W - a v^2 - b v (m with added mass).
+* A free grain without gravity is carried to the mean flow: with exposure "centre"
+  its speed tends to the log law at its centre, with "area" to the average of the
+  log law over its frontal disk, computed here by a 2-D quadrature over the disk.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import D, G, explicit_scene, frames_of
+
+A2, A3 = math.pi / 4.0, math.pi / 6.0
+RHO, SIGMA, CM = 1000.0, 2650.0, 0.5
+
+
+def drag_coefficients(nu, cd_inf=0.4, d=D, rho=RHO):
+    """F = (a |u| + b) u: a = 1/2 rho A2 d^2 C_Dinf, b = 1/2 rho A2 d^2 24 nu / d."""
+    area = 0.5 * rho * A2 * d * d
+    return area * cd_inf, area * 24.0 * nu / d
+
+
+@pytest.mark.parametrize("nu", [1.0e-6, 1.0e-4], ids=["water", "viscous"])
+def test_settling_velocity_in_still_water(run_scene, nu):
+    dt = 5e-5
+    scene = explicit_scene(
+        [dict(x=0.01, y=0.5)],
+        **{"fluid.enabled": True, "fluid.shields": 0.0, "fluid.viscosity": nu,
+           "run.gravity": G, "contact.kn": 1.0e3,  # one grain: no contact ever
+           "time.dt": dt, "time.duration": 1.0, "output.every": 1e-2})
+    a, b = drag_coefficients(nu)
+    weight = (SIGMA - RHO) * A3 * D**3 * G
+    mass = (SIGMA + CM * RHO) * A3 * D**3
+    assert scene.mass == pytest.approx(mass, rel=1e-12)
+    # roots of a w^2 + b w - W = 0
+    disc = math.sqrt(b * b + 4.0 * a * weight)
+    w_plus, w_minus = (-b + disc) / (2.0 * a), (-b - disc) / (2.0 * a)
+    f = frames_of(run_scene(scene), 0)
+    v = -f["vy"].to_numpy()  # downward speed
+    # closed form with v(0) = 0: (v - w+) / (v - w-) = (w+ / w-) exp(-a (w+ - w-) t / m);
+    # a frame holds the velocity of the half step before it
+    t = f["t"].to_numpy() - 0.5 * dt
+    R = (w_plus / w_minus) * np.exp(-a * (w_plus - w_minus) * t / mass)
+    v_exact = (w_plus - w_minus * R) / (1.0 - R)
+    transient = float(np.abs(v[1:] - v_exact[1:]).max() / w_plus)
+    final = abs(v[-1] / w_plus - 1.0)
+    print(f"\n[settling nu={nu:g}] terminal w = {w_plus:.6f} m/s, simulated {v[-1]:.6f} m/s "
+          f"(rel. error {final:.1e}); max transient error {transient:.1e} w")
+    assert final < 1e-6
+    assert transient < 2e-3
+    assert float(f["fdy"].iloc[-1]) == pytest.approx(weight, rel=1e-6)
+    assert np.allclose(f["vx"], 0.0) and np.allclose(f["fdx"], 0.0)
+
+
+U_STAR = 0.2  # m/s
+DEPTH = 0.2
+KS = D  # ks_over_d = 1
+Z0 = KS / 30.0
+ORIGIN = 0.01  # m, fluid.origin of the explicit scene
+HEIGHTS = np.array([-0.3, 0.75, 1.9, 3.2, 10.0, 45.0]) * D  # flow coordinates, > d apart
+
+
+def log_law(z):
+    """The test's own U(z): (u*/kappa) ln(30 z / k_s) above k_s/30, U(h) above h."""
+    z = np.minimum(np.asarray(z, dtype=float), DEPTH)
+    return np.where(z > Z0, U_STAR / 0.4 * np.log(np.maximum(z, Z0) / Z0), 0.0)
+
+
+def disk_mean(yc, nr=400, nt=2000):
+    """Mean of U over the frontal disk of radius d/2 centred at yc: Gauss-Legendre in
+    the radius (weight r dr) times the midpoint rule in the angle, over the disk."""
+    x, w = np.polynomial.legendre.leggauss(nr)
+    rad = 0.5 * (x + 1.0)
+    wr = 0.5 * w * rad
+    theta = (np.arange(nt) + 0.5) / nt * 2.0 * math.pi
+    z = yc + 0.5 * D * rad[:, None] * np.sin(theta)[None, :]
+    return float((log_law(z) * wr[:, None]).sum() / nt / 0.5)
+
+
+@pytest.mark.parametrize("exposure", ["centre", "area"])
+def test_free_grain_is_carried_to_the_mean_flow(run_scene, pin_shear_velocity, exposure):
+    pin_shear_velocity(U_STAR)
+    bodies = [dict(x=0.01 + 0.013 * k, y=ORIGIN + y) for k, y in enumerate(HEIGHTS)]
+    scene = explicit_scene(
+        bodies,
+        **{"fluid.enabled": True, "fluid.exposure": exposure, "fluid.origin": ORIGIN,
+           "fluid.depth": DEPTH, "fluid.viscosity": 1.0e-3,  # m / b = 4.4 ms relaxation
+           "contact.kn": 1.0e3, "domain.width": 0.1,
+           "time.dt": 1e-5, "time.duration": 0.12, "output.every": 1e-2})
+    assert scene.run.gravity == 0.0
+    res = run_scene(scene)
+    last = res.frames[res.frames["t"] == res.frames["t"].max()].sort_values("id")
+    assert np.allclose(last["y"].to_numpy(), HEIGHTS, rtol=0, atol=1e-15)  # stays put
+    assert np.all(last["vy"].to_numpy() == 0.0)
+    if exposure == "centre":
+        expected = log_law(HEIGHTS)
+    else:
+        expected = np.array([disk_mean(y) for y in HEIGHTS])
+    vx = last["vx"].to_numpy()
+    err = np.abs(vx - expected)
+    rows = ", ".join(f"y={y / D:+.2f}d: {v:.6f}/{e:.6f}" for y, v, e in zip(HEIGHTS, vx, expected))
+    print(f"\n[{exposure}] vx / expected: {rows}; max |error| / u* = "
+          f"{err.max() / U_STAR:.1e}")
+    # the kernel interpolates a table of d/200 rows linearly; where only a sliver of
+    # the disk is exposed (y = -0.3 d, U_e ~ h_exposed^2.5) that costs ~2e-4 relative
+    assert np.all(err <= 1e-4 * np.abs(expected) + 1e-4 * U_STAR)
+    if exposure == "centre":
+        assert vx[0] == 0.0  # centre below k_s/30: no flow at all
+    else:
+        assert vx[0] > 0.0  # part of the disk is above k_s/30
+        # the disk average sits below the centre value where U is concave
+        assert np.all(expected[1:-1] < log_law(HEIGHTS[1:-1]))
+    # above the water depth the flow is that of the surface
+    assert vx[-1] == pytest.approx(U_STAR / 0.4 * math.log(30.0 * DEPTH / KS), rel=1e-6)
