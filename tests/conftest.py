@@ -99,3 +99,23 @@ def order_of(dts, errors) -> float:
 def frames_of(result, pid):
     f = result.frames
     return f[f["id"] == pid].reset_index(drop=True)
+
+
+def log_law(z, u_star, ks, depth):
+    """The tests' own mean flow: (u*/kappa) ln(30 z / k_s) above k_s/30 (zero below),
+    the surface value above the depth."""
+    z = np.minimum(np.asarray(z, dtype=float), depth)
+    z0 = ks / 30.0
+    return np.where(z > z0, u_star / 0.4 * np.log(np.maximum(z, z0) / z0), 0.0)
+
+
+def disk_mean(profile, yc, r, nr=400, nt=2000):
+    """Mean of profile(z) over a disk of radius r centred at elevation yc: a 2-D
+    quadrature over the disk (Gauss-Legendre in the radius with weight r dr, midpoint
+    rule in the angle), independent of bedload.flow.disk_average."""
+    x, w = np.polynomial.legendre.leggauss(nr)
+    rad = 0.5 * (x + 1.0)
+    wr = 0.5 * w * rad
+    theta = (np.arange(nt) + 0.5) / nt * 2.0 * np.pi
+    z = yc + r * rad[:, None] * np.sin(theta)[None, :]
+    return float((profile(z) * wr[:, None]).sum() / nt / 0.5)

@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import D, G, explicit_scene, frames_of
+from conftest import D, G, disk_mean, explicit_scene, frames_of, log_law
 
 A2, A3 = math.pi / 4.0, math.pi / 6.0
 RHO, SIGMA, CM = 1000.0, 2650.0, 0.5
@@ -62,26 +62,12 @@ def test_settling_velocity_in_still_water(run_scene, nu):
 U_STAR = 0.2  # m/s
 DEPTH = 0.2
 KS = D  # ks_over_d = 1
-Z0 = KS / 30.0
 ORIGIN = 0.01  # m, fluid.origin of the explicit scene
 HEIGHTS = np.array([-0.3, 0.75, 1.9, 3.2, 10.0, 45.0]) * D  # flow coordinates, > d apart
 
 
-def log_law(z):
-    """The test's own U(z): (u*/kappa) ln(30 z / k_s) above k_s/30, U(h) above h."""
-    z = np.minimum(np.asarray(z, dtype=float), DEPTH)
-    return np.where(z > Z0, U_STAR / 0.4 * np.log(np.maximum(z, Z0) / Z0), 0.0)
-
-
-def disk_mean(yc, nr=400, nt=2000):
-    """Mean of U over the frontal disk of radius d/2 centred at yc: Gauss-Legendre in
-    the radius (weight r dr) times the midpoint rule in the angle, over the disk."""
-    x, w = np.polynomial.legendre.leggauss(nr)
-    rad = 0.5 * (x + 1.0)
-    wr = 0.5 * w * rad
-    theta = (np.arange(nt) + 0.5) / nt * 2.0 * math.pi
-    z = yc + 0.5 * D * rad[:, None] * np.sin(theta)[None, :]
-    return float((log_law(z) * wr[:, None]).sum() / nt / 0.5)
+def flow(z):
+    return log_law(z, U_STAR, KS, DEPTH)
 
 
 @pytest.mark.parametrize("exposure", ["centre", "area"])
@@ -100,9 +86,9 @@ def test_free_grain_is_carried_to_the_mean_flow(run_scene, pin_shear_velocity, e
     assert np.allclose(last["y"].to_numpy(), HEIGHTS, rtol=0, atol=1e-15)  # stays put
     assert np.all(last["vy"].to_numpy() == 0.0)
     if exposure == "centre":
-        expected = log_law(HEIGHTS)
+        expected = flow(HEIGHTS)
     else:
-        expected = np.array([disk_mean(y) for y in HEIGHTS])
+        expected = np.array([disk_mean(flow, y, 0.5 * D) for y in HEIGHTS])
     vx = last["vx"].to_numpy()
     err = np.abs(vx - expected)
     rows = ", ".join(f"y={y / D:+.2f}d: {v:.6f}/{e:.6f}" for y, v, e in zip(HEIGHTS, vx, expected))
@@ -116,6 +102,6 @@ def test_free_grain_is_carried_to_the_mean_flow(run_scene, pin_shear_velocity, e
     else:
         assert vx[0] > 0.0  # part of the disk is above k_s/30
         # the disk average sits below the centre value where U is concave
-        assert np.all(expected[1:-1] < log_law(HEIGHTS[1:-1]))
+        assert np.all(expected[1:-1] < flow(HEIGHTS[1:-1]))
     # above the water depth the flow is that of the surface
     assert vx[-1] == pytest.approx(U_STAR / 0.4 * math.log(30.0 * DEPTH / KS), rel=1e-6)
