@@ -80,6 +80,11 @@ def _export(result, fmt):
     print(f"exported {fmt}: {path}")
 
 
+def cmd_bench(args):
+    from .bench import main
+    return main(args)
+
+
 def cmd_demo(args):
     from .demo import demo
     for path in demo(Path(args.out), duration=args.duration, overwrite=args.overwrite):
@@ -121,6 +126,12 @@ def parser():
     e.add_argument("run_dir")
     e.add_argument("--format", action="append", required=True, choices=("lammps", "vtk"))
     e.set_defaults(func=cmd_export)
+
+    b = sub.add_parser("bench", help="speed and memory of the native model on named cases")
+    b.add_argument("--quick", action="store_true", help="fewer steps and smaller beds")
+    b.add_argument("--case", action="append", help="run only this case (repeatable)")
+    b.add_argument("--json", action="store_true", help="records as JSON (for the report)")
+    b.set_defaults(func=cmd_bench)
 
     d = sub.add_parser("demo", help="a short paper case end to end, with figures")
     d.add_argument("--out", default="demo")

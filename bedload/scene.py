@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import hashlib
 import math
 import tomllib
@@ -142,6 +143,9 @@ BOUNDS = {
 }
 INFINITE_ALLOWED = {"contact.en_max", "contact.es_max"}
 MAX_JITTER = 0.25  # d; keeps the lattice rows apart (bedload.build)
+# d; a packed bed written out as bodies overlaps by ~1e-7 d under its own weight, which a
+# new contact takes up exactly (e_n = kn overlap); a larger start overlap is a mistake
+OVERLAP_TOLERANCE = 1e-4
 
 
 def _suggest(name: str, valid) -> str:
@@ -292,7 +296,7 @@ class Scene:
     def to_toml(self) -> str:
         return tomli_w.dumps(self.to_dict())
 
-    @property
+    @functools.cached_property
     def hash(self) -> str:
         """Short hash of the resolved scene: names what made a result or a generated file."""
         return hashlib.sha256(self.to_toml().encode()).hexdigest()[:16]
@@ -371,6 +375,13 @@ class Scene:
         return self.contact.mu > 0.0
 
     # -- validation across keys ---------------------------------------------------------
+    def _check_overlaps(self):
+        pair = _first_overlap([b.x for b in self.body], [b.y for b in self.body], self.width,
+                              self.particles.diameter)
+        if pair is not None:
+            raise SceneError(f"scene key 'body[{pair[1]}]': overlaps body[{pair[0]}] by more "
+                             f"than {OVERLAP_TOLERANCE:g} d at the start")
+
     def _check_consistency(self):
         d = self.particles.diameter
         if self.fluid.enabled and self.particles.density <= self.fluid.density:
@@ -397,14 +408,26 @@ class Scene:
         for k, b in enumerate(self.body):
             if b.fixed and (b.vx or b.vy or b.omega):
                 raise SceneError(f"scene key 'body[{k}]': a fixed body cannot have a velocity")
-            for j in range(k):
-                o = self.body[j]
-                dx = (b.x - o.x + 0.5 * self.width) % self.width - 0.5 * self.width
-                if math.hypot(dx, b.y - o.y) < d * (1.0 - 1e-9):
-                    raise SceneError(f"scene key 'body[{k}]': overlaps body[{j}] at the start "
-                                     f"(an incremental spring would forgive the overlap)")
+        if self.body:
+            self._check_overlaps()
         if self.explicit and self.n_loose == 0:
             raise SceneError("scene key 'body': every body is fixed; nothing would move")
+
+
+def _first_overlap(x, y, width, d):
+    """(j, k) of the first pair of bodies closer than d, or None; O(N) through the
+    model's own neighbour grid."""
+    import numpy as np
+
+    from .native.neighbours import build_pairs
+
+    x = np.mod(np.asarray(x, dtype=float), width)
+    y = np.asarray(y, dtype=float)
+    empty_i, empty_f = np.zeros(0, np.int64), np.zeros(0)
+    pi, pj, *_, npairs = build_pairs(
+        x, y, np.ones(x.size), width, d * (1.0 - OVERLAP_TOLERANCE),
+        (empty_i, empty_i, empty_f, empty_f, np.zeros(0, np.uint8), empty_f, empty_f), 0)
+    return (int(pi[0]), int(pj[0])) if npairs else None
 
 
 def load_scene(path) -> Scene:

@@ -170,18 +170,34 @@ class NativeModel:
         ke, vmax = self.kinetic_energy()
         return dict(t=np.array([t]), ke=np.array([ke]), vmax=np.array([vmax]))
 
+    def spring_energy(self):
+        """Energy held in the contact springs; a pair not yet seen in contact holds
+        kn * overlap from its first step on (DESIGN.md 4.2)."""
+        pi, pj, en, es, act = (a[:self.npairs] for a in self.pairs[:5])
+        c = self.scene.contact
+        dx = self.x[pj] - self.x[pi]
+        dx -= self.width * np.round(dx / self.width)
+        overlap = (self.d - np.hypot(dx, self.y[pj] - self.y[pi])).clip(0)
+        en = np.where(act == 1, en, c.kn * overlap)
+        energy = (en**2).sum() / (2.0 * c.kn)
+        if self.scene.friction_on and c.ks > 0:
+            energy += (es**2).sum() / (2.0 * c.ks)
+        return float(energy)
+
     def mechanical_energy(self):
-        """Kinetic plus gravitational energy of the loose grains (springs hold none at the
-        start, so without a flow source this can only fall)."""
-        return self.kinetic_energy()[0] + self.scene.weight * self.y[~self.fixed].sum()
+        """Kinetic, gravitational and spring energy: without a flow source it can only
+        fall (the dashpots, slip and drag dissipate)."""
+        return (self.kinetic_energy()[0] + self.scene.weight * self.y[~self.fixed].sum()
+                + self.spring_energy())
 
     def energy_budget(self):
-        """(start energy, allowed scale): the kinetic energy now plus the potential the
-        grains could release by falling to the floor."""
+        """(start energy, scale): the scale is the kinetic and spring energy now plus the
+        potential the grains could release by falling to the floor."""
         drop = 0.0
         if np.isfinite(self.limits[2]):
             drop = self.scene.weight * (self.y[~self.fixed] - self.limits[2]).clip(0).sum()
-        return self.mechanical_energy(), self.kinetic_energy()[0] + drop + 1e-12
+        scale = self.kinetic_energy()[0] + self.spring_energy() + drop + 1e-12
+        return self.mechanical_energy(), scale
 
 
 def _blow_up_message(scene, t, status, culprit, value):
@@ -293,6 +309,7 @@ class _Driver:
                 self.budget = None
                 if still or not scene.fluid_on or scene.fluid.shields == 0.0:
                     self.budget = model.energy_budget()  # no flow source: energy can only fall
+            stage_clock, stage_from = wallclock.perf_counter(), done
             while done < n_total:
                 status, ran, culprit, value = model.advance(
                     min(self.every, n_total - done), t_start + done * dt, fluid, turb)
@@ -315,6 +332,7 @@ class _Driver:
                     self._close("interrupted")
                     raise InterruptedRun(f"interrupted at t = {t:.6g} s; continue with "
                                          f"bedload run --resume {writer.dir}")
+            self._time_stage(name, done - stage_from, wallclock.perf_counter() - stage_clock)
             if still:
                 ke, vmax = model.kinetic_energy()
                 writer.write_meta(packing=dict(duration=scene.time.packing, ke_final=ke,
@@ -323,6 +341,13 @@ class _Driver:
         wall = self.wall()
         self._close("finished", rebuilds=model.rebuilds,
                     ns_per_particle_step=1e9 * wall / max(1, model.steps * model.x.size))
+
+    def _time_stage(self, name, steps, wall):
+        """Wall time of a stage in this process, frames and chunks included."""
+        stages = dict(self.writer.meta.get("stages", {}))
+        stages[name] = dict(steps=steps, wall_s=wall, ns_per_particle_step=(
+            1e9 * wall / (steps * self.model.x.size) if steps else None))
+        self.writer.write_meta(stages=stages)
 
     def _close(self, status, **extra):
         if self.bar is not None:

@@ -1,0 +1,132 @@
+"""`bedload bench`: speed and memory of the native model on named cases.
+
+Every case runs through `bedload.run` (frames and chunks written, as a user's run is)
+into a temporary directory; the time reported is the wall time of the sheared stage
+from `meta.json`, so start-up and compilation are not counted (the kernels are warmed
+first). Wide beds are made by tiling a packed paper bed side by side, so every size
+starts packed and the cost per particle-step compares like with like.
+
+`--json` prints a list of records with the keys of COLUMNS (documented in README).
+"""
+
+from __future__ import annotations
+
+import json
+import resource
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from .engines import run
+from .scene import Body, Scene, load_scene
+
+REFERENCE = Path(__file__).resolve().parent.parent / "reference" / "scenes"
+COLUMNS = ("case", "code", "n", "steps", "wall_s", "ns_per_particle_step",
+           "state_bytes_per_particle", "peak_rss_mb", "threads")
+
+
+@dataclass
+class Record:
+    case: str
+    code: str
+    n: int
+    steps: int
+    wall_s: float
+    ns_per_particle_step: float
+    state_bytes_per_particle: float
+    peak_rss_mb: float
+    threads: int
+
+
+def paper_scene() -> Scene:
+    return load_scene(REFERENCE / "paper_tau1.50.toml")
+
+
+def packed_bed(scene: Scene, workdir: Path):
+    """Pack the paper bed once natively: (x, y, fixed) with y in flow coordinates."""
+    packing = scene.replace(**{"time.duration": 0.0, "fluid.shields": 0.0,
+                               "turbulence.enabled": False})
+    result = run(packing, out=workdir / "packing", overwrite=True)
+    f = result.frames
+    last = f[f["t"] == f["t"].max()].sort_values("id")
+    return last["x"].to_numpy(), last["y"].to_numpy(), last["fixed"].to_numpy()
+
+
+def tiled(scene: Scene, bed, copies: int, **changes) -> Scene:
+    """An explicit-body scene of `copies` packed beds side by side, at rest."""
+    x, y, fixed = bed
+    width = scene.width
+    bodies = [Body(x=float(xi + k * width), y=float(yi), fixed=bool(fi))
+              for k in range(copies) for xi, yi, fi in zip(x, y, fixed)]
+    return scene.replace(**{"body": bodies, "domain.width": width * copies,
+                            "fluid.origin": 0.0, **changes})
+
+
+def cases(quick: bool):
+    """(name, scene changes, copies of the 5-wide bed, sheared steps)."""
+    full = {}
+    packing_only = {"fluid.enabled": False, "turbulence.enabled": False}
+    collision_only = {**packing_only, "run.gravity": 0.0, "contact.mu": 0.0}
+    sizes = (1, 10, 100) if quick else (1, 10, 100, 1352)
+    out = [("paper", full, 1, 200_000 if not quick else 20_000),
+           ("packing-only", packing_only, 1, 200_000 if not quick else 20_000),
+           ("collision-only", collision_only, 1, 200_000 if not quick else 20_000)]
+    for copies in sizes[1:]:
+        steps = max(200, int(2e7 / (74 * copies))) if not quick else 2000
+        out.append((f"wide-{copies * 5}", full, copies, steps))
+    return out
+
+
+def _state_bytes(scene: Scene) -> float:
+    from .native.run import NativeModel
+    model = NativeModel(scene)
+    arrays = [getattr(model, k) for k in model.STATE] + list(model.pairs) + \
+        [model.invm, model.invI, model.fixed] + list(model.turb_state or ())
+    return sum(a.nbytes for a in arrays) / model.x.size
+
+
+def bench(quick: bool = False, only=None):
+    base = paper_scene()
+    records = []
+    with tempfile.TemporaryDirectory(prefix="bedload-bench-") as tmp:
+        tmp = Path(tmp)
+        bed = packed_bed(base, tmp)
+        for name, changes, copies, steps in cases(quick):
+            if only and name not in only:
+                continue
+            scene = tiled(base, bed, copies, **changes,
+                          **{"time.duration": steps * base.time.dt})
+            run(scene.replace(**{"time.duration": 10 * base.time.dt}), out=tmp / "warm",
+                overwrite=True)  # compile this specialisation outside the timing
+            result = run(scene, out=tmp / name, overwrite=True)
+            stage = result.meta["stages"]["sheared"]
+            records.append(Record(
+                case=name, code="native", n=scene.n_particles, steps=stage["steps"],
+                wall_s=stage["wall_s"], ns_per_particle_step=stage["ns_per_particle_step"],
+                state_bytes_per_particle=_state_bytes(scene),
+                peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                threads=1))
+    return records
+
+
+def format_table(records) -> str:
+    head = f"{'case':<16}{'code':<9}{'N':>8}{'steps':>9}{'wall s':>9}{'ns/p-step':>11}" \
+           f"{'B/particle':>12}{'peak MB':>9}{'threads':>8}"
+    rows = [head] + [
+        f"{r.case:<16}{r.code:<9}{r.n:>8}{r.steps:>9}{r.wall_s:>9.2f}"
+        f"{r.ns_per_particle_step:>11.1f}{r.state_bytes_per_particle:>12.0f}"
+        f"{r.peak_rss_mb:>9.0f}{r.threads:>8}" for r in records]
+    return "\n".join(rows)
+
+
+def main(args):
+    started = time.perf_counter()
+    records = bench(quick=args.quick, only=args.case)
+    if args.json:
+        print(json.dumps([asdict(r) for r in records], indent=1))
+    else:
+        print(format_table(records))
+        print(f"({time.perf_counter() - started:.0f} s in all)")
+    return 0
+
