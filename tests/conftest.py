@@ -53,12 +53,15 @@ def paper_scene(**dotted) -> Scene:
 
 @pytest.fixture
 def run_scene(tmp_path):
-    """run_scene(scene, **kw) -> Result, each call in a fresh directory of tmp_path."""
+    """run_scene(scene, **kw) -> Result, each call in a fresh directory of tmp_path;
+    run_scene.last is the directory of the latest call (also when it raised)."""
     counter = itertools.count()
 
     def _run(scene, **kw):
-        return bedload.run(scene, out=tmp_path / f"run{next(counter):04d}", **kw)
+        _run.last = tmp_path / f"run{next(counter):04d}"
+        return bedload.run(scene, out=_run.last, **kw)
 
+    _run.last = None
     return _run
 
 
