@@ -1,0 +1,60 @@
+"""Seeded turbulence (DESIGN.md 4.6): the same scene and seed give bit-identical
+frames; another seed gives other frames."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import D, explicit_scene, paper_scene
+
+
+def grains_on_a_rough_bed(seed):
+    """Three grains on a fixed row in a strong turbulent flow: here the seed enters
+    only through the turbulence (explicit bodies have no random placement)."""
+    fixed = [dict(x=(k + 0.5) * D, y=0.5 * D, fixed=True) for k in range(5)]
+    loose = [dict(x=(k + 1.0) * D, y=1.5 * D) for k in range(3)]
+    return explicit_scene(fixed + loose, **{
+        "fluid.enabled": True, "turbulence.enabled": True, "fluid.shields": 1.0,
+        "fluid.origin": 1.3 * D, "run.gravity": 9.81, "run.seed": seed,
+        "domain.width": 5 * D, "time.dt": 2e-6, "time.duration": 0.05,
+        "output.every": 1e-3})
+
+
+def frames_equal(a, b):
+    assert list(a.columns) == list(b.columns)
+    return all(np.array_equal(a[c].to_numpy(), b[c].to_numpy()) for c in a.columns)
+
+
+def test_same_seed_gives_bit_identical_frames(run_scene):
+    first = run_scene(grains_on_a_rough_bed(seed=5)).frames
+    second = run_scene(grains_on_a_rough_bed(seed=5)).frames
+    assert len(first) and frames_equal(first, second)
+    # the turbulence really acted (drag varies from frame to frame)
+    loose = first[~first["fixed"]]
+    assert loose["fdy"].std() > 0 and np.abs(loose["vx"]).max() > 1e-3
+
+
+def test_other_seed_gives_other_frames(run_scene):
+    a = run_scene(grains_on_a_rough_bed(seed=5)).frames
+    b = run_scene(grains_on_a_rough_bed(seed=6)).frames
+    assert len(a) == len(b)
+    assert not frames_equal(a, b)
+    # identical before the first draw acts, then apart
+    assert np.array_equal(a[a["t"] == 0]["x"], b[b["t"] == 0]["x"])
+    diff = np.abs(a["fdx"].to_numpy() - b["fdx"].to_numpy())
+    assert diff.max() > 1e-5
+
+
+@pytest.mark.parametrize("seed_b", [3, 4], ids=["same-seed", "other-seed"])
+def test_bed_scene_with_packing_is_reproducible(run_scene, seed_b):
+    """The whole pipeline of a bed scene (jittered lattice, packing, origin, sheared
+    run with turbulence) is a function of the seed."""
+    def scene(seed):
+        return paper_scene(**{"fluid.shields": 1.0, "run.seed": seed, "time.dt": 2e-6,
+                              "time.packing": 0.01, "time.duration": 0.01,
+                              "output.every": 1e-3})
+    a = run_scene(scene(3))
+    b = run_scene(scene(seed_b))
+    same = frames_equal(a.frames, b.frames) and a.meta["y_origin"] == b.meta["y_origin"]
+    assert same == (seed_b == 3)
