@@ -34,17 +34,26 @@ LOCK = ".lock"
 CHECKPOINT = "checkpoint.npz"
 
 
-def atomic_write_bytes(path: Path, data: bytes):
+def atomic_write(path: Path, write):
+    """Write through write(file) to a temporary name, then rename: readers see the old
+    file or the whole new one. A full disk or any write error is a RunDirError, and the
+    files already there are untouched."""
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise RunDirError(f"cannot write {path}: {exc.strerror or exc}; "
+                          f"what was written before is intact") from None
 
 
 def atomic_write_json(path: Path, obj):
-    atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=True) + "\n").encode())
+    data = (json.dumps(obj, indent=2, sort_keys=True) + "\n").encode()
+    atomic_write(path, lambda fh: fh.write(data))
 
 
 def _stale(lock: Path) -> bool:
@@ -86,7 +95,8 @@ class ResultWriter:
             else:
                 self._prepare(overwrite)
                 self.meta = dict(meta, scene_hash=scene.hash, status="running")
-                scene.save(self.dir / "scene.toml")
+                text = scene.to_toml().encode()
+                atomic_write(self.dir / "scene.toml", lambda fh: fh.write(text))
                 self.write_meta()
         except BaseException:
             self._release()
@@ -114,10 +124,7 @@ class ResultWriter:
     def checkpoint(self, state: dict, **extra):
         """Save the state the written chunks end at (call right after flush)."""
         counts = {f"count_{s}": n for s, n in self._counts.items()}
-        path = self.dir / CHECKPOINT
-        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}.npz")
-        np.savez(tmp, **state, **extra, **counts)
-        os.replace(tmp, path)
+        atomic_write(self.dir / CHECKPOINT, lambda fh: np.savez(fh, **state, **extra, **counts))
 
     def _take_lock(self):
         try:
@@ -168,16 +175,16 @@ class ResultWriter:
                 continue
             merged = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
             path = self.dir / stream / f"{self._counts[stream]:06d}.npz"
-            tmp = path.with_name(f".{path.name}.tmp{os.getpid()}.npz")
-            np.savez(tmp, **merged)
-            os.replace(tmp, path)
+            atomic_write(path, lambda fh: np.savez(fh, **merged))
             self._counts[stream] += 1
             parts.clear()
 
     def close(self, status: str, **updates):
-        self.flush()
-        self.write_meta(status=status, **updates)
-        self._release()
+        try:
+            self.flush()
+            self.write_meta(status=status, **updates)
+        finally:
+            self._release()
 
 
 def _read_stream(directory: Path, stream: str) -> pd.DataFrame:

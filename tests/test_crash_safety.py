@@ -122,3 +122,29 @@ def test_unwritable_directory(tmp_path):
     scene = bedload.load_scene(f"{REF}/collision_pair.toml")
     with pytest.raises(RunDirError, match="cannot create run directory|not writable"):
         bedload.run(scene, out=target)
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 2 MB tmpfs (root only); elsewhere the test cannot fill a disk safely."""
+    mount = tmp_path / "disk"
+    mount.mkdir()
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(mount)],
+                          capture_output=True)
+    if done.returncode != 0:
+        pytest.skip("mounting a tmpfs needs root")
+    yield mount
+    subprocess.run(["umount", str(mount)])
+
+
+def test_disk_full_is_a_clear_error_and_keeps_whole_chunks(small_disk):
+    scene = bedload.load_scene(f"{REF}/paper_tau1.50.toml").replace(**{
+        "time.packing": 0.02, "time.duration": 0.5, "time.dt": 2e-6,
+        "output.every": 2e-6})  # a frame every step: the disk fills within the run
+    out = small_disk / "r"
+    with pytest.raises(RunDirError, match="No space left on device.*intact"):
+        bedload.run(scene, out=out)
+    partial = bedload.open_result(out)  # what was written reads back whole
+    assert len(partial.frames) > 0 and len(partial.frames) % scene.n_particles == 0
+    assert not list(out.rglob(".*tmp*")), "a temporary file was left behind"
+    assert not (out / ".lock").exists()

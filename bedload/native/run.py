@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import __version__
 from ..build import initial_bodies, surface_origin
-from ..errors import BlowUpError, InterruptedRun, UnstableError
+from ..errors import BlowUpError, InterruptedRun, RunDirError, UnstableError
 from ..flow import FlowTable, log_law
 from ..results import ResultWriter, open_result
 from ..scene import A2, Scene
@@ -240,7 +240,10 @@ def run_native(scene: Scene, out, force=False, overwrite=False, progress=False, 
             _Driver(scene, model, writer, progress, interrupts).run()
         except BaseException as exc:
             if not isinstance(exc, (BlowUpError, InterruptedRun)):
-                writer.close("failed", error=f"{type(exc).__name__}: {exc}")
+                try:
+                    writer.close("failed", error=f"{type(exc).__name__}: {exc}")
+                except RunDirError:
+                    pass  # the disk that failed may refuse the last words too
             raise
     return open_result(out)
 
