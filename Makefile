@@ -26,4 +26,5 @@ demo: setup
 	$(BIN)/bedload demo --out demo
 
 test: setup engines
+	$(BIN)/bedload warmup
 	$(BIN)/pytest -q

@@ -85,6 +85,11 @@ def cmd_bench(args):
     return main(args)
 
 
+def cmd_warmup(args):
+    from .warmup import main
+    return main(args)
+
+
 def cmd_demo(args):
     from .demo import demo
     for path in demo(Path(args.out), duration=args.duration, overwrite=args.overwrite):
@@ -132,6 +137,10 @@ def parser():
     b.add_argument("--case", action="append", help="run only this case (repeatable)")
     b.add_argument("--json", action="store_true", help="records as JSON (for the report)")
     b.set_defaults(func=cmd_bench)
+
+    w = sub.add_parser("warmup", help="compile the native kernels into the on-disk cache")
+    w.add_argument("--workers", type=int, default=2, help="compiling processes")
+    w.set_defaults(func=cmd_warmup)
 
     d = sub.add_parser("demo", help="a short paper case end to end, with figures")
     d.add_argument("--out", default="demo")
