@@ -1,0 +1,239 @@
+"""LIGGGHTS (Debian package `liggghts`, 3.8.0): a generated input deck and data file.
+
+The flow felt by a grain is a function of its elevation only (bedload.flow.FlowTable);
+LIGGGHTS cannot interpolate a table in an atom-style variable, so each column is fitted
+by a piecewise-linear function written as a sum of hinge terms, to a stated tolerance.
+With --mpi N the deck runs under `mpirun -np N` (domain decomposition).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import common
+from ..flow import GAMMA, RENEWAL, ROOT_1MG2, SU_PHI, SV_PHI, U_E
+from ..scene import A3
+
+NAME = "liggghts"
+TITLE = "LIGGGHTS"
+PACKAGE = "liggghts"
+LOG = "liggghts.log"
+DECK = "in.liggghts"
+DATA = "bodies.data"
+BINARY = "liggghts"
+MPIRUN = "mpirun"
+# dump column names -> the reader's (c_/f_/v_ prefixes are dropped by the reader)
+RENAME = {"c_pairs[1]": "i", "c_pairs[2]": "j", "c_pairs[4]": "fx", "c_pairs[5]": "fy"}
+# Tolerance of the flow fits: |fit - table| <= ATOL + RTOL |table| on the table's grid.
+# Each hinge term costs LIGGGHTS about 2 us per step to parse plus its evaluation per
+# grain, so the absolute part is set where it stops mattering: 1e-3 u* is the flow felt by
+# a grain buried to within 0.1 d of the zero-velocity level.
+RTOL = 1e-3
+ATOL_VELOCITY = 1e-3  # of u*
+ATOL_PLAIN = 1e-3  # gamma and sqrt(1 - gamma^2)
+MAX_KNOTS = 400
+TURB_SAMPLING = 0.01  # of the shortest renewal time: how often the turbulence is updated
+SEED_FLOOR = 10000  # LIGGGHTS wants random seeds that are primes above this
+
+EQUIVALENCE = {
+    "normal_spring": dict(
+        treatment="approximated",
+        how="total spring kn * overlap (hooke/stiffness); the paper's incremental spring "
+            "integrates the same rate, so the two differ by the integration error of the "
+            "increments and by the cap (below)"),
+    "spring_caps": dict(
+        treatment="absent",
+        how="no cap on the normal (en_max) or tangential (es_max) spring; inactive while "
+            "e_n < en_max and |e_s| < es_max"),
+    "no_tension": dict(
+        treatment="approximated",
+        how="limitForce on: the total normal force (spring + dashpot) is clipped at zero; "
+            "exact for contact.normal_rule = \"clip\", while the paper's rule lets it turn "
+            "tensile (raises the restitution, bedload.stability.restitution)"),
+    "slip_rule": dict(
+        treatment="approximated",
+        how="tangential history: Coulomb limit mu |F_n| on kt * shear with F_n the total "
+            "normal force (spring + dashpot), not the spring part e_n; the shear spring is "
+            "rescaled to the limit and its dashpot is off while sliding, as eqs. 12-13"),
+    "inertia": dict(
+        treatment="approximated",
+        how="nve/sphere uses 2/5 m r^2 of the data-file density sigma + C_M rho, i.e. "
+            "(sigma + C_M rho) pi d^5/60, not the scene's (disk: sigma pi d^5/32, eq. 3); "
+            "exact only for particles.inertia = \"sphere\" without fluid"),
+    "added_mass": dict(
+        treatment="exact",
+        how="data-file density sigma + C_M rho, so the mass is rho (sigma/rho + C_M) A3 d^3 "
+            "(eq. 1)"),
+    "buoyancy": dict(
+        treatment="exact",
+        how="folded into fix gravity: g_eff = g (sigma - rho)/(sigma + C_M rho) on the "
+            "added-mass inertia is the submerged weight (eq. 2)"),
+    "drag_law": dict(
+        treatment="exact",
+        how="1/2 rho A2 d^2 (C_Dinf |u_r| + 24 nu/d) u_r (eqs. 1, 4) as atom-style "
+            "variables and fix addforce, with the half-step velocity of velocity Verlet"),
+    "log_law_flow": dict(
+        treatment="approximated",
+        how="U_e of bedload.flow.FlowTable as a piecewise-linear fit in the flow elevation "
+            f"(relative tolerance {RTOL:g} plus {ATOL_VELOCITY:g} u*), stored by fix "
+            "store/state at the end of a step for the next step's drag: sampled one dt "
+            "late in position"),
+    "turbulence": dict(
+        treatment="approximated",
+        how="the same model (eqs. 14-18, exposure scaling, renewal time) with s_u phi, "
+            "s_v phi, gamma, sqrt(1-gamma^2) and the renewal time as piecewise-linear "
+            "fits; normals drawn by LIGGGHTS' per-process generator into fix store/state, "
+            "renewed at the end of the step in which the renewal time passes: "
+            "statistically equal, not the native numbers, and they change with --mpi"),
+    "periodicity": dict(
+        treatment="exact",
+        how="boundary p f f with the bed's width"),
+    "planar_constraint": dict(
+        treatment="exact",
+        how="all centres at z = 0 and fix setforce NULL NULL 0: no z motion; in-plane "
+            "forces give torque about z only"),
+    "fixed_row": dict(
+        treatment="exact",
+        how="fix freeze on the fixed grains (type 2)"),
+    "integrator": dict(
+        treatment="approximated",
+        how="velocity Verlet: the same trajectory as the leapfrog, but saved velocities "
+            "are at t (native: t - dt/2) and a start velocity is taken at t = 0"),
+    "contact_output": dict(
+        treatment="exact",
+        how="compute pair/gran/local: the total force on i; fn, fs split from the "
+            "positions as the native model"),
+}
+
+
+def equivalence(scene=None) -> dict:
+    """The equivalence table, resolved for `scene` where its options decide a row."""
+    table = {k: dict(v) for k, v in EQUIVALENCE.items()}
+    if scene is not None:
+        common.resolve_rows(table, scene)
+        if table["inertia"]["treatment"] != "unused":
+            ratio = inertia(common.plan(scene)) / scene.inertia
+            exact = abs(ratio - 1.0) < 1e-12
+            table["inertia"] = dict(
+                treatment="exact" if exact else "approximated",
+                how=table["inertia"]["how"] + f"; this scene: {ratio:.4g} times the scene's")
+        if scene.fluid_on:
+            fits = flow_fits(common.plan(scene))
+            worst = fits["ue"].error
+            table["log_law_flow"]["how"] += (f"; this scene: {fits['ue'].knots} knots, max "
+                                             f"error {worst:.3g} m/s")
+    return table
+
+
+@dataclass
+class Fit:
+    """f(y) = start + sum_k c_k max(0, y - k): a piecewise-linear function through
+    `knots` points, flat beyond both ends (as the table is clamped)."""
+
+    start: float
+    terms: list  # (c_k, knot_k)
+    knots: int
+    error: float  # largest deviation from the table on its grid
+
+
+def fit_hinges(y: np.ndarray, f: np.ndarray, atol: float, rtol: float = RTOL) -> Fit:
+    """Greedy piecewise-linear fit: add the table point where |fit - f| / (atol + rtol |f|)
+    is largest until it is at most 1 everywhere."""
+    idx = [0, len(y) - 1]
+    bound = atol + rtol * np.abs(f)
+    while True:
+        approx = np.interp(y, y[idx], f[idx])
+        excess = np.abs(approx - f) / bound
+        worst = int(np.argmax(excess))
+        if excess[worst] <= 1.0:
+            break
+        if len(idx) >= MAX_KNOTS:
+            raise common.EngineError(f"the flow table needs more than {MAX_KNOTS} knots "
+                                     f"for a LIGGGHTS fit")
+        idx = sorted(idx + [worst])
+    ky, kf = y[idx], f[idx]
+    slopes = np.diff(kf) / np.diff(ky)
+    changes = np.diff(np.concatenate([[0.0], slopes, [0.0]]))
+    terms = [(float(c), float(k)) for c, k in zip(changes, ky) if c != 0.0]
+    return Fit(float(kf[0]), terms, len(idx), float(np.abs(approx - f).max()))
+
+
+def flow_fits(p: common.Plan) -> dict:
+    """Fits of the flow table's columns, in the flow elevation y - y0; the renewal time
+    in steps, capped beyond the run (an infinite time never renews)."""
+    table, y = p.flow.table, p.flow.y
+    u_scale = ATOL_VELOCITY * max(p.flow.u_star, 1e-12)
+    fits = dict(ue=fit_hinges(y, table[:, U_E], u_scale))
+    if p.blocks["turbulence"]:
+        renewal = np.minimum(table[:, RENEWAL] / p.scene.time.dt, p.n_total + 1.0)
+        fits.update(su=fit_hinges(y, table[:, SU_PHI], u_scale),
+                    sv=fit_hinges(y, table[:, SV_PHI], u_scale),
+                    gamma=fit_hinges(y, table[:, GAMMA], ATOL_PLAIN),
+                    root=fit_hinges(y, table[:, ROOT_1MG2], ATOL_PLAIN),
+                    renewal=fit_hinges(y, renewal, 1.0))
+    return fits
+
+
+def turb_stride(p: common.Plan) -> int:
+    """Steps between updates of the turbulence: TURB_SAMPLING of the shortest renewal
+    time in the table (a draw is held that long anyway)."""
+    steps = TURB_SAMPLING * float(p.flow.table[:, RENEWAL].min()) / p.scene.time.dt
+    return int(max(1.0, min(float(max(p.n_total, 1)), steps)))  # inf: still water
+
+
+def prime_seed(seed: int) -> int:
+    """The smallest prime above SEED_FLOOR + 1000 seed: one per run.seed."""
+    n = SEED_FLOOR + 1000 * seed + 1
+    while any(n % k == 0 for k in range(2, int(n ** 0.5) + 1)):
+        n += 1
+    return n
+
+
+def command(ranks: int):
+    """Argument vector and environment; an EngineError where LIGGGHTS (or mpirun) is
+    not installed. stdbuf keeps messages of a failing rank from being lost in buffers."""
+    binary = common.require(os.environ.get("BEDLOAD_LIGGGHTS", BINARY), PACKAGE, "LIGGGHTS")
+    argv = [binary]
+    stdbuf = shutil.which("stdbuf")
+    if stdbuf:
+        argv = [stdbuf, "-o0", "-e0"] + argv
+    if ranks > 1:
+        mpirun = common.require(MPIRUN, "openmpi-bin", "mpirun")
+        flags = ["--oversubscribe"] + (["--allow-run-as-root"] if os.geteuid() == 0 else [])
+        argv = [mpirun, "-np", str(ranks)] + flags + argv
+    return argv, dict(os.environ, OMP_NUM_THREADS="1")
+
+
+def arguments(inputs: list[Path]) -> list[str]:
+    return ["-in", inputs[0].name, "-log", "none", "-echo", "screen"]
+
+
+def render_inputs(p: common.Plan, out_dir) -> list[Path]:
+    """The deck and the data file of the initial bodies."""
+    context = dict(plan=p, blocks=p.blocks, skin=common.SKIN, data_file=DATA,
+                   half_kick=0.5 * p.g_eff * p.scene.time.dt,
+                   frames_dump=common.FRAMES_DUMP, contacts_dump=common.CONTACTS_DUMP,
+                   origin_file=common.ORIGIN_FILE, prime_seed=prime_seed(p.scene.run.seed),
+                   fits=flow_fits(p) if p.flow is not None else {},
+                   turb_stride=turb_stride(p) if p.blocks["turbulence"] else None)
+    return common.render(NAME, {DECK: "in.liggghts.j2", DATA: "bodies.data.j2"}, context,
+                         out_dir)
+
+
+def version(log: Path) -> str:
+    match = re.search(r"LIGGGHTS \(Version ([^,)]+)", log.read_text(errors="replace"))
+    if match is None:
+        raise common.EngineError(f"LIGGGHTS did not report its version in {log}:\n"
+                                 f"{common.log_tail(log)}")
+    return match.group(1)
+
+
+def inertia(p: common.Plan) -> float:
+    """nve/sphere's 2/5 m r^2 with the data-file density (sigma + C_M rho)."""
+    return 0.4 * p.density * A3 * p.d ** 3 * (0.5 * p.d) ** 2

@@ -1,0 +1,150 @@
+"""YADE (Debian package `yade`, 2023.02a): a generated Python script run by Debian's
+python3 with yade imported as a library.
+
+The `yade` launcher is not used: it opens a Python prompt and an XMLRPC server on all
+interfaces (ENGINES.md). Threads are OpenMP threads (OMP_NUM_THREADS).
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+
+from . import common
+
+NAME = "yade"
+TITLE = "YADE"
+PACKAGE = "yade"
+LOG = "yade.log"
+SCRIPT = "yade_script.py"
+FLOW_FILE = "flow_table.txt"
+PYTHON = "/usr/bin/python3"  # Debian's interpreter: the one yade's library is built for
+LIBRARY_GLOB = "/usr/lib/*/yade*/py"  # where the package installs yade's Python modules
+RENAME = {}  # the script writes the column names the reader expects
+
+EQUIVALENCE = {
+    "normal_spring": dict(
+        treatment="approximated",
+        how="total spring kn * overlap (Law2_ScGeom_ViscElPhys_Basic); the paper's "
+            "incremental spring integrates the same rate, so the two differ by the "
+            "integration error of the increments and by the cap (below)"),
+    "spring_caps": dict(
+        treatment="absent",
+        how="no cap on the normal (en_max) or tangential (es_max) spring; inactive while "
+            "e_n < en_max and |e_s| < es_max"),
+    "no_tension": dict(
+        treatment="approximated",
+        how="the total normal force (spring + dashpot) is clipped at zero; exact for "
+            "contact.normal_rule = \"clip\", while the paper's rule lets it turn tensile "
+            "(raises the restitution, bedload.stability.restitution)"),
+    "slip_rule": dict(
+        treatment="approximated",
+        how="Coulomb limit tan(phi) |F_n| on the elastic shear force with F_n the total "
+            "normal force (spring + dashpot), not the spring part e_n; the shear spring "
+            "is rescaled to the limit and its dashpot is off while sliding, as eqs. 12-13"),
+    "inertia": dict(
+        treatment="exact",
+        how="state.inertia set to the scene's (disk: sigma pi d^5/32, eq. 3; or sphere); "
+            "spin only about z"),
+    "added_mass": dict(
+        treatment="exact",
+        how="material density sigma + C_M rho, so the mass is rho (sigma/rho + C_M) A3 d^3 "
+            "(eq. 1)"),
+    "buoyancy": dict(
+        treatment="exact",
+        how="folded into gravity: g_eff = g (sigma - rho)/(sigma + C_M rho) on the "
+            "added-mass inertia is the submerged weight (eq. 2)"),
+    "drag_law": dict(
+        treatment="exact",
+        how="1/2 rho A2 d^2 (C_Dinf |u_r| + 24 nu/d) u_r (eqs. 1, 4) from a PyRunner "
+            "between the contact loop and the integrator: positions at t, velocities at "
+            "t - dt/2, as the native kernel"),
+    "log_law_flow": dict(
+        treatment="exact",
+        how="the same tabulated U_e (bedload.flow.FlowTable, exposure over the frontal "
+            "disk) with the same linear interpolation (numpy.interp)"),
+    "turbulence": dict(
+        treatment="approximated",
+        how="the same model (eqs. 14-18, exposure scaling, renewal time) and renewal "
+            "rule; the normals come from numpy's PCG64 seeded with run.seed, not the "
+            "native xoshiro stream: statistically equal, not the same numbers"),
+    "periodicity": dict(
+        treatment="exact",
+        how="periodic cell of the bed's width; the cell is periodic in y and z too, made "
+            "tall enough that no grain meets a vertical image"),
+    "planar_constraint": dict(
+        treatment="exact",
+        how="blockedDOFs 'zXY' on every loose sphere: no z motion, spin about z only"),
+    "fixed_row": dict(
+        treatment="exact",
+        how="fixed=True bodies"),
+    "integrator": dict(
+        treatment="exact",
+        how="NewtonIntegrator (damping 0): leapfrog as the native model; saved velocities "
+            "at t - dt/2"),
+    "contact_output": dict(
+        treatment="approximated",
+        how="fs is the elastic part of the shear force only (the law does not store its "
+            "viscous part); fn is the total normal force"),
+}
+
+
+def equivalence(scene=None) -> dict:
+    """The equivalence table, resolved for `scene` where its options decide a row."""
+    table = {k: dict(v) for k, v in EQUIVALENCE.items()}
+    if scene is not None:
+        common.resolve_rows(table, scene)
+    return table
+
+
+def library_dirs() -> list[str]:
+    return sorted(glob.glob(LIBRARY_GLOB))
+
+
+def command(threads: int):
+    """Argument vector and environment; an EngineError where yade is not installed."""
+    python = common.require(os.environ.get("BEDLOAD_YADE_PYTHON", PYTHON), "python3",
+                            "Debian's python3 (it runs YADE)")
+    if not library_dirs():
+        raise common.EngineError(f"YADE is not installed (no {LIBRARY_GLOB}); install the "
+                                 f"Debian package '{PACKAGE}' (apt-get install {PACKAGE})")
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+    return [python, "-u"], env
+
+
+def arguments(inputs: list[Path]) -> list[str]:
+    return [inputs[0].name]
+
+
+def render_inputs(p: common.Plan, out_dir) -> list[Path]:
+    """The script and, with a fluid, the flow table it interpolates."""
+    context = dict(plan=p, blocks=p.blocks, skin=common.SKIN, frames_dump=common.FRAMES_DUMP,
+                   contacts_dump=common.CONTACTS_DUMP, origin_file=common.ORIGIN_FILE,
+                   flow_file=FLOW_FILE)
+    paths = common.render(NAME, {SCRIPT: "script.py.j2"}, context, out_dir)
+    if p.flow is not None:
+        # numbers, not text: written by numpy at full precision next to the script
+        table = np.column_stack([p.flow.y, p.flow.table])
+        path = Path(out_dir) / FLOW_FILE
+        np.savetxt(path, table, fmt="%.17g",
+                   header=f"generated by bedload for scene {p.scene.hash}: y_flow (m), "
+                          "U_e, s_u phi, s_v phi, gamma, sqrt(1-gamma^2), renewal (s)")
+        paths.append(path)
+    return paths
+
+
+def version(log: Path) -> str:
+    match = re.search(r"bedload-engine-version: yade (\S+) threads (\d+)",
+                      log.read_text(errors="replace"))
+    if match is None:
+        raise common.EngineError(f"YADE did not report its version in {log}:\n"
+                                 f"{common.log_tail(log)}")
+    return f"yade {match.group(1)} ({match.group(2)} threads)"
+
+
+def inertia(p: common.Plan) -> float:
+    return p.scene.inertia
