@@ -65,6 +65,7 @@ class Fluid:
     viscosity: float = 1.0e-6
     depth: float = 0.20
     shields: float = 0.5
+    shear_velocity: float = 0.0  # m/s; > 0 sets u* directly (e.g. for scenes without gravity)
     cd_inf: float = 0.4
     added_mass: float = 0.5
     ks_over_d: float = 1.0
@@ -136,7 +137,8 @@ BOUNDS = {
     "contact.eta_n": NON_NEGATIVE, "contact.eta_s": NON_NEGATIVE, "contact.mu": NON_NEGATIVE,
     "contact.en_max": POSITIVE, "contact.es_max": POSITIVE,
     "fluid.density": POSITIVE, "fluid.viscosity": NON_NEGATIVE, "fluid.depth": POSITIVE,
-    "fluid.shields": NON_NEGATIVE, "fluid.cd_inf": NON_NEGATIVE,
+    "fluid.shields": NON_NEGATIVE, "fluid.shear_velocity": NON_NEGATIVE,
+    "fluid.cd_inf": NON_NEGATIVE,
     "fluid.added_mass": NON_NEGATIVE, "fluid.ks_over_d": POSITIVE,
     "time.dt": POSITIVE, "time.packing": NON_NEGATIVE, "time.duration": NON_NEGATIVE,
     "output.every": POSITIVE, "run.seed": NON_NEGATIVE, "run.gravity": NON_NEGATIVE,
@@ -345,7 +347,10 @@ class Scene:
 
     @property
     def shear_velocity(self) -> float:
-        """u* = sqrt(tau* (s - 1) g d)."""
+        """u* = sqrt(tau* (s - 1) g d), unless fluid.shear_velocity gives it: with
+        run.gravity = 0 the Shields number cannot set a flow."""
+        if self.fluid.shear_velocity > 0:
+            return self.fluid.shear_velocity
         s = self.specific_gravity
         return math.sqrt(self.fluid.shields * (s - 1.0) * self.run.gravity
                          * self.particles.diameter)

@@ -77,21 +77,6 @@ def run_scene_session(tmp_path_factory):
     return _run
 
 
-@pytest.fixture
-def pin_shear_velocity(monkeypatch):
-    """pin_shear_velocity(u_star): make every Scene report this shear velocity.
-
-    u* = sqrt(tau* (s - 1) g d) vanishes with run.gravity = 0, so a scene cannot
-    carry a grain in a flow without gravity. The analytic checks of the drag and of
-    the turbulence want the grain to stay at its elevation (no weight), so they pin
-    u* instead; everything downstream (flow table, limits, stability) reads it
-    through Scene.shear_velocity."""
-
-    def _pin(u_star: float):
-        monkeypatch.setattr(Scene, "shear_velocity", property(lambda self: float(u_star)))
-        return float(u_star)
-
-    return _pin
 
 
 def order_of(dts, errors) -> float:

@@ -71,12 +71,12 @@ def flow(z):
 
 
 @pytest.mark.parametrize("exposure", ["centre", "area"])
-def test_free_grain_is_carried_to_the_mean_flow(run_scene, pin_shear_velocity, exposure):
-    pin_shear_velocity(U_STAR)
+def test_free_grain_is_carried_to_the_mean_flow(run_scene, exposure):
     bodies = [dict(x=0.01 + 0.013 * k, y=ORIGIN + y) for k, y in enumerate(HEIGHTS)]
     scene = explicit_scene(
         bodies,
         **{"fluid.enabled": True, "fluid.exposure": exposure, "fluid.origin": ORIGIN,
+           "fluid.shear_velocity": U_STAR,
            "fluid.depth": DEPTH, "fluid.viscosity": 1.0e-3,  # m / b = 4.4 ms relaxation
            "contact.kn": 1.0e3, "domain.width": 0.1,
            "time.dt": 1e-5, "time.duration": 0.12, "output.every": 1e-2})

@@ -18,7 +18,6 @@ import math
 import numpy as np
 import pytest
 
-from bedload import Scene
 from conftest import D, disk_mean, explicit_scene, log_law
 
 U_STAR = 0.2
@@ -45,6 +44,7 @@ def turbulent_scene(heights, dt, duration, renewal):
         bodies,
         **{"particles.density": DENSITY, "fluid.enabled": True, "turbulence.enabled": True,
            "turbulence.renewal_time": renewal, "fluid.depth": DEPTH, "fluid.origin": 0.0,
+           "fluid.shear_velocity": U_STAR,
            "contact.kn": 1.0e3, "domain.width": 2 * D * PER_ROW,
            "time.dt": dt, "time.duration": duration, "output.every": dt, "run.seed": 11})
 
@@ -71,17 +71,8 @@ def fluctuations(res, scene, heights):
     return f.assign(yk=yk, u=u, v=v)
 
 
-@pytest.fixture(scope="module", autouse=True)
-def pinned_shear_velocity():
-    """u* vanishes with gravity off; pin it for this module (see conftest)."""
-    mp = pytest.MonkeyPatch()
-    mp.setattr(Scene, "shear_velocity", property(lambda self: U_STAR))
-    yield U_STAR
-    mp.undo()
-
-
 @pytest.fixture(scope="module")
-def samples(run_scene_session, pinned_shear_velocity):
+def samples(run_scene_session):
     heights = [0.0, 0.02, 0.06, 0.12, 0.18, -1.2 * D]  # the first: partly buried disk
     dt = 1e-5
     scene = turbulent_scene(heights, dt, 1500 * dt, 0.5 * dt)  # a new draw every step
