@@ -14,8 +14,9 @@ import os
 import shutil
 import signal
 import subprocess
+import textwrap
 import time as wallclock
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import jinja2
@@ -24,7 +25,8 @@ import numpy as np
 from .. import __version__
 from ..build import initial_bodies, surface_origin
 from ..errors import BlowUpError, EngineError, UnstableError
-from ..flow import FlowTable
+from ..flow import NEZU_U, FlowTable
+from ..native.run import FLUSH_FRAMES, REST_SPEED
 from ..results import ResultWriter, open_result
 from ..scene import A2, A3, Scene
 from ..stability import restitution, verdict
@@ -35,6 +37,7 @@ ORIGIN_FILE = "y_origin.txt"
 LOG_TAIL = 20  # lines of the engine's log quoted in an error
 SKIN = 0.3  # d: neighbour skin of both engines, as the native model's
 HEADROOM = 10.0  # d above the highest start position (plus the water depth) kept free
+TURBULENT_SIGMAS = 5.0  # a free grain is carried at most this many s_u by turbulence
 # default time limit: a start-up allowance plus, per step, a fixed cost (LIGGGHTS parses
 # its atom-style formulas every step, YADE runs Python every step) and a cost per
 # particle, each about ten times the slowest measured (ENGINES.md, docs/engines.md)
@@ -42,7 +45,6 @@ TIMEOUT_BASE = 120.0  # s
 TIMEOUT_PER_STEP = 3e-3  # s
 TIMEOUT_PER_UPDATE = 2e-5  # s per particle-step
 ORIGIN_TOLERANCE = 1e-9  # m: the engine's flow origin against build.surface_origin
-REST_SPEED = 1e-3  # m/s: the bed is at rest when no grain moves faster (as native)
 
 
 # -- the numbers a scene renders to ---------------------------------------------------
@@ -65,7 +67,7 @@ class Plan:
     drag_lin: float  # 1/2 rho A2 d^2 24 nu / d: the Stokes part (eq. 4)
     flow: FlowTable | None  # the sheared flow felt by a grain (DESIGN.md 4.5, 4.6)
     y_origin: float | None  # fixed flow origin of explicit scenes; None: after packing
-    blocks: dict = field(default_factory=dict)
+    blocks: dict  # which blocks of the templates the scene needs, by name
 
     @property
     def n_total(self) -> int:
@@ -88,14 +90,20 @@ def plan(scene: Scene) -> Plan:
     c_m = fl.added_mass if scene.fluid_on else 0.0
     density = sigma + c_m * rho
     g_eff = scene.run.gravity * (sigma - rho) / density
-    # the free height: water depth above a bed, or how far the fastest grain can fly
-    v_max = max((abs(o["vy"]) for o in bodies), default=0.0)
-    reach = fl.depth if scene.fluid_on else v_max * (n_pack + n_shear) * dt
-    y_lo = float(b.y.min()) - d
-    y_hi = float(b.y.max()) + reach + HEADROOM * d
+    # the engines' domain in y: a bed keeps the water depth free above its top grain; free
+    # bodies get the distance the fastest could cover, falling or carried by turbulence
+    span = (n_pack + n_shear) * dt
+    if scene.explicit:
+        speed = max(abs(o["vy"]) for o in bodies) + TURBULENT_SIGMAS * NEZU_U * (
+            scene.shear_velocity if scene.turbulence_on else 0.0)
+        below = above = speed * span + 0.5 * g_eff * span**2
+    else:
+        below, above = 0.0, fl.depth
+    y_lo = float(b.y.min()) - d - below
+    y_hi = float(b.y.max()) + above + HEADROOM * d
     area = 0.5 * fl.density * A2 * d * d
     blocks = dict(
-        fixed=bool(b.fixed.any()), bed=not scene.explicit, packing=n_pack > 0,
+        fixed=bool(b.fixed.any()), packing=n_pack > 0,
         gravity=scene.run.gravity > 0, fluid=scene.fluid_on, added_mass=scene.fluid_on,
         turbulence=scene.turbulence_on, friction=scene.friction_on,
         origin=scene.fluid_on and not scene.explicit, contacts=scene.output.contacts)
@@ -122,6 +130,12 @@ def environment() -> jinja2.Environment:
     env.filters["num"] = _number
     env.filters["g10"] = lambda value: f"{float(value):.10g}"
     return env
+
+
+def header(engine: str, scene: Scene) -> str:
+    """The comment lines every generated file starts with (templates/common/header.j2)."""
+    return environment().get_template("common/header.j2").render(
+        version=__version__, scene_hash=scene.hash, engine=engine)
 
 
 def render(engine: str, files: dict, context: dict, out_dir) -> list[Path]:
@@ -194,33 +208,42 @@ def execute(argv: list, cwd: Path, log: Path, timeout: float, env: dict, name: s
 
 
 # -- reading ----------------------------------------------------------------------------
-def read_dump(path: Path, rename: dict) -> list[tuple[int, dict]]:
-    """The snapshots of a LAMMPS-style dump (atoms or local entries) as (timestep,
-    {column: array}); column names go through `rename`, then lose a c_/f_/v_ prefix."""
+def snapshots(path: Path, rename: dict):
+    """The snapshots of a LAMMPS-style dump (atoms or local entries), one at a time, as
+    (timestep, {column: array}); column names go through `rename`, then lose a c_/f_/v_
+    prefix. A snapshot written twice in a row (a stage boundary) is given once."""
     try:
-        lines = path.read_text().splitlines()
+        fh = open(path)
     except OSError as exc:
         raise EngineError(f"engine output {path} cannot be read: {exc.strerror}") from None
-    out, k = [], 0
+    last = None
+    with fh:
+        lines = iter(fh)
+        try:
+            for line in lines:
+                if not line.startswith("ITEM: TIMESTEP"):
+                    raise ValueError(f"expected 'ITEM: TIMESTEP', read {line[:40]!r}")
+                step = int(_next(lines))
+                _next(lines)
+                count = int(_next(lines))
+                line = _next(lines)
+                while not line.startswith(("ITEM: ATOMS", "ITEM: ENTRIES")):
+                    line = _next(lines)
+                names = [_column(n, rename) for n in line.split()[2:]]
+                rows = [_next(lines).split() for _ in range(count)]
+                data = np.array(rows, dtype=float).reshape(count, len(names))
+                if step != last:
+                    yield step, {n: data[:, c] for c, n in enumerate(names)}
+                last = step
+        except ValueError as exc:
+            raise EngineError(f"engine output {path} is unreadable: {exc}") from None
+
+
+def _next(lines) -> str:
     try:
-        while k < len(lines):
-            if not lines[k].startswith("ITEM: TIMESTEP"):
-                raise ValueError(f"line {k + 1}: expected 'ITEM: TIMESTEP'")
-            step = int(lines[k + 1])
-            count = int(lines[k + 3])
-            k += 4
-            while not lines[k].startswith(("ITEM: ATOMS", "ITEM: ENTRIES")):
-                k += 1
-            names = [_column(n, rename) for n in lines[k].split()[2:]]
-            rows = lines[k + 1:k + 1 + count]
-            if len(rows) != count:
-                raise ValueError(f"snapshot at step {step} is cut short")
-            data = np.array([r.split() for r in rows], dtype=float).reshape(count, len(names))
-            out.append((step, {n: data[:, c] for c, n in enumerate(names)}))
-            k += 1 + count
-    except (ValueError, IndexError) as exc:
-        raise EngineError(f"engine output {path} is unreadable: {exc}") from None
-    return out
+        return next(lines)
+    except StopIteration:
+        raise ValueError("the last snapshot is cut short") from None
 
 
 def _column(name: str, rename: dict) -> str:
@@ -294,45 +317,62 @@ def read_origin(p: Plan, work: Path, packed: dict) -> float:
 
 
 def collect(p: Plan, reader: Reader, work: Path, writer: ResultWriter, rename: dict) -> dict:
-    """Read the dumps into the writer; returns meta updates (origin, packing state)."""
-    dt = p.scene.time.dt
-    snaps = read_dump(work / FRAMES_DUMP, rename)
-    if not snaps:
-        raise EngineError(f"engine output {work / FRAMES_DUMP} holds no frame")
-    contacts = dict(read_dump(work / CONTACTS_DUMP, rename)) if p.blocks["contacts"] else {}
-    frames, seen = [], set()
-    for step, snap in snaps:
-        if step in seen:  # a stage boundary can be written twice
-            continue
-        seen.add(step)
-        frames.append((step, reader.frames(snap, (step - p.n_pack) * dt)))
+    """Read the dumps into the writer, frame by frame, flushing a chunk every
+    FLUSH_FRAMES frames; returns meta updates (flow origin, packing state)."""
     expected = frame_steps(p)
-    got = [s for s, _ in frames]
-    if got != expected:
-        raise EngineError(f"engine output holds frames at steps {got[:3]}...{got[-3:]} "
-                          f"({len(got)}), expected {expected[:3]}...{expected[-3:]} "
-                          f"({len(expected)})")
-    packed = dict(frames)[p.n_pack]
-    meta = dict(y_origin=read_origin(p, work, packed))
-    for step, frame in frames:
-        t = frame["t"][0]
+    contacts = snapshots(work / CONTACTS_DUMP, rename) if p.blocks["contacts"] else None
+    meta, count = {}, 0
+    for step, snap in snapshots(work / FRAMES_DUMP, rename):
+        if count >= len(expected) or step != expected[count]:
+            raise EngineError(f"engine output {work / FRAMES_DUMP} holds a frame at step "
+                              f"{step} where the schedule has "
+                              f"{expected[count] if count < len(expected) else 'none'}")
+        t = frame_time(p, step)
+        frame = reader.frames(snap, t)
         if not all(np.isfinite(frame[k]).all() for k in ("x", "y", "vx", "vy", "omega")):
             raise BlowUpError(f"the engine's state is not finite at t = {t:.6g} s; "
                               f"reduce time.dt (bedload check)")
         writer.add("frames", frame)
         writer.add("energy", reader.energy(frame, t))
-        if p.blocks["contacts"]:
-            writer.add("contacts", reader.contacts(contacts.get(step, _no_contacts()), frame, t))
+        if contacts is not None:
+            writer.add("contacts", reader.contacts(_entries_at(contacts, step), frame, t))
+        if step == p.n_pack:
+            meta.update(_packed(p, reader, work, frame))
+        count += 1
+        if count % FLUSH_FRAMES == 0:
+            writer.flush()
+    if count != len(expected):
+        raise EngineError(f"engine output {work / FRAMES_DUMP} holds {count} frames, the "
+                          f"schedule {len(expected)}")
+    return meta
+
+
+def _entries_at(contacts, step: int) -> dict:
+    for at, entries in contacts:
+        if at == step:
+            return entries
+        raise EngineError(f"the contact output has step {at} where the frames have {step}")
+    raise EngineError(f"the contact output ends before step {step}")
+
+
+def _packed(p: Plan, reader: Reader, work: Path, frame: dict) -> dict:
+    """Meta of the frame that ends the packing (or starts an explicit scene)."""
+    meta = dict(y_origin=read_origin(p, work, frame))
     if p.n_pack:
-        e = reader.energy(packed, 0.0)
+        e = reader.energy(frame, 0.0)
         meta["packing"] = dict(duration=p.scene.time.packing, ke_final=float(e["ke"][0]),
                                vmax_final=float(e["vmax"][0]),
                                at_rest=bool(e["vmax"][0] < REST_SPEED), rest_speed=REST_SPEED)
     return meta
 
 
-def _no_contacts() -> dict:
-    return {k: np.zeros(0) for k in ("i", "j", "fx", "fy")}
+def frame_time(p: Plan, step: int) -> float:
+    """Time of the state after `step` steps, computed as the native model does: from the
+    start of its stage (t = 0 at the start of the sheared run)."""
+    dt = p.scene.time.dt
+    if p.n_pack and step <= p.n_pack:
+        return -p.scene.time.packing + step * dt
+    return (step - p.n_pack) * dt
 
 
 def frame_steps(p: Plan) -> list[int]:
@@ -427,10 +467,13 @@ def resolve_rows(table: dict, scene: Scene):
         table[row] = dict(treatment="unused", how=f"not rendered: {why}")
 
 
-def explain(table: dict, title: str) -> str:
-    """The equivalence table of one engine as aligned text."""
+def explain(table: dict, title: str, columns: int = 100) -> str:
+    """The equivalence table of one engine as aligned text, `how` wrapped to `columns`."""
     width = max(len(k) for k in table)
+    indent = " " * (width + 16)
     lines = [f"{title}: how each element of the model is treated", ""]
     for element, row in table.items():
-        lines.append(f"{element:<{width}}  {row['treatment']:<12}  {row['how']}")
+        lines.append(textwrap.fill(row["how"], columns, initial_indent=indent,
+                                   subsequent_indent=indent))
+        lines[-1] = f"{element:<{width}}  {row['treatment']:<12}  " + lines[-1][width + 16:]
     return "\n".join(lines)

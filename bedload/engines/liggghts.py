@@ -35,10 +35,10 @@ RENAME = {"c_pairs[1]": "i", "c_pairs[2]": "j", "c_pairs[4]": "fx", "c_pairs[5]"
 # grain, so the absolute part is set where it stops mattering: 1e-3 u* is the flow felt by
 # a grain buried to within 0.1 d of the zero-velocity level.
 RTOL = 1e-3
+TURB_SAMPLING = 0.01  # of the shortest renewal time: how often the turbulence is updated
 ATOL_VELOCITY = 1e-3  # of u*
 ATOL_PLAIN = 1e-3  # gamma and sqrt(1 - gamma^2)
 MAX_KNOTS = 400
-TURB_SAMPLING = 0.01  # of the shortest renewal time: how often the turbulence is updated
 SEED_FLOOR = 10000  # LIGGGHTS wants random seeds that are primes above this
 
 EQUIVALENCE = {
@@ -88,9 +88,11 @@ EQUIVALENCE = {
         treatment="approximated",
         how="the same model (eqs. 14-18, exposure scaling, renewal time) with s_u phi, "
             "s_v phi, gamma, sqrt(1-gamma^2) and the renewal time as piecewise-linear "
-            "fits; normals drawn by LIGGGHTS' per-process generator into fix store/state, "
-            "renewed at the end of the step in which the renewal time passes: "
-            "statistically equal, not the native numbers, and they change with --mpi"),
+            "fits; u', v' and the draws kept in fix store/state and updated every "
+            f"{TURB_SAMPLING:g} of the shortest renewal time, so a draw is renewed up to "
+            "that late and u', v' follow the grain's elevation in those steps; normals from "
+            "LIGGGHTS' per-process generator: statistically equal, not the native numbers, "
+            "and they change with --mpi"),
     "periodicity": dict(
         treatment="exact",
         how="boundary p f f with the bed's width"),
@@ -103,8 +105,9 @@ EQUIVALENCE = {
         how="fix freeze on the fixed grains (type 2)"),
     "integrator": dict(
         treatment="approximated",
-        how="velocity Verlet: the same trajectory as the leapfrog, but saved velocities "
-            "are at t (native: t - dt/2) and a start velocity is taken at t = 0"),
+        how="velocity Verlet: the leapfrog's trajectory once the start velocity, given "
+            "at -dt/2, is moved to t = 0 by half a step of gravity (the data file does); "
+            "saved velocities are at t, the native model's half a step earlier"),
     "contact_output": dict(
         treatment="exact",
         how="compute pair/gran/local: the total force on i; fn, fs split from the "
@@ -124,10 +127,12 @@ def equivalence(scene=None) -> dict:
                 treatment="exact" if exact else "approximated",
                 how=table["inertia"]["how"] + f"; this scene: {ratio:.4g} times the scene's")
         if scene.fluid_on:
-            fits = flow_fits(common.plan(scene))
-            worst = fits["ue"].error
+            p = common.plan(scene)
+            fits = flow_fits(p)
             table["log_law_flow"]["how"] += (f"; this scene: {fits['ue'].knots} knots, max "
-                                             f"error {worst:.3g} m/s")
+                                             f"error {fits['ue'].error:.3g} m/s")
+            if scene.turbulence_on:
+                table["turbulence"]["how"] += f"; this scene: every {turb_stride(p)} steps"
     return table
 
 
