@@ -120,14 +120,12 @@ def equivalence(scene=None) -> dict:
     table = {k: dict(v) for k, v in EQUIVALENCE.items()}
     if scene is not None:
         common.resolve_rows(table, scene)
-        if table["inertia"]["treatment"] != "unused":
-            ratio = inertia(common.plan(scene)) / scene.inertia
-            exact = abs(ratio - 1.0) < 1e-12
-            table["inertia"] = dict(
-                treatment="exact" if exact else "approximated",
-                how=table["inertia"]["how"] + f"; this scene: {ratio:.4g} times the scene's")
+        p = common.plan(scene)
+        ratio = inertia(p) / scene.inertia
+        table["inertia"] = dict(
+            treatment="exact" if abs(ratio - 1.0) < 1e-12 else "approximated",
+            how=table["inertia"]["how"] + f"; this scene: {ratio:.4g} times the scene's")
         if scene.fluid_on:
-            p = common.plan(scene)
             fits = flow_fits(p)
             table["log_law_flow"]["how"] += (f"; this scene: {fits['ue'].knots} knots, max "
                                              f"error {fits['ue'].error:.3g} m/s")
@@ -193,8 +191,9 @@ def turb_stride(p: common.Plan) -> int:
 
 
 def prime_seed(seed: int) -> int:
-    """The smallest prime above SEED_FLOOR + 1000 seed: one per run.seed."""
-    n = SEED_FLOOR + 1000 * seed + 1
+    """The smallest prime above SEED_FLOOR + 1000 (seed mod 1e6): one per run.seed, and
+    within LIGGGHTS' 32-bit seeds."""
+    n = SEED_FLOOR + 1000 * (seed % 1_000_000) + 1
     while any(n % k == 0 for k in range(2, int(n ** 0.5) + 1)):
         n += 1
     return n
