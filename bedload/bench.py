@@ -64,17 +64,19 @@ def tiled(scene: Scene, bed, copies: int, **changes) -> Scene:
 
 
 def cases(quick: bool):
-    """(name, scene changes, copies of the 5-wide bed, sheared steps)."""
+    """(name, scene changes, copies of the 5-wide bed, sheared steps, threads)."""
     full = {}
     packing_only = {"fluid.enabled": False, "turbulence.enabled": False}
     collision_only = {**packing_only, "run.gravity": 0.0, "contact.mu": 0.0}
     sizes = (1, 10, 100) if quick else (1, 10, 100, 1352)
-    out = [("paper", full, 1, 200_000 if not quick else 20_000),
-           ("packing-only", packing_only, 1, 200_000 if not quick else 20_000),
-           ("collision-only", collision_only, 1, 200_000 if not quick else 20_000)]
+    small = 200_000 if not quick else 20_000
+    out = [("paper", full, 1, small, 1), ("packing-only", packing_only, 1, small, 1),
+           ("collision-only", collision_only, 1, small, 1)]
     for copies in sizes[1:]:
         steps = max(200, int(2e7 / (74 * copies))) if not quick else 2000
-        out.append((f"wide-{copies * 5}", full, copies, steps))
+        out.append((f"wide-{copies * 5}", full, copies, steps, 1))
+        if copies >= 100:
+            out.append((f"wide-{copies * 5}", full, copies, steps, 2))
     return out
 
 
@@ -92,21 +94,21 @@ def bench(quick: bool = False, only=None):
     with tempfile.TemporaryDirectory(prefix="bedload-bench-") as tmp:
         tmp = Path(tmp)
         bed = packed_bed(base, tmp)
-        for name, changes, copies, steps in cases(quick):
+        for name, changes, copies, steps, threads in cases(quick):
             if only and name not in only:
                 continue
             scene = tiled(base, bed, copies, **changes,
                           **{"time.duration": steps * base.time.dt})
             run(scene.replace(**{"time.duration": 10 * base.time.dt}), out=tmp / "warm",
-                overwrite=True)  # compile this specialisation outside the timing
-            result = run(scene, out=tmp / name, overwrite=True)
+                overwrite=True, threads=threads)  # compile outside the timing
+            result = run(scene, out=tmp / name, overwrite=True, threads=threads)
             stage = result.meta["stages"]["sheared"]
             records.append(Record(
                 case=name, code="native", n=scene.n_particles, steps=stage["steps"],
                 wall_s=stage["wall_s"], ns_per_particle_step=stage["ns_per_particle_step"],
                 state_bytes_per_particle=_state_bytes(scene),
                 peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-                threads=1))
+                threads=threads))
     return records
 
 

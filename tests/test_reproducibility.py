@@ -58,3 +58,15 @@ def test_bed_scene_with_packing_is_reproducible(run_scene, seed_b):
     b = run_scene(scene(seed_b))
     same = frames_equal(a.frames, b.frames) and a.meta["y_origin"] == b.meta["y_origin"]
     assert same == (seed_b == 3)
+
+
+def test_two_threads_give_the_serial_result_bit_for_bit(run_scene):
+    """Forces are summed per grain in a fixed order and each grain draws from its own
+    counter, so the thread count cannot change a single bit."""
+    scene = paper_scene(**{"fluid.shields": 1.5, "time.dt": 2e-6, "time.packing": 0.02,
+                           "time.duration": 0.05, "output.contacts": True})
+    serial = run_scene(scene)
+    threaded = run_scene(scene, threads=2)
+    assert threaded.meta["threads"] == 2
+    assert frames_equal(serial.frames, threaded.frames)
+    assert frames_equal(serial.contacts, threaded.contacts)

@@ -10,17 +10,24 @@ machine code that runs it (DESIGN.md 3): no drag in a packing-only scene, no
 tangential spring without friction, no cap test without caps, no weight without
 gravity. A fixed grain is data, not code: its inverse mass and inertia are zero.
 
-Blow-up is detected inside the loops the step makes anyway (overlap, speed, NaN,
-a grain below the bed) and returned as a status code with the culprit grain.
+A step has two passes, each free of write conflicts so that it runs on threads:
+1. per pair (eqs. 5-13): the contact force on i, kept per pair;
+2. per grain: the sum of its pairs' forces (in a fixed order: the result does not
+   depend on the thread count), the fluid force (eqs. 1, 2, 4, 14-18), the update.
+The same source is compiled twice: `advance` (serial) and `advance_parallel`.
+
+Blow-up (overlap, speed, NaN, a grain below the bed) is detected from what the passes
+compute anyway and returned as a status code with the culprit grain.
 """
 
 import math
+import types
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from .neighbours import build_pairs
-from .rng import next_normal_pair
+from .neighbours import build_pairs, pair_topology
+from .rng import normal_pair
 
 OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
 STATUS = {NAN: "a non-finite position or velocity", OVERLAP: "an overlap beyond the bound",
@@ -29,7 +36,7 @@ STATUS = {NAN: "a non-finite position or velocity", OVERLAP: "an overlap beyond 
 
 
 @njit(cache=True)
-def _flow_row(table, s, nrow):
+def _flow_row(s, nrow):
     """Row index and weight of elevation s (in table steps) for linear interpolation."""
     if s <= 0.0:
         return 0, 0.0
@@ -39,42 +46,48 @@ def _flow_row(table, s, nrow):
     return k, s - k
 
 
-@njit(cache=True)
-def advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
-            xr, yr, pairs, npairs,
-            d, kn, eta_n, dt, width, skin, clip, cap_n,
-            friction, cap_s, weight, fluid, turb, limits):
+def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
+             xr, yr, pairs, npairs,
+             d, kn, eta_n, dt, width, skin, clip, cap_n,
+             friction, cap_s, weight, fluid, turb, limits):
     """Advance n_steps. Returns (status, steps done, culprit grain, value, pairs, npairs,
     rebuilds). pairs = (pi, pj, en, es, act, fn, fs); fn, fs hold the forces of the
     last step (the contact output)."""
-    pi, pj, en, es, act, fno, fso = pairs
     n = x.size
-    half = 0.5 * width
-    r = 0.5 * d
-    d2 = d * d
     ov_limit, v2_limit, y_floor = limits
     reb2 = 0.25 * skin * skin
-    fx = np.zeros(n)
-    fy = np.zeros(n)
-    tq = np.zeros(n)
+    pi, pj, en, es, act, fno, fso = pairs
+    cap = pi.size
+    pfx, pfy, ptq, pov = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
+    istart, jstart, jorder = pair_topology(pi, pj, npairs, n)
+    # unpacked once: unpacking arrays inside a loop costs a refcount per pass
+    if fluid is not None:
+        table, y_lo, inv_dy, c_quad, c_lin, y0 = fluid
+    if turb is not None:
+        xi, zeta, t_next, counter, key = turb
+    v2 = np.empty(n)
+    disp2 = np.empty(n)
     rebuilds = 0
     for step in range(n_steps):
         t = t0 + step * dt
-        fx[:] = 0.0
-        fy[:] = 0.0
-        tq[:] = 0.0
-        # -- contacts (eqs. 5-13) ------------------------------------------------------
-        for p in range(npairs):
+        last = step == n_steps - 1
+        # -- pass 1, per pair (eqs. 5-13): the force on i (j gets the opposite) in
+        # pfx, pfy; the torque -r f_s both grains get in ptq; the overlap in pov
+        for p in prange(npairs):
             i = pi[p]
             j = pj[p]
             dx = x[j] - x[i]
-            if dx > half:
+            if dx > 0.5 * width:
                 dx -= width
-            elif dx < -half:
+            elif dx < -0.5 * width:
                 dx += width
             dy = y[j] - y[i]
             dist2 = dx * dx + dy * dy
-            if dist2 >= d2:
+            pfx[p] = 0.0
+            pfy[p] = 0.0
+            ptq[p] = 0.0
+            pov[p] = 0.0
+            if dist2 >= d * d:
                 # surfaces apart: the joint opens and its history is dropped
                 act[p] = 0
                 en[p] = 0.0
@@ -86,8 +99,7 @@ def advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
             nx = dx / dist
             ny = dy / dist
             overlap = d - dist
-            if overlap > ov_limit:
-                return OVERLAP, step, i, overlap, (pi, pj, en, es, act, fno, fso), npairs, rebuilds
+            pov[p] = overlap
             dvx = vx[i] - vx[j]
             dvy = vy[i] - vy[j]
             vn = dvx * nx + dvy * ny  # rate of approach, d(xi_n)/dt
@@ -98,8 +110,6 @@ def advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
                 act[p] = 1
             if cap_n is not None:
                 e_n = min(e_n, cap_n)
-            touched[i] = 1
-            touched[j] = 1
             if e_n < 0.0:
                 # no-tension joint (eq. 11): no force, spring history dropped
                 en[p] = 0.0
@@ -114,50 +124,60 @@ def advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
             f_s = 0.0
             if friction is not None:
                 ks, eta_s, mu = friction
-                tx = -ny
-                ty = nx
-                vt = dvx * tx + dvy * ty + r * (w[i] + w[j])  # sliding rate incl. spin
+                vt = -dvx * ny + dvy * nx + 0.5 * d * (w[i] + w[j])  # sliding rate incl. spin
                 e_s = es[p] + ks * vt * dt  # eq. 9
                 if cap_s is not None:
-                    if e_s > cap_s:
-                        e_s = cap_s
-                    elif e_s < -cap_s:
-                        e_s = -cap_s
+                    e_s = max(-cap_s, min(e_s, cap_s))
                 if abs(e_s) > mu * e_n:
                     e_s = math.copysign(mu * e_n, e_s)  # Coulomb slip, eqs. 12-13
                     f_s = e_s
                 else:
                     f_s = e_s + eta_s * vt  # eqs. 6, 10
                 es[p] = e_s
-                fx[i] -= f_s * tx
-                fy[i] -= f_s * ty
-                fx[j] += f_s * tx
-                fy[j] += f_s * ty
-                tq[i] -= r * f_s
-                tq[j] -= r * f_s
-            fno[p] = f_n
-            fso[p] = f_s
-            fx[i] -= f_n * nx
-            fy[i] -= f_n * ny
-            fx[j] += f_n * nx
-            fy[j] += f_n * ny
-        # -- fluid forces (eqs. 1, 2, 4, 14-18) ---------------------------------------
-        if fluid is not None:
-            table, y_lo, inv_dy, c_quad, c_lin, y0 = fluid
-            nrow = table.shape[0]
-            for i in range(n):
-                if invm[i] == 0.0:
-                    continue
-                k, f = _flow_row(table, (y[i] - y0 - y_lo) * inv_dy, nrow)
+                ptq[p] = -0.5 * d * f_s
+            if last:
+                fno[p] = f_n
+                fso[p] = f_s
+            # force on i: -f_n n - f_s t with t = (-n_y, n_x)
+            pfx[p] = -f_n * nx + f_s * ny
+            pfy[p] = -f_n * ny - f_s * nx
+        worst = pov[:npairs].argmax() if npairs else 0
+        if npairs and pov[worst] > ov_limit:
+            return OVERLAP, step, pi[worst], pov[worst], (pi, pj, en, es, act, fno, fso), npairs, rebuilds
+        # -- pass 2, per grain: its pairs' forces in a fixed order, fluid, update
+        for i in prange(n):
+            fx = 0.0
+            fy = 0.0
+            tq = 0.0
+            hit = False
+            for p in range(istart[i], istart[i + 1]):
+                fx += pfx[p]
+                fy += pfy[p]
+                tq += ptq[p]
+                hit = hit or pov[p] > 0.0
+            for q in range(jstart[i], jstart[i + 1]):
+                p = jorder[q]
+                fx -= pfx[p]
+                fy -= pfy[p]
+                tq += ptq[p]
+                hit = hit or pov[p] > 0.0
+            if hit:
+                touched[i] = 1
+            if invm[i] == 0.0:
+                v2[i] = 0.0
+                disp2[i] = 0.0
+                continue
+            if fluid is not None:
+                k, f = _flow_row((y[i] - y0 - y_lo) * inv_dy, table.shape[0])
                 g = 1.0 - f
                 ux = g * table[k, 0] + f * table[k + 1, 0]
                 uy = 0.0
                 if turb is not None:
-                    xi, zeta, t_next, state = turb
                     if t >= t_next[i]:
-                        a, b = next_normal_pair(state)
+                        a, b = normal_pair(key, i, counter[i])
                         xi[i] = a
                         zeta[i] = b
+                        counter[i] += 1
                         t_next[i] = t + g * table[k, 5] + f * table[k + 1, 5]
                     gam = g * table[k, 3] + f * table[k + 1, 3]
                     root = g * table[k, 4] + f * table[k + 1, 4]
@@ -169,16 +189,13 @@ def advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
                 c = c_quad * math.sqrt(urx * urx + ury * ury) + c_lin
                 fdx[i] = c * urx
                 fdy[i] = c * ury
-                fx[i] += c * urx
-                fy[i] += c * ury
-        # -- integrate ----------------------------------------------------------------
-        disp2 = 0.0
-        for i in range(n):
+                fx += c * urx
+                fy += c * ury
             if weight is not None:
-                fy[i] -= weight
-            vx[i] += fx[i] * invm[i] * dt
-            vy[i] += fy[i] * invm[i] * dt
-            w[i] += tq[i] * invI[i] * dt
+                fy -= weight
+            vx[i] += fx * invm[i] * dt
+            vy[i] += fy * invm[i] * dt
+            w[i] += tq * invI[i] * dt
             x[i] += vx[i] * dt
             y[i] += vy[i] * dt
             if x[i] >= width:
@@ -187,20 +204,43 @@ def advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
             elif x[i] < 0.0:
                 x[i] += width
                 img[i] -= 1
-            v2 = vx[i] * vx[i] + vy[i] * vy[i]
-            if not (v2 <= v2_limit):  # also catches NaN
-                code = SPEED if v2 == v2 else NAN
-                return code, step + 1, i, math.sqrt(v2), (pi, pj, en, es, act, fno, fso), npairs, rebuilds
-            if y[i] < y_floor:
-                return LEFT, step + 1, i, y[i], (pi, pj, en, es, act, fno, fso), npairs, rebuilds
+            v2[i] = vx[i] * vx[i] + vy[i] * vy[i]
             ddx = x[i] + img[i] * width - xr[i]
             ddy = y[i] - yr[i]
-            disp2 = max(disp2, ddx * ddx + ddy * ddy)
-        if disp2 > reb2:
+            disp2[i] = ddx * ddx + ddy * ddy
+        total = v2.sum()
+        if not (total == total):  # a NaN anywhere makes the sum NaN
+            for i in range(n):
+                if not (v2[i] == v2[i]):
+                    return NAN, step + 1, i, v2[i], (pi, pj, en, es, act, fno, fso), npairs, rebuilds
+        fastest = v2.argmax()
+        if v2[fastest] > v2_limit:
+            return SPEED, step + 1, fastest, math.sqrt(v2[fastest]), (pi, pj, en, es, act, fno, fso), npairs, rebuilds
+        lowest = y.argmin()
+        if y[lowest] < y_floor:
+            return LEFT, step + 1, lowest, y[lowest], (pi, pj, en, es, act, fno, fso), npairs, rebuilds
+        if disp2.max() > reb2:
             pi, pj, en, es, act, fno, fso, npairs = build_pairs(
                 x, y, invm, width, d + skin, (pi, pj, en, es, act, fno, fso), npairs)
+            if pi.size != pfx.size:
+                cap = pi.size
+                pfx, pfy, ptq, pov = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
+            istart, jstart, jorder = pair_topology(pi, pj, npairs, n)
             for i in range(n):
                 xr[i] = x[i] + img[i] * width
                 yr[i] = y[i]
             rebuilds += 1
     return OK, n_steps, -1, 0.0, (pi, pj, en, es, act, fno, fso), npairs, rebuilds
+
+
+def _renamed(func, name):
+    """The same code under another name: Numba's on-disk cache is keyed by the function's
+    name, and the serial and parallel builds must not share an entry."""
+    twin = types.FunctionType(func.__code__, func.__globals__, name, func.__defaults__,
+                              func.__closure__)
+    twin.__qualname__ = name
+    return twin
+
+
+advance = njit(cache=True)(_advance)
+advance_parallel = njit(cache=True, parallel=True)(_renamed(_advance, "_advance_parallel"))

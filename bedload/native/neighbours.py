@@ -118,3 +118,23 @@ def _carry_history(n, old, np_old, new, npairs):
             fn[q] = fn_old[p]
             fs[q] = fs_old[p]
             act[q] = 1
+
+
+@njit(cache=True)
+def pair_topology(pi, pj, npairs, n):
+    """Where each grain's pairs are: as i, pairs istart[g]..istart[g+1] (the list is
+    built in order of i); as j, pairs jorder[jstart[g]..jstart[g+1]] (a counting sort)."""
+    istart = np.zeros(n + 1, np.int64)
+    jstart = np.zeros(n + 1, np.int64)
+    for p in range(npairs):
+        istart[pi[p] + 1] += 1
+        jstart[pj[p] + 1] += 1
+    for g in range(n):
+        istart[g + 1] += istart[g]
+        jstart[g + 1] += jstart[g]
+    fill = jstart[:n].copy()
+    jorder = np.empty(npairs, np.int64)
+    for p in range(npairs):
+        jorder[fill[pj[p]]] = p
+        fill[pj[p]] += 1
+    return istart, jstart, jorder

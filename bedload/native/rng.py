@@ -1,8 +1,10 @@
-"""A seeded xoshiro256** generator whose whole state is one uint64 array.
+"""Counter-based normal deviates: draw k of grain i is a pure function of (seed, i, k).
 
-The kernel draws its turbulence from it; keeping the state in an array (rather than
-Numba's hidden global generator) makes runs bit-reproducible and lets a checkpoint
-hold the generator exactly.
+The kernel draws its turbulence from it. Each grain keeps its own draw counter, so the
+draws do not depend on the order grains are visited in: the same scene and seed give
+bit-identical results serially and on any number of threads, and a checkpoint holds
+the generator exactly (the counters). The mixing function is splitmix64's finaliser,
+the standard way to turn a counter into 64 well-distributed bits.
 """
 
 import math
@@ -10,43 +12,35 @@ import math
 import numpy as np
 from numba import njit, uint64
 
-_MASK = (1 << 64) - 1
+GOLDEN = 0x9E3779B97F4A7C15  # 2^64 / phi: the splitmix64 increment
+STREAM = 0xD1B54A32D192ED03  # an odd multiplier that separates the grains' streams
 
 
-def seed_state(seed: int) -> np.ndarray:
-    """Four words from splitmix64(seed), never all zero."""
-    out, z = [], seed & _MASK
-    for _ in range(4):
-        z = (z + 0x9E3779B97F4A7C15) & _MASK
-        w = z
-        w = ((w ^ (w >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
-        w = ((w ^ (w >> 27)) * 0x94D049BB133111EB) & _MASK
-        out.append(w ^ (w >> 31))
-    return np.array(out, dtype=np.uint64)
+def seed_key(seed: int) -> np.uint64:
+    """The run's key: the seed mixed once, so nearby seeds share no draws."""
+    z = (seed * GOLDEN + GOLDEN) & ((1 << 64) - 1)
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & ((1 << 64) - 1)
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & ((1 << 64) - 1)
+    return np.uint64(z ^ (z >> 31))
 
 
 @njit(cache=True)
-def _rotl(x, k):
-    return (x << uint64(k)) | (x >> uint64(64 - k))
+def _mix(z):
+    z = (z ^ (z >> uint64(30))) * uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> uint64(27))) * uint64(0x94D049BB133111EB)
+    return z ^ (z >> uint64(31))
 
 
 @njit(cache=True)
-def next_uniform(s):
-    """A double in (0, 1) from the top 53 bits; advances the state s in place."""
-    result = _rotl(s[1] * uint64(5), 7) * uint64(9)
-    t = s[1] << uint64(17)
-    s[2] ^= s[0]
-    s[3] ^= s[1]
-    s[1] ^= s[2]
-    s[0] ^= s[3]
-    s[2] ^= t
-    s[3] = _rotl(s[3], 45)
-    return ((result >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
+def _uniform(key, grain, k):
+    """A double in (0, 1) from the top 53 bits of mix(key + grain STREAM + k GOLDEN)."""
+    z = _mix(key + uint64(grain) * uint64(STREAM) + uint64(k) * uint64(GOLDEN))
+    return ((z >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
 
 
 @njit(cache=True)
-def next_normal_pair(s):
-    """Two independent standard normals (Box-Muller)."""
-    radius = math.sqrt(-2.0 * math.log(next_uniform(s)))
-    angle = 2.0 * math.pi * next_uniform(s)
+def normal_pair(key, grain, counter):
+    """Draw `counter` of `grain`: two independent standard normals (Box-Muller)."""
+    radius = math.sqrt(-2.0 * math.log(_uniform(key, grain, 2 * counter)))
+    angle = 2.0 * math.pi * _uniform(key, grain, 2 * counter + 1)
     return radius * math.cos(angle), radius * math.sin(angle)

@@ -17,14 +17,18 @@ import numpy as np
 
 from .. import __version__
 from ..build import initial_bodies, surface_origin
-from ..errors import BlowUpError, InterruptedRun, RunDirError, UnstableError
+from ..errors import BedloadError, BlowUpError, InterruptedRun, RunDirError, UnstableError
 from ..flow import FlowTable, log_law
 from ..results import ResultWriter, open_result
 from ..scene import A2, Scene
 from ..stability import verdict
 from . import kernel
 from .neighbours import build_pairs
-from .rng import seed_state
+from .rng import seed_key
+
+# OpenMP first: with the TBB build these machines carry, two threads on a 15,000-grain
+# bed gave 1.05x; with OpenMP 1.9x (see README, bedload bench)
+numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
 SKIN = 0.3  # d: Verlet skin; a packed bed has no second neighbour within 1.3 d
 OVERLAP_LIMIT = 0.1  # d: an overlap beyond this is a blow-up
@@ -37,7 +41,7 @@ FLUSH_SECONDS = 2.0  # wall seconds between chunks (and checkpoints) at most
 class NativeModel:
     """The state of one native run and the compiled blocks the scene needs."""
 
-    def __init__(self, scene: Scene):
+    def __init__(self, scene: Scene, threads: int = 1):
         self.scene = scene
         b = initial_bodies(scene)
         d = scene.particles.diameter
@@ -69,8 +73,13 @@ class NativeModel:
         self.turb_state = None
         if scene.turbulence_on:
             self.turb_state = (np.zeros(n), np.zeros(n), np.full(n, -np.inf),
-                               seed_state(scene.run.seed))
+                               np.zeros(n, np.int64), seed_key(scene.run.seed))
         self.limits = self._limits()
+        self.threads = threads
+        self._advance = kernel.advance
+        if threads > 1:
+            numba.set_num_threads(threads)
+            self._advance = kernel.advance_parallel
 
     def _limits(self):
         s = self.scene
@@ -93,7 +102,7 @@ class NativeModel:
                 0.0 if self.y_origin is None else self.y_origin)
 
     def advance(self, n_steps, t0, fluid, turb):
-        status, done, culprit, value, self.pairs, self.npairs, rebuilds = kernel.advance(
+        status, done, culprit, value, self.pairs, self.npairs, rebuilds = self._advance(
             n_steps, t0, self.x, self.y, self.vx, self.vy, self.w, self.img, self.invm,
             self.invI, self.touched, self.fdx, self.fdy, self.xr, self.yr, self.pairs,
             self.npairs, *self.contact_args, fluid, turb, self.limits)
@@ -112,7 +121,7 @@ class NativeModel:
                    limits=np.array(self.limits),
                    y_origin=np.nan if self.y_origin is None else self.y_origin)
         if self.turb_state is not None:
-            out.update({f"turb_{k}": a for k, a in enumerate(self.turb_state)})
+            out.update({f"turb_{k}": a for k, a in enumerate(self.turb_state[:4])})
         return out
 
     def restore(self, saved: dict) -> dict:
@@ -126,8 +135,8 @@ class NativeModel:
         self.limits = tuple(float(v) for v in saved.pop("limits"))
         y0 = float(saved.pop("y_origin"))
         self.y_origin = None if np.isnan(y0) else y0
-        if self.turb_state is not None:
-            for k, a in enumerate(self.turb_state):
+        if self.turb_state is not None:  # the arrays; the key follows from the seed
+            for k, a in enumerate(self.turb_state[:4]):
                 a[:] = saved.pop(f"turb_{k}")
         return saved
 
@@ -224,15 +233,19 @@ def stages_of(scene: Scene):
     return stages
 
 
-def run_native(scene: Scene, out, force=False, overwrite=False, progress=False, resume=False):
+def run_native(scene: Scene, out, force=False, overwrite=False, progress=False, resume=False,
+               threads: int = 1):
     ok, worst = verdict(scene)
     if not ok and not force:
         raise UnstableError(
             f"time.dt = {scene.time.dt:g} s is past the critical step {worst['dt_crit']:.3g} s "
             f"of the {worst['kind']} mode; use a smaller time.dt or --force")
-    model = NativeModel(scene)
+    if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+        raise BedloadError(f"threads = {threads}: this machine offers 1 to "
+                           f"{numba.config.NUMBA_NUM_THREADS}")
+    model = NativeModel(scene, threads=threads)
     meta = dict(engine="native", engine_version=f"bedload {__version__}, numba {numba.__version__}",
-                dt=scene.time.dt, n_particles=int(model.x.size), steps=0,
+                dt=scene.time.dt, n_particles=int(model.x.size), steps=0, threads=threads,
                 y_origin=model.y_origin, forced=bool(force and not ok))
     writer = ResultWriter(out, scene, meta, overwrite=overwrite, resume=resume)
     with _Interrupts() as interrupts:
