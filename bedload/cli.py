@@ -25,8 +25,12 @@ def cmd_run(args):
         out = Path(args.out or Path("runs") / Path(args.scene).stem)
     else:
         raise BedloadError("run needs a SCENE (or --resume RUN_DIR)")
-    options = dict(resume=True) if args.resume else {}
-    if args.engine != "native":
+    if args.engine == "native":
+        options = dict(resume=bool(args.resume), threads=args.threads)
+    else:
+        if args.resume or args.threads != 1:
+            raise BedloadError("--resume and --threads are for the native engine "
+                               "(use --mpi N for the engines)")
         options = dict(mpi=args.mpi, timeout=args.timeout)
     result = run(scene, engine=args.engine, out=out, force=args.force,
                  overwrite=args.overwrite, progress=True, **options)
@@ -57,7 +61,7 @@ def cmd_check(args):
 def cmd_generate(args):
     from . import engines
     if args.explain:
-        print(engines.explain(args.engine))
+        print(engines.explain(args.engine, _scene(args.scene) if args.scene else None))
         return 0
     if not args.out:
         raise BedloadError("generate needs --out DIR (or --explain)")
@@ -109,6 +113,7 @@ def parser():
     r.add_argument("--out", help="run directory (default runs/<scene name>)")
     r.add_argument("--force", action="store_true", help="run even if dt is past dt_crit")
     r.add_argument("--overwrite", action="store_true", help="replace results already there")
+    r.add_argument("--threads", type=int, default=1, help="native model threads (OpenMP)")
     r.add_argument("--mpi", type=int, default=1, help="LIGGGHTS ranks / YADE threads")
     r.add_argument("--timeout", type=float, default=None, help="engine time limit, s")
     r.add_argument("--export", action="append", choices=("lammps", "vtk"),
@@ -163,6 +168,9 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("bedload: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `bedload ... | head`: the reader left; not an error of ours
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":
