@@ -6,6 +6,7 @@ from `meta.json`, so start-up and compilation are not counted (the kernels are w
 first). Wide beds are made by tiling a packed paper bed side by side, so every size
 starts packed and the cost per particle-step compares like with like.
 
+`--engines` adds YADE and LIGGGHTS on the same scenes, run in alternation.
 `--json` prints a list of records with the keys of COLUMNS (documented in README).
 """
 
@@ -88,27 +89,67 @@ def _state_bytes(scene: Scene) -> float:
     return sum(a.nbytes for a in arrays) / model.x.size
 
 
-def bench(quick: bool = False, only=None):
+def _measure(code, name, scene, tmp, threads=1):
+    """One timed run of `scene` with `code` (native, yade, liggghts). For the native
+    model the sheared stage's wall time; for an engine its whole run, start-up
+    included (0.3-0.5 s, ENGINES.md), so engine cases use enough steps to dwarf it."""
+    steps = round(scene.time.duration / scene.time.dt)
+    if code == "native":
+        run(scene.replace(**{"time.duration": 10 * scene.time.dt}), out=tmp / "warm",
+            overwrite=True, threads=threads)  # compile outside the timing
+        result = run(scene, out=tmp / name, overwrite=True, threads=threads)
+        wall = result.meta["stages"]["sheared"]["wall_s"]
+        state = _state_bytes(scene)
+    else:
+        result = run(scene, engine=code, out=tmp / f"{name}-{code}", overwrite=True,
+                     mpi=threads)
+        wall = result.meta["wall_time_s"]
+        state = float("nan")
+    return Record(case=name, code=code, n=scene.n_particles, steps=steps, wall_s=wall,
+                  ns_per_particle_step=1e9 * wall / (steps * scene.n_particles),
+                  state_bytes_per_particle=state,
+                  peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                  threads=threads)
+
+
+def engine_cases(quick: bool):
+    """(name, scene changes, copies, steps, [(code, threads), ...]) for --engines."""
+    dry = {"fluid.enabled": False, "turbulence.enabled": False}
+    codes = [("native", 1), ("liggghts", 1), ("yade", 1)]
+    return [("paper", {}, 1, 5_000 if quick else 20_000, codes),
+            ("packing-only", dry, 1, 20_000 if quick else 100_000, codes),
+            ("bed-4000", dry, 54, 500 if quick else 2_000,
+             [("native", 1), ("native", 2), ("liggghts", 1), ("liggghts", 2)])]
+
+
+def bench(quick: bool = False, only=None, engines: bool = False, rounds: int = 2):
+    """Native cases; with engines, the engine cases too, each code run `rounds` times
+    in alternation and its fastest run kept, so the ratios hold on a noisy machine."""
     base = paper_scene()
     records = []
     with tempfile.TemporaryDirectory(prefix="bedload-bench-") as tmp:
         tmp = Path(tmp)
         bed = packed_bed(base, tmp)
+
+        def scene_of(changes, copies, steps):
+            return tiled(base, bed, copies, **changes, **{"time.duration": steps * base.time.dt})
+
         for name, changes, copies, steps, threads in cases(quick):
+            if not only or name in only:
+                records.append(_measure("native", name, scene_of(changes, copies, steps),
+                                        tmp, threads))
+        for name, changes, copies, steps, codes in (engine_cases(quick) if engines else []):
             if only and name not in only:
                 continue
-            scene = tiled(base, bed, copies, **changes,
-                          **{"time.duration": steps * base.time.dt})
-            run(scene.replace(**{"time.duration": 10 * base.time.dt}), out=tmp / "warm",
-                overwrite=True, threads=threads)  # compile outside the timing
-            result = run(scene, out=tmp / name, overwrite=True, threads=threads)
-            stage = result.meta["stages"]["sheared"]
-            records.append(Record(
-                case=name, code="native", n=scene.n_particles, steps=stage["steps"],
-                wall_s=stage["wall_s"], ns_per_particle_step=stage["ns_per_particle_step"],
-                state_bytes_per_particle=_state_bytes(scene),
-                peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-                threads=threads))
+            scene = scene_of(changes, copies, steps)
+            best = {}
+            for _ in range(rounds):
+                for code, threads in codes:
+                    rec = _measure(code, name, scene, tmp, threads)
+                    key = (code, threads)
+                    if key not in best or rec.wall_s < best[key].wall_s:
+                        best[key] = rec
+            records += list(best.values())
     return records
 
 
@@ -124,7 +165,7 @@ def format_table(records) -> str:
 
 def main(args):
     started = time.perf_counter()
-    records = bench(quick=args.quick, only=args.case)
+    records = bench(quick=args.quick, only=args.case, engines=args.engines)
     if args.json:
         print(json.dumps([asdict(r) for r in records], indent=1))
     else:

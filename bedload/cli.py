@@ -141,6 +141,8 @@ def parser():
     b.add_argument("--quick", action="store_true", help="fewer steps and smaller beds")
     b.add_argument("--case", action="append", help="run only this case (repeatable)")
     b.add_argument("--json", action="store_true", help="records as JSON (for the report)")
+    b.add_argument("--engines", action="store_true",
+                   help="also YADE and LIGGGHTS on the same scenes, in alternation")
     b.set_defaults(func=cmd_bench)
 
     w = sub.add_parser("warmup", help="compile the native kernels into the on-disk cache")
