@@ -2,6 +2,7 @@
 checkpoints; a finished or busy directory is not overwritten by accident."""
 
 import os
+import random
 import signal
 import subprocess
 import sys
@@ -53,11 +54,18 @@ def _same(a, b):
         assert x.equals(y), name
 
 
-def test_sigkill_keeps_whole_chunks_and_resume_is_bit_identical(short_scene, tmp_path):
+@pytest.mark.parametrize("attempt", range(2))
+def test_sigkill_keeps_whole_chunks_and_resume_is_bit_identical(short_scene, tmp_path,
+                                                                attempt):
+    """Killed at a random moment after its first checkpoint: mid-step, mid-frame or
+    mid-write, whatever the moment happens to catch."""
     scene, path, full = short_scene
     out = tmp_path / "killed"
     proc = _start(path, out)
     assert _wait_for_chunks(out, proc, count=1), "the run ended before it could be killed"
+    time.sleep(random.uniform(0.0, 0.8))
+    if proc.poll() is not None:
+        pytest.skip("the run finished before the random kill")
     proc.kill()
     proc.wait()
     partial = bedload.open_result(out)

@@ -132,3 +132,33 @@ def test_engine_gets_no_stdin(engine, tmp_path, monkeypatch):
     monkeypatch.setenv(ENGINE_ENV[engine], fake(tmp_path, "read line || exit 3"))
     with pytest.raises(EngineError, match="exit code 3"):
         run(engine, tmp_path, timeout=20.0)
+
+
+@pytest.mark.engine
+@pytest.mark.parametrize("name, bad_line", [
+    ("liggghts", "bogus_command 1 2 3"),
+    ("yade", "O.bogus_attribute()"),
+])
+def test_real_engine_rejecting_its_input(name, bad_line, tmp_path, monkeypatch):
+    """A deck or script the real engine rejects: one EngineError with the engine's own
+    complaint from the log, and the run directory (input and log) kept."""
+    from engine_util import need
+
+    from bedload.engines import liggghts
+    need(name)
+    module = {"yade": yade, "liggghts": liggghts}[name]
+    render = module.render_inputs
+
+    def broken(plan, out_dir):
+        paths = render(plan, out_dir)
+        main = paths[0]
+        main.write_text(main.read_text() + "\n" + bad_line + "\n")
+        return paths
+
+    monkeypatch.setattr(module, "render_inputs", broken)
+    with pytest.raises(EngineError) as info:
+        bedload.run(scene(), engine=name, out=tmp_path / "run")
+    message = str(info.value)
+    assert ("bogus_command" in message) or ("bogus_attribute" in message), message
+    kept = {p.name for p in (tmp_path / "run").iterdir()}
+    assert status(tmp_path)["status"] == "failed" and len(kept) > 2
