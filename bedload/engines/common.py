@@ -431,6 +431,14 @@ def run_engine(module, scene: Scene, out, force=False, overwrite=False, mpi: int
 FLUID_ROWS = ("added_mass", "buoyancy", "drag_law", "log_law_flow", "turbulence")
 
 
+def resolved_table(base: dict, scene: Scene | None) -> dict:
+    """A copy of an engine's equivalence table, with the rows the scene decides filled in."""
+    table = {k: dict(v) for k, v in base.items()}
+    if scene is not None:
+        resolve_rows(table, scene)
+    return table
+
+
 def resolve_rows(table: dict, scene: Scene):
     """Rows of an equivalence table that the scene's own options decide (both engines)."""
     c = scene.contact

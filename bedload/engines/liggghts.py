@@ -117,9 +117,8 @@ EQUIVALENCE = {
 
 def equivalence(scene=None) -> dict:
     """The equivalence table, resolved for `scene` where its options decide a row."""
-    table = {k: dict(v) for k, v in EQUIVALENCE.items()}
+    table = common.resolved_table(EQUIVALENCE, scene)
     if scene is not None:
-        common.resolve_rows(table, scene)
         p = common.plan(scene)
         ratio = inertia(p) / scene.inertia
         table["inertia"] = dict(

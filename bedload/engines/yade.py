@@ -95,10 +95,7 @@ EQUIVALENCE = {
 
 def equivalence(scene=None) -> dict:
     """The equivalence table, resolved for `scene` where its options decide a row."""
-    table = {k: dict(v) for k, v in EQUIVALENCE.items()}
-    if scene is not None:
-        common.resolve_rows(table, scene)
-    return table
+    return common.resolved_table(EQUIVALENCE, scene)
 
 
 def library_dirs() -> list[str]:
