@@ -46,6 +46,24 @@ def _flow_row(s, nrow):
     return k, s - k
 
 
+@njit(cache=True)
+def _motion_check(v2, y, v2_limit, y_floor):
+    """(status, grain, value) after an update: a NaN, a speed past the bound, a grain
+    below the bed; OK otherwise."""
+    total = v2.sum()
+    if not (total == total):  # a NaN anywhere makes the sum NaN
+        for i in range(v2.size):
+            if not (v2[i] == v2[i]):
+                return NAN, i, v2[i]
+    fastest = v2.argmax()
+    if v2[fastest] > v2_limit:
+        return SPEED, fastest, math.sqrt(v2[fastest])
+    lowest = y.argmin()
+    if y[lowest] < y_floor:
+        return LEFT, lowest, y[lowest]
+    return OK, -1, 0.0
+
+
 def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
              xr, yr, pairs, npairs,
              d, kn, eta_n, dt, width, skin, clip, cap_n,
@@ -143,7 +161,8 @@ def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
             pfy[p] = -f_n * ny - f_s * nx
         worst = pov[:npairs].argmax() if npairs else 0
         if npairs and pov[worst] > ov_limit:
-            return OVERLAP, step, pi[worst], pov[worst], (pi, pj, en, es, act, fno, fso), npairs, rebuilds
+            return OVERLAP, step, pi[worst], pov[worst], (pi, pj, en, es, act, fno, fso), \
+                npairs, rebuilds
         # -- pass 2, per grain: its pairs' forces in a fixed order, fluid, update
         for i in prange(n):
             fx = 0.0
@@ -208,17 +227,10 @@ def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
             ddx = x[i] + img[i] * width - xr[i]
             ddy = y[i] - yr[i]
             disp2[i] = ddx * ddx + ddy * ddy
-        total = v2.sum()
-        if not (total == total):  # a NaN anywhere makes the sum NaN
-            for i in range(n):
-                if not (v2[i] == v2[i]):
-                    return NAN, step + 1, i, v2[i], (pi, pj, en, es, act, fno, fso), npairs, rebuilds
-        fastest = v2.argmax()
-        if v2[fastest] > v2_limit:
-            return SPEED, step + 1, fastest, math.sqrt(v2[fastest]), (pi, pj, en, es, act, fno, fso), npairs, rebuilds
-        lowest = y.argmin()
-        if y[lowest] < y_floor:
-            return LEFT, step + 1, lowest, y[lowest], (pi, pj, en, es, act, fno, fso), npairs, rebuilds
+        status, culprit, value = _motion_check(v2, y, v2_limit, y_floor)
+        if status != OK:
+            return status, step + 1, culprit, value, (pi, pj, en, es, act, fno, fso), npairs, \
+                rebuilds
         if disp2.max() > reb2:
             pi, pj, en, es, act, fno, fso, npairs = build_pairs(
                 x, y, invm, width, d + skin, (pi, pj, en, es, act, fno, fso), npairs)

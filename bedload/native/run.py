@@ -172,7 +172,7 @@ class NativeModel:
     def kinetic_energy(self):
         loose = ~self.fixed
         v2 = self.vx[loose] ** 2 + self.vy[loose] ** 2
-        ke = 0.5 * self.scene.mass * v2.sum() + 0.5 * self.scene.inertia * (self.w[loose] ** 2).sum()
+        ke = 0.5 * (self.scene.mass * v2.sum() + self.scene.inertia * (self.w[loose] ** 2).sum())
         return float(ke), math.sqrt(v2.max(initial=0.0))
 
     def energy_columns(self, t):
