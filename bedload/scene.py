@@ -424,14 +424,12 @@ def _first_overlap(x, y, width, d):
     model's own neighbour grid."""
     import numpy as np
 
-    from .native.neighbours import build_pairs
+    from .native.neighbours import build_pairs, empty_pairs
 
     x = np.mod(np.asarray(x, dtype=float), width)
     y = np.asarray(y, dtype=float)
-    empty_i, empty_f = np.zeros(0, np.int64), np.zeros(0)
-    pi, pj, *_, npairs = build_pairs(
-        x, y, np.ones(x.size), width, d * (1.0 - OVERLAP_TOLERANCE),
-        (empty_i, empty_i, empty_f, empty_f, np.zeros(0, np.uint8), empty_f, empty_f), 0)
+    pi, pj, *_, npairs = build_pairs(x, y, np.ones(x.size), width,
+                                     d * (1.0 - OVERLAP_TOLERANCE), empty_pairs(), 0)
     return (int(pi[0]), int(pj[0])) if npairs else None
 
 

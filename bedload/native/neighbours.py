@@ -11,6 +11,12 @@ import numpy as np
 from numba import njit
 
 
+def empty_pairs():
+    """The (pi, pj, en, es, act, fn, fs) of a list with no pairs: the first build's `old`."""
+    i, f = np.zeros(0, np.int64), np.zeros(0)
+    return (i, i, f, f, np.zeros(0, np.uint8), f, f)
+
+
 @njit(cache=True)
 def _x_offsets(ncx):
     # With fewer than three cell columns the -1, 0, +1 stencil would visit a column twice.

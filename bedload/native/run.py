@@ -18,12 +18,12 @@ import numpy as np
 from .. import __version__
 from ..build import initial_bodies, surface_origin
 from ..errors import BedloadError, BlowUpError, InterruptedRun, RunDirError, UnstableError
-from ..flow import FlowTable, log_law
+from ..flow import NEZU_U, FlowTable, log_law
 from ..results import ResultWriter, open_result
 from ..scene import A2, Scene
 from ..stability import verdict
 from . import kernel
-from .neighbours import build_pairs
+from .neighbours import build_pairs, empty_pairs
 from .rng import seed_key
 
 # OpenMP first: with the TBB build these machines carry, two threads on a 15,000-grain
@@ -56,10 +56,8 @@ class NativeModel:
         self.touched = np.zeros(n, np.uint8)
         self.fdx, self.fdy = np.zeros(n), np.zeros(n)
         self.xr, self.yr = self.x + self.img * self.width, self.y.copy()
-        empty_i, empty_f = np.zeros(0, np.int64), np.zeros(0)
-        *pairs, self.npairs = build_pairs(
-            self.x, self.y, self.invm, self.width, d * (1 + SKIN),
-            (empty_i, empty_i, empty_f, empty_f, np.zeros(0, np.uint8), empty_f, empty_f), 0)
+        *pairs, self.npairs = build_pairs(self.x, self.y, self.invm, self.width, d * (1 + SKIN),
+                                          empty_pairs(), 0)
         self.pairs = tuple(pairs)
         self.rebuilds = 0
         self.steps = 0
@@ -86,7 +84,7 @@ class NativeModel:
         speeds = [10.0, 10.0 * float(np.hypot(self.vx, self.vy).max(initial=0.0))]
         if s.fluid_on:
             u_top = float(log_law(s.fluid.depth, s.shear_velocity, s.fluid.ks_over_d * self.d))
-            speeds.append(10.0 * (u_top + 5 * 2.3 * s.shear_velocity))
+            speeds.append(10.0 * (u_top + 5 * NEZU_U * s.shear_velocity))
         y_floor = (self.y[self.fixed].min() - self.d) if self.fixed.any() else -np.inf
         return (OVERLAP_LIMIT * self.d, max(speeds) ** 2, y_floor)
 
