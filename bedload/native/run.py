@@ -393,4 +393,5 @@ def _progress_bar(total_steps, wanted):
     if not wanted or not sys.stderr.isatty():
         return None
     from tqdm import tqdm
-    return tqdm(total=total_steps, unit="step", unit_scale=True, leave=False)
+    # delay: a run shorter than a few seconds shows no bar at all
+    return tqdm(total=total_steps, unit="step", unit_scale=True, leave=False, delay=3.0)
