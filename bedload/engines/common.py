@@ -26,7 +26,7 @@ from .. import __version__
 from ..build import initial_bodies, surface_origin
 from ..errors import BlowUpError, EngineError, UnstableError
 from ..flow import NEZU_U, FlowTable
-from ..native.run import FLUSH_FRAMES, REST_SPEED
+from ..native.run import FLUSH_FRAMES, REST_SPEED, SKIN  # noqa: F401 (the engines' skin too)
 from ..results import ResultWriter, open_result
 from ..scene import A2, A3, Scene
 from ..stability import restitution, verdict
@@ -35,7 +35,6 @@ FRAMES_DUMP = "frames.dump"
 CONTACTS_DUMP = "contacts.dump"
 ORIGIN_FILE = "y_origin.txt"
 LOG_TAIL = 20  # lines of the engine's log quoted in an error
-SKIN = 0.3  # d: neighbour skin of both engines, as the native model's
 HEADROOM = 10.0  # d above the highest start position (plus the water depth) kept free
 TURBULENT_SIGMAS = 5.0  # a free grain is carried at most this many s_u by turbulence
 # default time limit: a start-up allowance plus, per step, a fixed cost (LIGGGHTS parses
