@@ -69,7 +69,7 @@ def _stale(lock: Path) -> bool:
     except ProcessLookupError:
         return True
     except PermissionError:
-        return False
+        pass  # alive, and someone else's
     return False
 
 
@@ -106,7 +106,7 @@ class ResultWriter:
         ckpt = self.dir / CHECKPOINT
         if not ckpt.is_file():
             raise RunDirError(f"{self.dir} has no checkpoint to resume from")
-        self.meta = json.loads((self.dir / "meta.json").read_text())
+        self.meta = _read_meta(self.dir)
         if self.meta.get("scene_hash") != scene.hash:
             raise RunDirError(f"{self.dir} was run with another scene "
                               f"(hash {self.meta.get('scene_hash')}, not {scene.hash})")
@@ -198,18 +198,22 @@ def _read_stream(directory: Path, stream: str) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True)
 
 
+def _read_meta(directory: Path) -> dict:
+    path = directory / "meta.json"
+    if not path.is_file():
+        raise RunDirError(f"{directory} is not a run directory (no meta.json)")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError:
+        raise RunDirError(f"{path} is damaged (not JSON)") from None
+
+
 class Result:
     """A run read back: frames, contacts, energy as DataFrames; meta as a dict."""
 
     def __init__(self, directory):
         self.dir = Path(directory)
-        meta_path = self.dir / "meta.json"
-        if not meta_path.is_file():
-            raise RunDirError(f"{self.dir} is not a run directory (no meta.json)")
-        try:
-            self.meta = json.loads(meta_path.read_text())
-        except json.JSONDecodeError:
-            raise RunDirError(f"{meta_path} is damaged (not JSON)") from None
+        self.meta = _read_meta(self.dir)
         self._cache = {}
 
     @property
