@@ -71,7 +71,7 @@ EQUIVALENCE = {
         treatment="approximated",
         how="the same model (eqs. 14-18, exposure scaling, renewal time) and renewal "
             "rule; the normals come from numpy's PCG64 seeded with run.seed, not the "
-            "native xoshiro stream: statistically equal, not the same numbers"),
+            "native counter-based stream: statistically equal, not the same numbers"),
     "periodicity": dict(
         treatment="exact",
         how="periodic cell of the bed's width; the cell is periodic in y and z too, made "
