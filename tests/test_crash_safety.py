@@ -81,12 +81,14 @@ def test_sigkill_keeps_whole_chunks_and_resume_is_bit_identical(short_scene, tmp
     _same(resumed, full)
 
 
-def test_ctrl_c_checkpoints_and_resumes(short_scene, tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_checkpoints_and_resumes(short_scene, tmp_path, sig):
+    """Ctrl-C, or a scheduler's SIGTERM: a checkpoint, a clean exit, an exact resume."""
     scene, path, full = short_scene
     out = tmp_path / "interrupted"
     proc = _start(path, out)
     assert _wait_for_chunks(out, proc, count=1)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130
     assert "Traceback" not in err and f"bedload run --resume {out}" in err

@@ -370,22 +370,24 @@ class _Driver:
 
 
 class _Interrupts:
-    """Turns Ctrl-C into a flag the driver checks between frames, so the state it
-    checkpoints is whole."""
+    """Turns Ctrl-C, SIGTERM (a batch scheduler's notice) and SIGHUP (a closed terminal)
+    into a flag the driver checks between frames, so the state it checkpoints is whole."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
     def __enter__(self):
         self.caught = False
-        self._previous = None
+        self._previous = {}
         if threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGINT, self._catch)
+            self._previous = {s: signal.signal(s, self._catch) for s in self.SIGNALS}
         return self
 
     def _catch(self, signum, frame):
         self.caught = True
 
     def __exit__(self, *exc):
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
+        for s, handler in self._previous.items():
+            signal.signal(s, handler)
         return False
 
 
