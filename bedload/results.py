@@ -17,6 +17,7 @@ flow coordinates when the result is read.
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -30,8 +31,27 @@ FRAME_COLUMNS = ("t", "id", "x", "x_unwrapped", "y", "vx", "vy", "omega", "fixed
                  "ncontact", "touched")
 CONTACT_COLUMNS = ("t", "i", "j", "fn", "fs", "fx", "fy", "overlap")
 STREAMS = ("frames", "contacts", "energy")
+FLUSH_FRAMES = 200  # frames per chunk at most (every engine)
+REST_SPEED = 1e-3  # m/s: a packed bed is at rest when no loose grain moves faster
 LOCK = ".lock"
 CHECKPOINT = "checkpoint.npz"
+
+
+def energy_columns(t, vx, vy, omega, fixed, mass, inertia) -> dict:
+    """The energy stream's row: kinetic energy (translation with added mass, and spin)
+    and the top speed of the loose grains."""
+    loose = ~np.asarray(fixed, dtype=bool)
+    v2 = vx[loose] ** 2 + vy[loose] ** 2
+    ke = 0.5 * (mass * v2.sum() + inertia * (omega[loose] ** 2).sum())
+    return dict(t=np.array([t]), ke=np.array([float(ke)]),
+                vmax=np.array([math.sqrt(v2.max(initial=0.0))]))
+
+
+def packing_record(duration: float, energy: dict) -> dict:
+    """meta.json's `packing`: how the bed ended the packing stage."""
+    ke, vmax = float(energy["ke"][0]), float(energy["vmax"][0])
+    return dict(duration=duration, ke_final=ke, vmax_final=vmax, at_rest=vmax < REST_SPEED,
+                rest_speed=REST_SPEED)
 
 
 def atomic_write(path: Path, write):

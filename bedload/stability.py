@@ -147,3 +147,16 @@ def verdict(scene: Scene):
     table = stability(scene)
     worst = table.loc[table["dt_crit"].idxmin()]
     return bool(worst["stable"]), worst
+
+
+def require_stable(scene: Scene, force: bool = False) -> bool:
+    """What every engine does before a run: refuse a dt past the limit unless forced.
+    Returns True where the run goes ahead forced past the limit."""
+    from .errors import UnstableError
+
+    ok, worst = verdict(scene)
+    if not ok and not force:
+        raise UnstableError(
+            f"time.dt = {scene.time.dt:g} s is past the critical step {worst['dt_crit']:.3g} s "
+            f"of the {worst['kind']} mode; use a smaller time.dt or --force")
+    return not ok

@@ -24,12 +24,12 @@ import numpy as np
 
 from .. import __version__
 from ..build import initial_bodies, surface_origin
-from ..errors import BlowUpError, EngineError, UnstableError
+from ..errors import BlowUpError, EngineError
 from ..flow import NEZU_U, FlowTable
-from ..native.run import FLUSH_FRAMES, REST_SPEED, SKIN  # noqa: F401 (the engines' skin too)
-from ..results import ResultWriter, open_result
+from ..native.run import SKIN  # noqa: F401 (the engines' neighbour skin too)
+from ..results import FLUSH_FRAMES, ResultWriter, energy_columns, open_result, packing_record
 from ..scene import A2, A3, Scene
-from ..stability import restitution, verdict
+from ..stability import require_stable, restitution
 
 FRAMES_DUMP = "frames.dump"
 CONTACTS_DUMP = "contacts.dump"
@@ -289,12 +289,8 @@ class Reader:
                     fs=fx * ny - fy * nx, fx=fx, fy=fy, overlap=self.plan.d - dist)
 
     def energy(self, frame: dict, t: float) -> dict:
-        loose = ~frame["fixed"]
-        v2 = frame["vx"][loose] ** 2 + frame["vy"][loose] ** 2
-        mass = self.plan.density * A3 * self.plan.d ** 3
-        ke = 0.5 * mass * v2.sum() + 0.5 * self.inertia * (frame["omega"][loose] ** 2).sum()
-        return dict(t=np.array([t]), ke=np.array([ke]),
-                    vmax=np.array([math.sqrt(v2.max(initial=0.0))]))
+        return energy_columns(t, frame["vx"], frame["vy"], frame["omega"], frame["fixed"],
+                              self.plan.density * A3 * self.plan.d ** 3, self.inertia)
 
 
 def read_origin(p: Plan, work: Path, packed: dict) -> float:
@@ -358,10 +354,7 @@ def _packed(p: Plan, reader: Reader, work: Path, frame: dict) -> dict:
     """Meta of the frame that ends the packing (or starts an explicit scene)."""
     meta = dict(y_origin=read_origin(p, work, frame))
     if p.n_pack:
-        e = reader.energy(frame, 0.0)
-        meta["packing"] = dict(duration=p.scene.time.packing, ke_final=float(e["ke"][0]),
-                               vmax_final=float(e["vmax"][0]),
-                               at_rest=bool(e["vmax"][0] < REST_SPEED), rest_speed=REST_SPEED)
+        meta["packing"] = packing_record(p.scene.time.packing, reader.energy(frame, 0.0))
     return meta
 
 
@@ -388,11 +381,7 @@ def run_engine(module, scene: Scene, out, force=False, overwrite=False, mpi: int
                timeout: float | None = None):
     """Render `scene` for the engine `module` into `out`, run it there, read its output
     into the Result format; returns the Result (bedload.results)."""
-    ok, worst = verdict(scene)
-    if not ok and not force:
-        raise UnstableError(
-            f"time.dt = {scene.time.dt:g} s is past the critical step {worst['dt_crit']:.3g} s "
-            f"of the {worst['kind']} mode; use a smaller time.dt or --force")
+    forced = require_stable(scene, force)
     if mpi < 1:
         raise EngineError(f"--mpi must be at least 1, got {mpi}")
     p = plan(scene)
@@ -400,7 +389,7 @@ def run_engine(module, scene: Scene, out, force=False, overwrite=False, mpi: int
     limit = default_timeout(p) if timeout is None else float(timeout)
     meta = dict(engine=module.NAME, engine_version=None, dt=scene.time.dt,
                 n_particles=len(p.bodies), steps=p.n_total, y_origin=p.y_origin,
-                forced=bool(force and not ok), parallel=mpi, timeout_s=limit,
+                forced=forced, parallel=mpi, timeout_s=limit,
                 command=argv, log=module.LOG, bedload_version=__version__)
     writer = ResultWriter(out, scene, meta, overwrite=overwrite)
     work = writer.dir

@@ -6,7 +6,6 @@ t in [-time.packing, 0]. Explicit-body scenes have no packing stage.
 
 from __future__ import annotations
 
-import math
 import signal
 import sys
 import threading
@@ -17,11 +16,11 @@ import numpy as np
 
 from .. import __version__
 from ..build import initial_bodies, surface_origin
-from ..errors import BedloadError, BlowUpError, InterruptedRun, RunDirError, UnstableError
+from ..errors import BedloadError, BlowUpError, InterruptedRun, RunDirError
 from ..flow import NEZU_U, FlowTable, log_law
-from ..results import ResultWriter, open_result
+from ..results import FLUSH_FRAMES, ResultWriter, energy_columns, open_result, packing_record
 from ..scene import A2, Scene
-from ..stability import verdict
+from ..stability import require_stable, verdict
 from . import kernel
 from .neighbours import build_pairs, empty_pairs
 from .rng import seed_key
@@ -32,9 +31,7 @@ numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
 SKIN = 0.3  # d: Verlet skin; a packed bed has no second neighbour within 1.3 d
 OVERLAP_LIMIT = 0.1  # d: an overlap beyond this is a blow-up
-REST_SPEED = 1e-3  # m/s: the packed bed is at rest when no grain moves faster
 ENERGY_SLACK = 0.05  # without a flow source, kinetic + potential energy may not grow more
-FLUSH_FRAMES = 200  # frames per chunk at most
 FLUSH_SECONDS = 2.0  # wall seconds between chunks (and checkpoints) at most
 
 
@@ -167,15 +164,12 @@ class NativeModel:
         return dict(t=np.full(i.size, t), i=i, j=j, fn=fn, fs=fs,
                     fx=-fn * nx + fs * ny, fy=-fn * ny - fs * nx, overlap=self.d - dist)
 
-    def kinetic_energy(self):
-        loose = ~self.fixed
-        v2 = self.vx[loose] ** 2 + self.vy[loose] ** 2
-        ke = 0.5 * (self.scene.mass * v2.sum() + self.scene.inertia * (self.w[loose] ** 2).sum())
-        return float(ke), math.sqrt(v2.max(initial=0.0))
-
     def energy_columns(self, t):
-        ke, vmax = self.kinetic_energy()
-        return dict(t=np.array([t]), ke=np.array([ke]), vmax=np.array([vmax]))
+        return energy_columns(t, self.vx, self.vy, self.w, self.fixed, self.scene.mass,
+                              self.scene.inertia)
+
+    def kinetic_energy(self) -> float:
+        return float(self.energy_columns(0.0)["ke"][0])
 
     def spring_energy(self):
         """Energy held in the contact springs; a pair not yet seen in contact holds
@@ -194,7 +188,7 @@ class NativeModel:
     def mechanical_energy(self):
         """Kinetic, gravitational and spring energy: without a flow source it can only
         fall (the dashpots, slip and drag dissipate)."""
-        return (self.kinetic_energy()[0] + self.scene.weight * self.y[~self.fixed].sum()
+        return (self.kinetic_energy() + self.scene.weight * self.y[~self.fixed].sum()
                 + self.spring_energy())
 
     def energy_budget(self):
@@ -203,7 +197,7 @@ class NativeModel:
         drop = 0.0
         if np.isfinite(self.limits[2]):
             drop = self.scene.weight * (self.y[~self.fixed] - self.limits[2]).clip(0).sum()
-        scale = self.kinetic_energy()[0] + self.spring_energy() + drop + 1e-12
+        scale = self.kinetic_energy() + self.spring_energy() + drop + 1e-12
         return self.mechanical_energy(), scale
 
 
@@ -233,18 +227,14 @@ def stages_of(scene: Scene):
 
 def run_native(scene: Scene, out, force=False, overwrite=False, progress=False, resume=False,
                threads: int = 1):
-    ok, worst = verdict(scene)
-    if not ok and not force:
-        raise UnstableError(
-            f"time.dt = {scene.time.dt:g} s is past the critical step {worst['dt_crit']:.3g} s "
-            f"of the {worst['kind']} mode; use a smaller time.dt or --force")
+    forced = require_stable(scene, force)
     if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
         raise BedloadError(f"threads = {threads}: this machine offers 1 to "
                            f"{numba.config.NUMBA_NUM_THREADS}")
     model = NativeModel(scene, threads=threads)
     meta = dict(engine="native", engine_version=f"bedload {__version__}, numba {numba.__version__}",
                 dt=scene.time.dt, n_particles=int(model.x.size), steps=0, threads=threads,
-                y_origin=model.y_origin, forced=bool(force and not ok))
+                y_origin=model.y_origin, forced=forced)
     writer = ResultWriter(out, scene, meta, overwrite=overwrite, resume=resume)
     with _Interrupts() as interrupts:
         try:
@@ -348,10 +338,8 @@ class _Driver:
                                          f"bedload run --resume {writer.dir}")
             self._time_stage(name, done - stage_from, wallclock.perf_counter() - stage_clock)
             if still:
-                ke, vmax = model.kinetic_energy()
-                writer.write_meta(packing=dict(duration=scene.time.packing, ke_final=ke,
-                                               vmax_final=vmax, at_rest=vmax < REST_SPEED,
-                                               rest_speed=REST_SPEED))
+                writer.write_meta(packing=packing_record(scene.time.packing,
+                                                         model.energy_columns(0.0)))
         wall = self.wall()
         self._close("finished", rebuilds=model.rebuilds,
                     ns_per_particle_step=1e9 * wall / max(1, model.steps * model.x.size))
