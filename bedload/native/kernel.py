@@ -10,10 +10,18 @@ machine code that runs it (DESIGN.md 3): no drag in a packing-only scene, no
 tangential spring without friction, no cap test without caps, no weight without
 gravity. A fixed grain is data, not code: its inverse mass and inertia are zero.
 
-A step has two passes, each free of write conflicts so that it runs on threads:
-1. per pair (eqs. 5-13): the contact force on i, kept per pair;
-2. per grain: the sum of its pairs' forces (in a fixed order: the result does not
-   depend on the thread count), the fluid force (eqs. 1, 2, 4, 14-18), the update.
+A step is five loops, each free of write conflicts so that it runs on threads:
+1. per pair: the separation (normal, overlap);
+2. per pair in contact (eqs. 5-13): the contact force on i, kept per pair;
+3. per grain: the fluid force (eqs. 1, 2, 4, 14-18);
+4. per grain: the sum of its pairs' forces in increasing pair order (the result does
+   not depend on the thread count), then the update; the blow-up bounds as reductions.
+Short loops are deliberate: one loop doing all of it keeps too many values live
+and its long chain of dependent operations (square root, division, spring, slip)
+leaves the processor idle; split, each loop overlaps its iterations (bedload bench,
+docs/model.md "Speed"). A pair list stays fixed between rebuilds, so `_steps` runs
+until a rebuild is due and `advance` rebuilds between its calls: no array is
+reassigned inside the stepping loop, which would cost reference counting per step.
 The same source is compiled twice: `advance` (serial) and `advance_parallel`.
 
 Blow-up (overlap, speed, NaN, a grain below the bed) is detected from what the passes
@@ -26,10 +34,17 @@ import types
 import numpy as np
 from numba import njit, prange
 
-from .neighbours import build_pairs, pair_topology
+from .neighbours import build_pairs, grain_pairs
 from .rng import normal_pair
 
 OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
+# Which build a twin of `_steps` is (see `_twin`): threaded, pass 2 keeps its forces per
+# pair for pass 4 to gather; serial, it adds them to the grains directly.
+THREADED = False
+# Indices are unsigned in the stepping loops: a signed index costs a wrap-around test
+# (a negative index counts from the end) at every array access. Unsigned arithmetic
+# needs unsigned constants: Numba turns uint64 + int64 into a float.
+ZERO, ONE = np.uint64(0), np.uint64(1)
 STATUS = {NAN: "a non-finite position or velocity", OVERLAP: "an overlap beyond the bound",
           SPEED: "a speed beyond the bound", LEFT: "a grain below the fixed bed",
           ENERGY: "kinetic energy growing without a source"}
@@ -46,52 +61,84 @@ def _flow_row(s, nrow):
     return k, s - k
 
 
+@njit(cache=True, inline="always")
+def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, d, kn, eta_n, dt,
+                 clip, cap_n, friction, cap_s):
+    """Springs and forces of a pair in contact (eqs. 5-13): (e_n, e_s, f_n, f_s).
+    dv = v_i - v_j; e_n, e_s are the springs of the last step. A joint that would
+    pull (e_n < 0, eq. 11) gives no force and drops its history: all four zero."""
+    vn = dvx * nx + dvy * ny  # rate of approach, d(xi_n)/dt
+    if active:
+        e_n = e_n + kn * vn * dt  # eq. 7
+    else:
+        e_n = kn * overlap  # first detection (DESIGN.md 4.2)
+    if cap_n is not None:
+        e_n = min(e_n, cap_n)
+    if e_n < 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    f_n = e_n + eta_n * vn  # eqs. 5, 8
+    if clip and f_n < 0.0:
+        f_n = 0.0
+    f_s = 0.0
+    if friction is not None:
+        ks, eta_s, mu = friction
+        vt = -dvx * ny + dvy * nx + 0.5 * d * w_sum  # sliding rate incl. spin
+        e_s = e_s + ks * vt * dt  # eq. 9
+        if cap_s is not None:
+            e_s = max(-cap_s, min(e_s, cap_s))
+        limit = mu * e_n
+        slid = max(-limit, min(e_s, limit))  # Coulomb slip, eqs. 12-13
+        # a select, not a branch: whether a grain slips is as good as random
+        f_s = slid if slid != e_s else e_s + eta_s * vt  # eqs. 6, 10
+        e_s = slid
+    return e_n, e_s, f_n, f_s
+
+
 @njit(cache=True)
-def _motion_check(v2, y, v2_limit, y_floor):
-    """(status, grain, value) after an update: a NaN, a speed past the bound, a grain
-    below the bed; OK otherwise."""
-    total = v2.sum()
-    if not (total == total):  # a NaN anywhere makes the sum NaN
-        for i in range(v2.size):
-            if not (v2[i] == v2[i]):
-                return NAN, i, v2[i]
-    fastest = v2.argmax()
-    if v2[fastest] > v2_limit:
-        return SPEED, fastest, math.sqrt(v2[fastest])
-    lowest = y.argmin()
-    if y[lowest] < y_floor:
-        return LEFT, lowest, y[lowest]
-    return OK, -1, 0.0
+def _overlap_culprit(x, y, pi, pj, m, width, d):
+    """The grain of the deepest overlap and its depth (searched once the bound is past)."""
+    dx = x[pj[:m]] - x[pi[:m]]
+    dx -= width * np.round(dx / width)
+    overlap = d - np.sqrt(dx * dx + (y[pj[:m]] - y[pi[:m]]) ** 2)
+    p = overlap.argmax()
+    return pi[p], overlap[p]
 
 
-def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
-             xr, yr, pairs, npairs,
-             d, kn, eta_n, dt, width, skin, clip, cap_n,
-             friction, cap_s, weight, fluid, turb, limits):
-    """Advance n_steps. Returns (status, steps done, culprit grain, value, pairs, npairs,
-    rebuilds). pairs = (pi, pj, en, es, act, fn, fs); fn, fs hold the forces of the
-    last step (the contact output)."""
-    n = x.size
-    ov_limit, v2_limit, y_floor = limits
-    reb2 = 0.25 * skin * skin
-    pi, pj, en, es, act, fno, fso = pairs
-    cap = pi.size
-    pfx, pfy, ptq, pov = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
-    istart, jstart, jorder = pair_topology(pi, pj, npairs, n)
-    # unpacked once: unpacking arrays inside a loop costs a refcount per pass
+@njit(cache=True)
+def _motion_culprit(status, y, vx, vy, invm):
+    """The grain behind a NaN, speed or floor status and its value."""
+    v2 = vx * vx + vy * vy
+    if status == NAN:
+        i = np.isnan(v2).argmax()
+        return i, v2[i]
+    if status == SPEED:
+        i = v2.argmax()
+        return i, math.sqrt(v2[i])
+    i = np.where(invm > 0.0, y, np.inf).argmin()
+    return i, y[i]
+
+
+def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr, yr,
+           pi, pj, en, es, act, fno, fso, m, gstart, gpair, gsign, gnx, gny, gov, live,
+           bfx, bfy, btq, d, kn, eta_n, dt, width, reb2, clip, cap_n, friction, cap_s,
+           weight, fluid, turb, ov_limit, v2_limit, y_floor):
+    """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
+    value, rebuild due)."""
+    n = np.uint64(x.size)
     if fluid is not None:
         table, y_lo, inv_dy, c_quad, c_lin, y0 = fluid
     if turb is not None:
         xi, zeta, t_next, counter, key = turb
-    v2 = np.empty(n)
-    disp2 = np.empty(n)
-    rebuilds = 0
     for step in range(n_steps):
         t = t0 + step * dt
         last = step == n_steps - 1
-        # -- pass 1, per pair (eqs. 5-13): the force on i (j gets the opposite) in
-        # pfx, pfy; the torque -r f_s both grains get in ptq; the overlap in pov
-        for p in prange(npairs):
+        # -- 1, per pair: normal and overlap. Threaded, by pair (gov <= 0: apart);
+        # serial, only the pairs in contact, listed in order in `live`
+        nlive = ZERO
+        for p in prange(m):
+            if last:
+                fno[p] = 0.0
+                fso[p] = 0.0
             i = pi[p]
             j = pj[p]
             dx = x[j] - x[i]
@@ -101,92 +148,70 @@ def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
                 dx += width
             dy = y[j] - y[i]
             dist2 = dx * dx + dy * dy
-            pfx[p] = 0.0
-            pfy[p] = 0.0
-            ptq[p] = 0.0
-            pov[p] = 0.0
-            if dist2 >= d * d:
-                # surfaces apart: the joint opens and its history is dropped
-                act[p] = 0
-                en[p] = 0.0
-                es[p] = 0.0
-                fno[p] = 0.0
-                fso[p] = 0.0
-                continue
-            dist = math.sqrt(dist2)
-            nx = dx / dist
-            ny = dy / dist
-            overlap = d - dist
-            pov[p] = overlap
-            dvx = vx[i] - vx[j]
-            dvy = vy[i] - vy[j]
-            vn = dvx * nx + dvy * ny  # rate of approach, d(xi_n)/dt
-            if act[p]:
-                e_n = en[p] + kn * vn * dt  # eq. 7
+            q = p if THREADED else nlive
+            if dist2 < d * d:
+                dist = math.sqrt(dist2)
+                inv = 1.0 / dist
+                gnx[q] = dx * inv
+                gny[q] = dy * inv
+                gov[q] = d - dist
+                if not THREADED:
+                    live[nlive] = p
+                    nlive += ONE
             else:
-                e_n = kn * overlap  # first detection (DESIGN.md 4.2)
-                act[p] = 1
-            if cap_n is not None:
-                e_n = min(e_n, cap_n)
-            if e_n < 0.0:
-                # no-tension joint (eq. 11): no force, spring history dropped
-                en[p] = 0.0
-                es[p] = 0.0
-                fno[p] = 0.0
-                fso[p] = 0.0
+                if THREADED:
+                    gov[p] = 0.0
+                if act[p]:  # surfaces apart: the joint opens and its history is dropped
+                    act[p] = 0
+                    en[p] = 0.0
+                    es[p] = 0.0
+        # -- 2, per pair in contact: the force on i (j gets the opposite), the torque
+        # -r f_s both grains get. Threaded, kept per pair for pass 4 to gather; serial,
+        # added to the grains at once. fno, fso: the last step's forces (contact output)
+        worst = 0.0
+        for q in prange(m if THREADED else nlive):
+            overlap = gov[q]
+            if THREADED and overlap <= 0.0:
                 continue
+            p = q if THREADED else live[q]
+            worst = max(worst, overlap)
+            i = pi[p]
+            j = pj[p]
+            nx = gnx[q]
+            ny = gny[q]
+            e_n, e_s, f_n, f_s = _contact_law(
+                overlap, nx, ny, vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j], en[p], es[p],
+                act[p], d, kn, eta_n, dt, clip, cap_n, friction, cap_s)
+            act[p] = 1
             en[p] = e_n
-            f_n = e_n + eta_n * vn  # eqs. 5, 8
-            if clip and f_n < 0.0:
-                f_n = 0.0
-            f_s = 0.0
-            if friction is not None:
-                ks, eta_s, mu = friction
-                vt = -dvx * ny + dvy * nx + 0.5 * d * (w[i] + w[j])  # sliding rate incl. spin
-                e_s = es[p] + ks * vt * dt  # eq. 9
-                if cap_s is not None:
-                    e_s = max(-cap_s, min(e_s, cap_s))
-                if abs(e_s) > mu * e_n:
-                    e_s = math.copysign(mu * e_n, e_s)  # Coulomb slip, eqs. 12-13
-                    f_s = e_s
-                else:
-                    f_s = e_s + eta_s * vt  # eqs. 6, 10
-                es[p] = e_s
-                ptq[p] = -0.5 * d * f_s
+            es[p] = e_s
+            fxp = -f_n * nx + f_s * ny  # -f_n n - f_s t with t = (-n_y, n_x)
+            fyp = -f_n * ny - f_s * nx
+            tqp = -0.5 * d * f_s
+            if THREADED:
+                bfx[p] = fxp
+                bfy[p] = fyp
+                btq[p] = tqp
+            else:
+                bfx[i] += fxp
+                bfy[i] += fyp
+                btq[i] += tqp
+                bfx[j] -= fxp
+                bfy[j] -= fyp
+                btq[j] += tqp
+                touched[i] = 1
+                touched[j] = 1
             if last:
                 fno[p] = f_n
                 fso[p] = f_s
-            # force on i: -f_n n - f_s t with t = (-n_y, n_x)
-            pfx[p] = -f_n * nx + f_s * ny
-            pfy[p] = -f_n * ny - f_s * nx
-        worst = pov[:npairs].argmax() if npairs else 0
-        if npairs and pov[worst] > ov_limit:
-            return OVERLAP, step, pi[worst], pov[worst], (pi, pj, en, es, act, fno, fso), \
-                npairs, rebuilds
-        # -- pass 2, per grain: its pairs' forces in a fixed order, fluid, update
-        for i in prange(n):
-            fx = 0.0
-            fy = 0.0
-            tq = 0.0
-            hit = False
-            for p in range(istart[i], istart[i + 1]):
-                fx += pfx[p]
-                fy += pfy[p]
-                tq += ptq[p]
-                hit = hit or pov[p] > 0.0
-            for q in range(jstart[i], jstart[i + 1]):
-                p = jorder[q]
-                fx -= pfx[p]
-                fy -= pfy[p]
-                tq += ptq[p]
-                hit = hit or pov[p] > 0.0
-            if hit:
-                touched[i] = 1
-            if invm[i] == 0.0:
-                v2[i] = 0.0
-                disp2[i] = 0.0
-                continue
-            if fluid is not None:
+        if worst > ov_limit:
+            culprit, value = _overlap_culprit(x, y, pi, pj, m, width, d)
+            return OVERLAP, step, culprit, value, False
+        # -- 3, per grain: the fluid force, kept as output (fdx, fdy)
+        if fluid is not None:
+            for i in prange(n):
+                if invm[i] == 0.0:
+                    continue
                 k, f = _flow_row((y[i] - y0 - y_lo) * inv_dy, table.shape[0])
                 g = 1.0 - f
                 ux = g * table[k, 0] + f * table[k + 1, 0]
@@ -208,8 +233,35 @@ def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
                 c = c_quad * math.sqrt(urx * urx + ury * ury) + c_lin
                 fdx[i] = c * urx
                 fdy[i] = c * ury
-                fx += c * urx
-                fy += c * ury
+        # -- 4, per grain: its pairs' forces in pair order, the update, the bounds
+        v2sum = 0.0
+        v2max = 0.0
+        ymin = np.inf
+        moved = 0.0
+        for i in prange(n):
+            if THREADED:
+                fx = 0.0
+                fy = 0.0
+                tq = 0.0
+                for q in range(gstart[i], gstart[i + ONE]):
+                    p = gpair[q]
+                    if gov[p] > 0.0:
+                        touched[i] = 1
+                        fx += gsign[q] * bfx[p]
+                        fy += gsign[q] * bfy[p]
+                        tq += btq[p]
+            else:  # the sums of pass 2, cleared for the next step
+                fx = bfx[i]
+                fy = bfy[i]
+                tq = btq[i]
+                bfx[i] = 0.0
+                bfy[i] = 0.0
+                btq[i] = 0.0
+            if invm[i] == 0.0:
+                continue
+            if fluid is not None:
+                fx += fdx[i]
+                fy += fdy[i]
             if weight is not None:
                 fy -= weight
             vx[i] += fx * invm[i] * dt
@@ -223,36 +275,74 @@ def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
             elif x[i] < 0.0:
                 x[i] += width
                 img[i] -= 1
-            v2[i] = vx[i] * vx[i] + vy[i] * vy[i]
+            v2 = vx[i] * vx[i] + vy[i] * vy[i]
+            v2sum += v2  # NaN once any grain's is
+            v2max = max(v2max, v2)
+            ymin = min(ymin, y[i])
             ddx = x[i] + img[i] * width - xr[i]
             ddy = y[i] - yr[i]
-            disp2[i] = ddx * ddx + ddy * ddy
-        status, culprit, value = _motion_check(v2, y, v2_limit, y_floor)
+            moved = max(moved, ddx * ddx + ddy * ddy)
+        status = NAN if not (v2sum == v2sum) else (
+            SPEED if v2max > v2_limit else (LEFT if ymin < y_floor else OK))
         if status != OK:
-            return status, step + 1, culprit, value, (pi, pj, en, es, act, fno, fso), npairs, \
+            culprit, value = _motion_culprit(status, y, vx, vy, invm)
+            return status, step + 1, culprit, value, False
+        if moved > reb2:
+            return OK, step + 1, -1, 0.0, True
+    return OK, n_steps, -1, 0.0, False
+
+
+def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
+             xr, yr, pairs, npairs,
+             d, kn, eta_n, dt, width, skin, clip, cap_n,
+             friction, cap_s, weight, fluid, turb, limits):
+    """Advance n_steps. Returns (status, steps done, culprit grain, value, pairs, npairs,
+    rebuilds). pairs = (pi, pj, en, es, act, fn, fs); fn, fs hold the forces of the
+    last step (the contact output)."""
+    n = x.size
+    ov_limit, v2_limit, y_floor = limits
+    reb2 = 0.25 * skin * skin
+    pi, pj, en, es, act, fno, fso = pairs
+    rebuilds = 0
+    done = 0
+    while True:
+        cap = pi.size
+        buf = max(cap, n)
+        gstart, gpair, gsign = grain_pairs(pi, pj, npairs, n)
+        status, ran, culprit, value, rebuild = _steps(
+            n_steps - done, t0 + done * dt, x, y, vx, vy, w, img, invm, invI, touched, fdx,
+            fdy, xr, yr, pi.view(np.uint64), pj.view(np.uint64), en, es, act, fno, fso,
+            np.uint64(npairs), gstart, gpair, gsign,
+            np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, np.uint64),
+            np.zeros(buf), np.zeros(buf), np.zeros(buf), d, kn, eta_n, dt, width, reb2, clip,
+            cap_n, friction, cap_s, weight, fluid, turb, ov_limit, v2_limit, y_floor)
+        done += ran
+        if not rebuild:
+            return status, done, culprit, value, (pi, pj, en, es, act, fno, fso), npairs, \
                 rebuilds
-        if disp2.max() > reb2:
-            pi, pj, en, es, act, fno, fso, npairs = build_pairs(
-                x, y, invm, width, d + skin, (pi, pj, en, es, act, fno, fso), npairs)
-            if pi.size != pfx.size:
-                cap = pi.size
-                pfx, pfy, ptq, pov = np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap)
-            istart, jstart, jorder = pair_topology(pi, pj, npairs, n)
-            for i in range(n):
-                xr[i] = x[i] + img[i] * width
-                yr[i] = y[i]
-            rebuilds += 1
-    return OK, n_steps, -1, 0.0, (pi, pj, en, es, act, fno, fso), npairs, rebuilds
+        pi, pj, en, es, act, fno, fso, npairs = build_pairs(
+            x, y, invm, width, d + skin, (pi, pj, en, es, act, fno, fso), npairs)
+        for i in range(n):
+            xr[i] = x[i] + img[i] * width
+            yr[i] = y[i]
+        rebuilds += 1
+        if done == n_steps:
+            return OK, done, -1, 0.0, (pi, pj, en, es, act, fno, fso), npairs, rebuilds
 
 
-def _renamed(func, name):
-    """The same code under another name: Numba's on-disk cache is keyed by the function's
-    name, and the serial and parallel builds must not share an entry."""
-    twin = types.FunctionType(func.__code__, func.__globals__, name, func.__defaults__,
-                              func.__closure__)
+def _twin(func, name, **calls):
+    """The same code under another name, calling other functions: Numba's on-disk cache
+    is keyed by the function's name, and the serial and parallel builds must not share
+    an entry."""
+    twin = types.FunctionType(func.__code__, {**func.__globals__, **calls}, name,
+                              func.__defaults__, func.__closure__)
     twin.__qualname__ = name
     return twin
 
 
-advance = njit(cache=True)(_advance)
-advance_parallel = njit(cache=True, parallel=True)(_renamed(_advance, "_advance_parallel"))
+steps = njit(cache=True)(_steps)
+steps_parallel = njit(cache=True, parallel=True)(_twin(_steps, "_steps_parallel",
+                                                      THREADED=True))
+advance = njit(cache=True)(_twin(_advance, "_advance", _steps=steps))
+advance_parallel = njit(cache=True)(_twin(_advance, "_advance_parallel",
+                                          _steps=steps_parallel))

@@ -18,25 +18,15 @@ def empty_pairs():
 
 
 @njit(cache=True)
-def _x_offsets(ncx):
-    # With fewer than three cell columns the -1, 0, +1 stencil would visit a column twice.
-    if ncx == 1:
-        return np.array([0])
-    if ncx == 2:
-        return np.array([0, 1])
-    return np.array([-1, 0, 1])
-
-
-@njit(cache=True)
-def build_pairs(x, y, invm, width, cutoff, old, np_old):
-    """New pair list; old = (pi, pj, en, es, act, fn, fs) of the previous list."""
+def _fill(x, y, invm, width, cutoff, pi, pj):
+    """List the pairs into pi, pj; returns their number, or -1 when more than fit.
+    Nothing is reassigned inside the loops, so they carry no reference counting."""
     n = x.size
     ncx = max(1, int(width / cutoff))
     cw = width / ncx
     ymin, ymax = y.min(), y.max()
     ncy = int((ymax - ymin) / cutoff) + 1
-    ncell = ncx * ncy
-    head = np.full(ncell, -1, np.int64)
+    head = np.full(ncx * ncy, -1, np.int64)
     nxt = np.empty(n, np.int64)
     cx = np.empty(n, np.int64)
     cy = np.empty(n, np.int64)
@@ -49,19 +39,16 @@ def build_pairs(x, y, invm, width, cutoff, old, np_old):
         c = b * ncx + a
         nxt[i] = head[c]
         head[c] = i
-    offsets = _x_offsets(ncx)
-    cap = 8 * n + 16
-    pi = np.empty(cap, np.int64)
-    pj = np.empty(cap, np.int64)
+    # With fewer than three cell columns the -1, 0, +1 stencil would visit one twice.
+    ox0 = -1 if ncx >= 3 else 0
+    nox = min(ncx, 3)
+    cap = pi.size
     npairs = 0
     half, cut2 = 0.5 * width, cutoff * cutoff
     for i in range(n):
-        for ox in offsets:
-            a = (cx[i] + ox) % ncx
-            for oy in range(-1, 2):
-                b = cy[i] + oy
-                if b < 0 or b >= ncy:
-                    continue
+        for k in range(nox):
+            a = (cx[i] + ox0 + k) % ncx
+            for b in range(max(cy[i] - 1, 0), min(cy[i] + 2, ncy)):
                 j = head[b * ncx + a]
                 while j >= 0:
                     if j > i and not (invm[i] == 0.0 and invm[j] == 0.0):
@@ -73,24 +60,29 @@ def build_pairs(x, y, invm, width, cutoff, old, np_old):
                         dy = y[j] - y[i]
                         if dx * dx + dy * dy < cut2:
                             if npairs == cap:
-                                cap *= 2
-                                pi = _grow(pi, cap)
-                                pj = _grow(pj, cap)
+                                return -1
                             pi[npairs] = i
                             pj[npairs] = j
                             npairs += 1
                     j = nxt[j]
-    new = (pi, pj, np.zeros(cap), np.zeros(cap), np.zeros(cap, np.uint8), np.zeros(cap),
-           np.zeros(cap))
-    _carry_history(n, old, np_old, new, npairs)
-    return new + (npairs,)
+    return npairs
 
 
 @njit(cache=True)
-def _grow(a, cap):
-    out = np.empty(cap, a.dtype)
-    out[:a.size] = a
-    return out
+def build_pairs(x, y, invm, width, cutoff, old, np_old):
+    """New pair list; old = (pi, pj, en, es, act, fn, fs) of the previous list."""
+    cap = max(8 * x.size + 16, old[0].size)
+    while True:
+        pi = np.empty(cap, np.int64)
+        pj = np.empty(cap, np.int64)
+        npairs = _fill(x, y, invm, width, cutoff, pi, pj)
+        if npairs >= 0:
+            break
+        cap *= 2
+    new = (pi, pj, np.zeros(cap), np.zeros(cap), np.zeros(cap, np.uint8), np.zeros(cap),
+           np.zeros(cap))
+    _carry_history(x.size, old, np_old, new, npairs)
+    return new + (npairs,)
 
 
 @njit(cache=True)
@@ -127,20 +119,23 @@ def _carry_history(n, old, np_old, new, npairs):
 
 
 @njit(cache=True)
-def pair_topology(pi, pj, npairs, n):
-    """Where each grain's pairs are: as i, pairs istart[g]..istart[g+1] (the list is
-    built in order of i); as j, pairs jorder[jstart[g]..jstart[g+1]] (a counting sort)."""
-    istart = np.zeros(n + 1, np.int64)
-    jstart = np.zeros(n + 1, np.int64)
+def grain_pairs(pi, pj, npairs, n):
+    """The pairs of each grain, in increasing pair index: pairs gpair[gstart[g]..gstart[g+1]],
+    with gsign +1 where g is the pair's i (it gets the pair force) and -1 where it is j.
+    Summing in this order gives every grain the same sum as a serial loop over the pairs,
+    whatever the number of threads."""
+    gstart = np.zeros(n + 1, np.int64)
     for p in range(npairs):
-        istart[pi[p] + 1] += 1
-        jstart[pj[p] + 1] += 1
+        gstart[pi[p] + 1] += 1
+        gstart[pj[p] + 1] += 1
     for g in range(n):
-        istart[g + 1] += istart[g]
-        jstart[g + 1] += jstart[g]
-    fill = jstart[:n].copy()
-    jorder = np.empty(npairs, np.int64)
+        gstart[g + 1] += gstart[g]
+    fill = gstart[:n].copy()
+    gpair = np.empty(2 * npairs, np.int64)
+    gsign = np.empty(2 * npairs)
     for p in range(npairs):
-        jorder[fill[pj[p]]] = p
-        fill[pj[p]] += 1
-    return istart, jstart, jorder
+        for g, sign in ((pi[p], 1.0), (pj[p], -1.0)):
+            gpair[fill[g]] = p
+            gsign[fill[g]] = sign
+            fill[g] += 1
+    return gstart, gpair, gsign
