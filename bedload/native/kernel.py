@@ -169,41 +169,41 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
         # -r f_s both grains get. Threaded, kept per pair for pass 4 to gather; serial,
         # added to the grains at once. fno, fso: the last step's forces (contact output)
         worst = 0.0
-        for q in prange(m if THREADED else nlive):
+        count = m if THREADED else nlive
+        for q in prange(count):
             overlap = gov[q]
-            if THREADED and overlap <= 0.0:
-                continue
-            p = q if THREADED else live[q]
-            worst = max(worst, overlap)
-            i = pi[p]
-            j = pj[p]
-            nx = gnx[q]
-            ny = gny[q]
-            e_n, e_s, f_n, f_s = _contact_law(
-                overlap, nx, ny, vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j], en[p], es[p],
-                act[p], d, kn, eta_n, dt, clip, cap_n, friction, cap_s)
-            act[p] = 1
-            en[p] = e_n
-            es[p] = e_s
-            fxp = -f_n * nx + f_s * ny  # -f_n n - f_s t with t = (-n_y, n_x)
-            fyp = -f_n * ny - f_s * nx
-            tqp = -0.5 * d * f_s
-            if THREADED:
-                bfx[p] = fxp
-                bfy[p] = fyp
-                btq[p] = tqp
-            else:
-                bfx[i] += fxp
-                bfy[i] += fyp
-                btq[i] += tqp
-                bfx[j] -= fxp
-                bfy[j] -= fyp
-                btq[j] += tqp
-                touched[i] = 1
-                touched[j] = 1
-            if last:
-                fno[p] = f_n
-                fso[p] = f_s
+            if overlap > 0.0:  # (the serial list holds contacts only)
+                p = q if THREADED else live[q]
+                worst = max(worst, overlap)
+                i = pi[p]
+                j = pj[p]
+                nx = gnx[q]
+                ny = gny[q]
+                e_n, e_s, f_n, f_s = _contact_law(
+                    overlap, nx, ny, vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j], en[p], es[p],
+                    act[p], d, kn, eta_n, dt, clip, cap_n, friction, cap_s)
+                act[p] = 1
+                en[p] = e_n
+                es[p] = e_s
+                fxp = -f_n * nx + f_s * ny  # -f_n n - f_s t with t = (-n_y, n_x)
+                fyp = -f_n * ny - f_s * nx
+                tqp = -0.5 * d * f_s
+                if THREADED:
+                    bfx[p] = fxp
+                    bfy[p] = fyp
+                    btq[p] = tqp
+                else:
+                    bfx[i] += fxp
+                    bfy[i] += fyp
+                    btq[i] += tqp
+                    bfx[j] -= fxp
+                    bfy[j] -= fyp
+                    btq[j] += tqp
+                    touched[i] = 1
+                    touched[j] = 1
+                if last:
+                    fno[p] = f_n
+                    fso[p] = f_s
         if worst > ov_limit:
             culprit, value = _overlap_culprit(x, y, pi, pj, m, width, d)
             return OVERLAP, step, culprit, value, False
