@@ -10,18 +10,17 @@ machine code that runs it (DESIGN.md 3): no drag in a packing-only scene, no
 tangential spring without friction, no cap test without caps, no weight without
 gravity. A fixed grain is data, not code: its inverse mass and inertia are zero.
 
-A step is five loops, each free of write conflicts so that it runs on threads:
+A step is four loops (in the threaded build each free of write conflicts, see THREADED):
 1. per pair: the separation (normal, overlap);
-2. per pair in contact (eqs. 5-13): the contact force on i, kept per pair;
+2. per pair in contact (eqs. 5-13): the contact force;
 3. per grain: the fluid force (eqs. 1, 2, 4, 14-18);
-4. per grain: the sum of its pairs' forces in increasing pair order (the result does
-   not depend on the thread count), then the update; the blow-up bounds as reductions.
-Short loops are deliberate: one loop doing all of it keeps too many values live
-and its long chain of dependent operations (square root, division, spring, slip)
-leaves the processor idle; split, each loop overlaps its iterations (bedload bench,
-docs/model.md "Speed"). A pair list stays fixed between rebuilds, so `_steps` runs
-until a rebuild is due and `advance` rebuilds between its calls: no array is
-reassigned inside the stepping loop, which would cost reference counting per step.
+4. per grain: the contact forces, the update, the blow-up bounds as reductions.
+Short loops are deliberate: one loop doing all of it keeps too many values live and
+its chain of dependent operations (square root, division, springs, slip) leaves the
+processor idle; split, each loop overlaps its iterations (docs/model.md, "Speed").
+A pair list stays fixed between rebuilds, so `_steps` runs until a rebuild is due and
+`advance` rebuilds between its calls: an array reassigned inside the stepping loop
+would cost an atomic reference count per step.
 The same source is compiled twice: `advance` (serial) and `advance_parallel`.
 
 Blow-up (overlap, speed, NaN, a grain below the bed) is detected from what the passes
@@ -123,7 +122,10 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
            bfx, bfy, btq, d, kn, eta_n, dt, width, reb2, clip, cap_n, friction, cap_s,
            weight, fluid, turb, ov_limit, v2_limit, y_floor):
     """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
-    value, rebuild due)."""
+    value, rebuild due). Work arrays: gnx, gny, gov the normal and overlap, by pair
+    (threaded) or by contact (serial, pairs in `live`); bfx, bfy, btq the contact
+    forces, by pair (threaded) or summed by grain (serial); gstart, gpair, gsign each
+    grain's pairs (threaded)."""
     n = np.uint64(x.size)
     if fluid is not None:
         table, y_lo, inv_dy, c_quad, c_lin, y0 = fluid
@@ -308,7 +310,7 @@ def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
     while True:
         cap = pi.size
         buf = max(cap, n)
-        gstart, gpair, gsign = grain_pairs(pi, pj, npairs, n)
+        gstart, gpair, gsign = grain_pairs(pi, pj, npairs if THREADED else 0, n)
         status, ran, culprit, value, rebuild = _steps(
             n_steps - done, t0 + done * dt, x, y, vx, vy, w, img, invm, invI, touched, fdx,
             fdy, xr, yr, pi.view(np.uint64), pj.view(np.uint64), en, es, act, fno, fso,
@@ -330,19 +332,19 @@ def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
             return OK, done, -1, 0.0, (pi, pj, en, es, act, fno, fso), npairs, rebuilds
 
 
-def _twin(func, name, **calls):
-    """The same code under another name, calling other functions: Numba's on-disk cache
-    is keyed by the function's name, and the serial and parallel builds must not share
-    an entry."""
-    twin = types.FunctionType(func.__code__, {**func.__globals__, **calls}, name,
+def _twin(func, name, **replaced):
+    """The same code under another name, with some of its globals replaced (the
+    functions it calls, THREADED): Numba's on-disk cache is keyed by the function's
+    name, and the serial and parallel builds must not share an entry."""
+    twin = types.FunctionType(func.__code__, {**func.__globals__, **replaced}, name,
                               func.__defaults__, func.__closure__)
     twin.__qualname__ = name
     return twin
 
 
-steps = njit(cache=True)(_steps)
 steps_parallel = njit(cache=True, parallel=True)(_twin(_steps, "_steps_parallel",
                                                       THREADED=True))
-advance = njit(cache=True)(_twin(_advance, "_advance", _steps=steps))
+_steps = njit(cache=True)(_steps)  # the serial build, the one `advance` calls
+advance = njit(cache=True)(_advance)
 advance_parallel = njit(cache=True)(_twin(_advance, "_advance_parallel",
-                                          _steps=steps_parallel))
+                                          _steps=steps_parallel, THREADED=True))
