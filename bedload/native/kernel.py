@@ -342,9 +342,11 @@ def _twin(func, name, **replaced):
     return twin
 
 
-steps_parallel = njit(cache=True, parallel=True)(_twin(_steps, "_steps_parallel",
-                                                      THREADED=True))
-_steps = njit(cache=True)(_steps)  # the serial build, the one `advance` calls
+# error_model="numpy": a division by zero gives inf or NaN instead of raising, which costs
+# a test per division; the NaN bound of pass 4 catches what follows from one
+steps_parallel = njit(cache=True, parallel=True, error_model="numpy")(
+    _twin(_steps, "_steps_parallel", THREADED=True))
+_steps = njit(cache=True, error_model="numpy")(_steps)  # the serial build
 advance = njit(cache=True)(_advance)
 advance_parallel = njit(cache=True)(_twin(_advance, "_advance_parallel",
                                           _steps=steps_parallel, THREADED=True))
