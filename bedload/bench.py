@@ -81,11 +81,14 @@ def cases(quick: bool):
     return out
 
 
-def _state_bytes(scene: Scene) -> float:
+def _state_bytes(scene: Scene, threads: int) -> float:
+    """Bytes per particle of the model's state and the kernel's work arrays."""
+    from .native.kernel import work_arrays
     from .native.run import NativeModel
     model = NativeModel(scene)
     arrays = [getattr(model, k) for k in model.STATE] + list(model.pairs) + \
-        [model.invm, model.invI, model.fixed] + list(model.turb_state or ())
+        [model.invm, model.invI, model.fixed] + list(model.turb_state or ()) + \
+        list(work_arrays(*model.pairs[:2], model.npairs, model.x.size, threads > 1))
     return sum(a.nbytes for a in arrays) / model.x.size
 
 
@@ -99,7 +102,7 @@ def _measure(code, name, scene, tmp, threads=1):
             overwrite=True, threads=threads)  # compile outside the timing
         result = run(scene, out=tmp / name, overwrite=True, threads=threads)
         wall = result.meta["stages"]["sheared"]["wall_s"]
-        state = _state_bytes(scene)
+        state = _state_bytes(scene, threads)
     else:
         result = run(scene, engine=code, out=tmp / f"{name}-{code}", overwrite=True,
                      mpi=threads)

@@ -118,14 +118,14 @@ def _motion_culprit(status, y, vx, vy, invm):
 
 
 def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr, yr,
-           pi, pj, en, es, act, fno, fso, m, gstart, gpair, gsign, gnx, gny, gov, live,
+           pi, pj, en, es, act, fno, fso, m, slot, sign, gnx, gny, gov, live,
            bfx, bfy, btq, d, kn, eta_n, dt, width, reb2, clip, cap_n, friction, cap_s,
            weight, fluid, turb, ov_limit, v2_limit, y_floor):
     """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
     value, rebuild due). Work arrays: gnx, gny, gov the normal and overlap, by pair
     (threaded) or by contact (serial, pairs in `live`); bfx, bfy, btq the contact
-    forces, by pair (threaded) or summed by grain (serial); gstart, gpair, gsign each
-    grain's pairs (threaded)."""
+    forces, by pair (threaded) or summed by grain (serial); slot, sign each grain's
+    pairs (threaded, `neighbours.grain_pairs`)."""
     n = np.uint64(x.size)
     if fluid is not None:
         table, y_lo, inv_dy, c_quad, c_lin, y0 = fluid
@@ -206,6 +206,10 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
                 if last:
                     fno[p] = f_n
                     fso[p] = f_s
+            elif THREADED:  # apart: a zero for the gather
+                bfx[q] = 0.0
+                bfy[q] = 0.0
+                btq[q] = 0.0
         if worst > ov_limit:
             culprit, value = _overlap_culprit(x, y, pi, pj, m, width, d)
             return OVERLAP, step, culprit, value, False
@@ -245,13 +249,15 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
                 fx = 0.0
                 fy = 0.0
                 tq = 0.0
-                for q in range(gstart[i], gstart[i + ONE]):
-                    p = gpair[q]
-                    if gov[p] > 0.0:
-                        touched[i] = 1
-                        fx += gsign[q] * bfx[p]
-                        fy += gsign[q] * bfy[p]
-                        tq += btq[p]
+                hit = False
+                for k in range(slot.shape[1]):
+                    p = slot[i, k]
+                    hit = hit or gov[p] > 0.0
+                    fx += sign[i, k] * bfx[p]  # zero for a pair apart: adding it is exact
+                    fy += sign[i, k] * bfy[p]
+                    tq += btq[p]
+                if hit:
+                    touched[i] = 1
             else:  # the sums of pass 2, cleared for the next step
                 fx = bfx[i]
                 fy = bfy[i]
@@ -294,6 +300,16 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
     return OK, n_steps, -1, 0.0, False
 
 
+@njit(cache=True)
+def work_arrays(pi, pj, npairs, n, threaded):
+    """The arrays `_steps` works in (see its docstring) for one pair list. Pair index
+    npairs is the padding of the threaded grain rows: its overlap and force stay zero."""
+    slot, sign = grain_pairs(pi, pj, npairs if threaded else 0, n, npairs)
+    forces = npairs + 1 if threaded else n
+    return (slot, sign, np.empty(npairs), np.empty(npairs), np.zeros(npairs + 1),
+            np.empty(npairs, np.uint64), np.zeros(forces), np.zeros(forces), np.zeros(forces))
+
+
 def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
              xr, yr, pairs, npairs,
              d, kn, eta_n, dt, width, skin, clip, cap_n,
@@ -308,16 +324,14 @@ def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
     rebuilds = 0
     done = 0
     while True:
-        cap = pi.size
-        buf = max(cap, n)
-        gstart, gpair, gsign = grain_pairs(pi, pj, npairs if THREADED else 0, n)
+        slot, sign, gnx, gny, gov, live, bfx, bfy, btq = work_arrays(pi, pj, npairs, n,
+                                                                    THREADED)
         status, ran, culprit, value, rebuild = _steps(
             n_steps - done, t0 + done * dt, x, y, vx, vy, w, img, invm, invI, touched, fdx,
             fdy, xr, yr, pi.view(np.uint64), pj.view(np.uint64), en, es, act, fno, fso,
-            np.uint64(npairs), gstart, gpair, gsign,
-            np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, np.uint64),
-            np.zeros(buf), np.zeros(buf), np.zeros(buf), d, kn, eta_n, dt, width, reb2, clip,
-            cap_n, friction, cap_s, weight, fluid, turb, ov_limit, v2_limit, y_floor)
+            np.uint64(npairs), slot, sign, gnx, gny, gov, live, bfx, bfy, btq, d, kn, eta_n,
+            dt, width, reb2, clip, cap_n, friction, cap_s, weight, fluid, turb, ov_limit,
+            v2_limit, y_floor)
         done += ran
         if not rebuild:
             return status, done, culprit, value, (pi, pj, en, es, act, fno, fso), npairs, \

@@ -70,8 +70,10 @@ def _fill(x, y, invm, width, cutoff, pi, pj):
 
 @njit(cache=True)
 def build_pairs(x, y, invm, width, cutoff, old, np_old):
-    """New pair list; old = (pi, pj, en, es, act, fn, fs) of the previous list."""
-    cap = max(8 * x.size + 16, old[0].size)
+    """New pair list; old = (pi, pj, en, es, act, fn, fs) of the previous list. The
+    arrays hold exactly the pairs (a 2-D grain has at most a handful within the cut-off,
+    so the first guess of the count, 8 per grain, only grows in an overlapping heap)."""
+    cap = 8 * x.size + 16
     while True:
         pi = np.empty(cap, np.int64)
         pj = np.empty(cap, np.int64)
@@ -79,8 +81,8 @@ def build_pairs(x, y, invm, width, cutoff, old, np_old):
         if npairs >= 0:
             break
         cap *= 2
-    new = (pi, pj, np.zeros(cap), np.zeros(cap), np.zeros(cap, np.uint8), np.zeros(cap),
-           np.zeros(cap))
+    new = (pi[:npairs].copy(), pj[:npairs].copy(), np.zeros(npairs), np.zeros(npairs),
+           np.zeros(npairs, np.uint8), np.zeros(npairs), np.zeros(npairs))
     _carry_history(x.size, old, np_old, new, npairs)
     return new + (npairs,)
 
@@ -119,23 +121,24 @@ def _carry_history(n, old, np_old, new, npairs):
 
 
 @njit(cache=True)
-def grain_pairs(pi, pj, npairs, n):
-    """The pairs of each grain, in increasing pair index: pairs gpair[gstart[g]..gstart[g+1]],
-    with gsign +1 where g is the pair's i (it gets the pair force) and -1 where it is j.
+def grain_pairs(pi, pj, npairs, n, dummy):
+    """The pairs of each grain, in increasing pair index: row g of `slot` lists them, with
+    `sign` +1 where g is the pair's i (it gets the pair force) and -1 where it is j.
     Summing in this order gives every grain the same sum as a serial loop over the pairs,
-    whatever the number of threads."""
-    gstart = np.zeros(n + 1, np.int64)
+    whatever the number of threads. Every row has the width of the longest, padded with
+    the pair index `dummy` (whose force is zero), so the loop over a row always runs the
+    same number of times: a loop of varying length mispredicts its exit at every grain."""
+    count = np.zeros(n, np.int64)
     for p in range(npairs):
-        gstart[pi[p] + 1] += 1
-        gstart[pj[p] + 1] += 1
-    for g in range(n):
-        gstart[g + 1] += gstart[g]
-    fill = gstart[:n].copy()
-    gpair = np.empty(2 * npairs, np.int64)
-    gsign = np.empty(2 * npairs)
+        count[pi[p]] += 1
+        count[pj[p]] += 1
+    width = max(1, count.max()) if n else 1
+    slot = np.full((n, width), dummy, np.uint64)
+    sign = np.zeros((n, width))
+    count[:] = 0
     for p in range(npairs):
-        for g, sign in ((pi[p], 1.0), (pj[p], -1.0)):
-            gpair[fill[g]] = p
-            gsign[fill[g]] = sign
-            fill[g] += 1
-    return gstart, gpair, gsign
+        for g, s in ((pi[p], 1.0), (pj[p], -1.0)):
+            slot[g, count[g]] = p
+            sign[g, count[g]] = s
+            count[g] += 1
+    return slot, sign
