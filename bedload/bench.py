@@ -6,6 +6,10 @@ from `meta.json`, so start-up and compilation are not counted (the kernels are w
 first). Wide beds are made by tiling a packed paper bed side by side, so every size
 starts packed and the cost per particle-step compares like with like.
 
+The case "startup" times two new processes from their start to their first steps of
+the paper scene's two kernels (packing, sheared), with Numba's cache in an empty
+folder: the first compiles the kernels, the second finds them cached.
+
 `--engines` adds YADE and LIGGGHTS on the same scenes, run in alternation.
 `--json` prints a list of records with the keys of COLUMNS (documented in README).
 """
@@ -13,7 +17,10 @@ starts packed and the cost per particle-step compares like with like.
 from __future__ import annotations
 
 import json
+import os
 import resource
+import subprocess
+import sys
 import tempfile
 import time
 from dataclasses import asdict, dataclass
@@ -115,6 +122,39 @@ def _measure(code, name, scene, tmp, threads=1):
                   threads=threads)
 
 
+# A new process: import, build the paper scene's model, one packing and one sheared step
+# (the two kernels a paper run needs), then print the wall clock.
+FIRST_STEPS = """
+import sys, time
+from bedload.native.run import NativeModel
+from bedload.scene import load_scene
+model = NativeModel(load_scene(sys.argv[1]))
+model.advance(1, -model.dt, model.fluid_block(True), None)
+model.advance(1, 0.0, model.fluid_block(False), model.turb_state)
+print(time.time())
+"""
+
+
+def _startup(tmp: Path):
+    """Records "startup-cold" and "startup-warm": wall seconds from the start of a new
+    process to its first steps of both paper kernels, on an empty, then a filled Numba
+    cache."""
+    path = paper_scene().save(tmp / "startup.toml")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp / "numba-cache")}
+    records = []
+    for name in ("startup-cold", "startup-warm"):
+        started = time.time()
+        out = subprocess.run([sys.executable, "-c", FIRST_STEPS, str(path)], env=env,
+                             check=True, capture_output=True, text=True).stdout
+        records.append(Record(
+            case=name, code="native", n=paper_scene().n_particles, steps=2,
+            wall_s=float(out.split()[-1]) - started, ns_per_particle_step=float("nan"),
+            state_bytes_per_particle=float("nan"),
+            peak_rss_mb=resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
+            threads=1))
+    return records
+
+
 def engine_cases(quick: bool):
     """(name, scene changes, copies, steps, [(code, threads), ...]) for --engines."""
     dry = {"fluid.enabled": False, "turbulence.enabled": False}
@@ -153,6 +193,8 @@ def bench(quick: bool = False, only=None, engines: bool = False, rounds: int = 2
                     if key not in best or rec.wall_s < best[key].wall_s:
                         best[key] = rec
             records += list(best.values())
+        if not only or "startup" in only:
+            records += _startup(tmp)
     return records
 
 

@@ -81,7 +81,13 @@ class FlowTable:
         y = self.y_lo + self.dy * np.arange(n)
         profile = lambda z: log_law(np.minimum(z, fl.depth), self.u_star, self.ks)  # noqa: E731
         if fl.exposure == "area":
-            ue = disk_average(profile, y, r)
+            ue = np.zeros(n)  # still water (the packing stage): U = 0 everywhere
+            if self.u_star > 0:
+                # U is smooth on a disk clear of its kinks (k_s/30, h): there 64 points
+                # agree with 2001 to round-off, and the table builds 10x faster
+                smooth = (y - r > self.z0) & (y + r < fl.depth)
+                ue[smooth] = disk_average(profile, y[smooth], r, n=64)
+                ue[~smooth] = disk_average(profile, y[~smooth], r)
             phi = exposed_fraction(y, r, self.z0)
         else:
             ue = profile(y)

@@ -60,7 +60,7 @@ def _flow_row(s, nrow):
     return k, s - k
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, d, kn, eta_n, dt,
                  clip, cap_n, friction, cap_s):
     """Springs and forces of a pair in contact (eqs. 5-13): (e_n, e_s, f_n, f_s).
