@@ -105,3 +105,24 @@ def test_free_grain_is_carried_to_the_mean_flow(run_scene, exposure):
         assert np.all(expected[1:-1] < flow(HEIGHTS[1:-1]))
     # above the water depth the flow is that of the surface
     assert vx[-1] == pytest.approx(U_STAR / 0.4 * math.log(30.0 * DEPTH / KS), rel=1e-6)
+
+
+def test_flow_table_is_the_disk_average_of_the_log_law():
+    """The table's U_e rows (built with two quadratures: a fine one where the disk
+    crosses the kinks of U at k_s/30 and h, a short one elsewhere) against the
+    independent 2-D quadrature, at rows below, across and above both kinks."""
+    from conftest import paper_scene
+
+    from bedload.flow import U_E, FlowTable
+
+    scene = paper_scene(**{"fluid.shields": 1.5})
+    table = FlowTable(scene)
+    r, h = 0.5 * D, scene.fluid.depth
+    rows = [table.z0 + f * r for f in (-0.99, -0.3, 0.0, 0.4, 1.2, 3.0)] + \
+        [0.37 * h] + [h + f * r for f in (-1.5, -0.5, 0.0, 0.7)]
+    for yc in rows:
+        expected = disk_mean(lambda z: log_law(z, table.u_star, table.ks, h), yc, r)
+        got = float(table.at(yc)[U_E])
+        # the table is interpolated linearly on rows d/200 apart; the curvature of
+        # U_e bounds that error by 1e-4 of the mean flow here
+        assert got == pytest.approx(expected, rel=1e-4, abs=1e-6 * table.u_star), yc

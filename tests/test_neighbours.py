@@ -1,0 +1,69 @@
+"""The pair list and each grain's rows of it, against brute force.
+
+* build_pairs lists exactly the pairs closer than the cut-off (minimum image across
+  the periodic seam, no pair of two fixed grains), in order of i, in arrays of exactly
+  that length, carrying the history of pairs that stay listed.
+* grain_pairs gives every grain its pairs in increasing pair index with the sign of its
+  role, padded to one width with a pair of zero weight: the order the serial scatter
+  adds contact forces in, which makes the threaded build bit-identical to it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bedload.native.neighbours import build_pairs, empty_pairs, grain_pairs
+
+WIDTH, CUT = 1.0, 0.13
+
+
+def brute_pairs(x, y, fixed):
+    out = set()
+    for i in range(x.size):
+        for j in range(i + 1, x.size):
+            dx = x[j] - x[i]
+            dx -= WIDTH * round(dx / WIDTH)
+            if dx * dx + (y[j] - y[i]) ** 2 < CUT * CUT and not (fixed[i] and fixed[j]):
+                out.add((i, j))
+    return out
+
+
+grains = st.integers(2, 60).flatmap(lambda n: st.tuples(
+    st.lists(st.floats(0.0, WIDTH, exclude_max=True), min_size=n, max_size=n),
+    st.lists(st.floats(0.0, 0.5), min_size=n, max_size=n),
+    st.lists(st.booleans(), min_size=n, max_size=n)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(grains)
+def test_pair_list_is_the_brute_force_one(g):
+    x, y, fixed = (np.array(a) for a in g)
+    invm = np.where(fixed, 0.0, 1.0)
+    pi, pj, en, es, act, fn, fs, npairs = build_pairs(x, y, invm, WIDTH, CUT, empty_pairs(), 0)
+    assert pi.size == npairs == len(brute_pairs(x, y, fixed))
+    assert set(zip(pi.tolist(), pj.tolist())) == brute_pairs(x, y, fixed)
+    assert np.all(np.diff(pi) >= 0)
+
+    # history travels with the pair key to the next list
+    en[:] = np.arange(npairs) + 1.0
+    act[:] = 1
+    again = build_pairs(x, y, invm, WIDTH, CUT, (pi, pj, en, es, act, fn, fs), npairs)
+    assert np.array_equal(again[2], en) and np.array_equal(again[4], act)
+
+
+@settings(max_examples=60, deadline=None)
+@given(grains)
+def test_grain_rows_list_each_grains_pairs_in_pair_order(g):
+    x, y, fixed = (np.array(a) for a in g)
+    pi, pj, *_, npairs = build_pairs(x, y, np.where(fixed, 0.0, 1.0), WIDTH, CUT,
+                                     empty_pairs(), 0)
+    slot, sign = grain_pairs(pi, pj, npairs, x.size, npairs)
+    for grain in range(x.size):
+        real = slot[grain][sign[grain] != 0]
+        mine = [p for p in range(npairs) if grain in (pi[p], pj[p])]
+        assert real.tolist() == mine  # increasing pair index
+        assert np.all(slot[grain][sign[grain] == 0] == npairs)  # padding: the dummy
+        for p, s in zip(real, sign[grain][sign[grain] != 0]):
+            assert s == (1.0 if pi[p] == grain else -1.0)
