@@ -72,13 +72,18 @@ def tiled(scene: Scene, bed, copies: int, **changes) -> Scene:
 
 
 def cases(quick: bool):
-    """(name, scene changes, copies of the 5-wide bed, sheared steps, threads)."""
+    """(name, scene changes, copies of the 5-wide bed, sheared steps, threads).
+    "full-at-rest", "packing-only" and "collision-only" keep the packed bed's grains
+    and contacts (no flow moves them) and differ only in what their kernels hold: full
+    physics, then no fluid, then no gravity and no friction either."""
     full = {}
+    at_rest = {"fluid.shields": 0.0}
     packing_only = {"fluid.enabled": False, "turbulence.enabled": False}
     collision_only = {**packing_only, "run.gravity": 0.0, "contact.mu": 0.0}
     sizes = (1, 10, 100) if quick else (1, 10, 100, 1352)
     small = 200_000 if not quick else 20_000
-    out = [("paper", full, 1, small, 1), ("packing-only", packing_only, 1, small, 1),
+    out = [("paper", full, 1, small, 1), ("full-at-rest", at_rest, 1, small, 1),
+           ("packing-only", packing_only, 1, small, 1),
            ("collision-only", collision_only, 1, small, 1)]
     for copies in sizes[1:]:
         steps = max(200, int(2e7 / (74 * copies))) if not quick else 2000
