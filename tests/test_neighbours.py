@@ -3,8 +3,8 @@
 * build_pairs lists exactly the pairs closer than the cut-off (minimum image across
   the periodic seam, no pair of two fixed grains), in order of i, in arrays of exactly
   that length, carrying the history of pairs that stay listed.
-* grain_pairs gives every grain its pairs in increasing pair index with the sign of its
-  role, padded to one width with a pair of zero weight: the order the serial scatter
+* grain_pairs gives every grain its pairs in increasing pair index with its role,
+  padded to one width with a pair whose force is zero: the order the serial scatter
   adds contact forces in, which makes the threaded build bit-identical to it.
 """
 
@@ -14,7 +14,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bedload.native.neighbours import build_pairs, empty_pairs, grain_pairs
+from bedload.native.neighbours import ROLE, build_pairs, empty_pairs, grain_pairs
 
 WIDTH, CUT = 1.0, 0.13
 
@@ -59,11 +59,12 @@ def test_grain_rows_list_each_grains_pairs_in_pair_order(g):
     x, y, fixed = (np.array(a) for a in g)
     pi, pj, *_, npairs = build_pairs(x, y, np.where(fixed, 0.0, 1.0), WIDTH, CUT,
                                      empty_pairs(), 0)
-    slot, sign = grain_pairs(pi, pj, npairs, x.size, npairs)
+    rows = grain_pairs(pi, pj, npairs, x.size, npairs)
     for grain in range(x.size):
-        real = slot[grain][sign[grain] != 0]
+        row = rows[grain].astype(np.int64)
+        pair, as_j = row & ~int(ROLE), (row & int(ROLE)) != 0
         mine = [p for p in range(npairs) if grain in (pi[p], pj[p])]
-        assert real.tolist() == mine  # increasing pair index
-        assert np.all(slot[grain][sign[grain] == 0] == npairs)  # padding: the dummy
-        for p, s in zip(real, sign[grain][sign[grain] != 0]):
-            assert s == (1.0 if pi[p] == grain else -1.0)
+        assert pair[:len(mine)].tolist() == mine  # increasing pair index
+        assert np.all(pair[len(mine):] == npairs) and not as_j[len(mine):].any()  # padding
+        for p, j_role in zip(pair[:len(mine)], as_j):
+            assert j_role == (pj[p] == grain)

@@ -33,7 +33,7 @@ import types
 import numpy as np
 from numba import njit, prange
 
-from .neighbours import build_pairs, grain_pairs
+from .neighbours import ROLE, build_pairs, grain_pairs
 from .rng import normal_pair
 
 OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
@@ -118,14 +118,14 @@ def _motion_culprit(status, y, vx, vy, invm):
 
 
 def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr, yr,
-           pi, pj, en, es, act, fno, fso, m, slot, sign, gnx, gny, gov, live,
+           pi, pj, en, es, act, fno, fso, m, rows, gnx, gny, gov, live,
            bfx, bfy, btq, d, kn, eta_n, dt, width, reb2, clip, cap_n, friction, cap_s,
            weight, fluid, turb, ov_limit, v2_limit, y_floor):
     """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
     value, rebuild due). Work arrays: gnx, gny, gov the normal and overlap, by pair
     (threaded) or by contact (serial, pairs in `live`); bfx, bfy, btq the contact
-    forces, by pair (threaded) or summed by grain (serial); slot, sign each grain's
-    pairs (threaded, `neighbours.grain_pairs`)."""
+    forces, by pair (threaded) or summed by grain (serial); rows each grain's pairs
+    (threaded, `neighbours.grain_pairs`)."""
     n = np.uint64(x.size)
     if fluid is not None:
         table, y_lo, inv_dy, c_quad, c_lin, y0 = fluid
@@ -250,11 +250,12 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
                 fy = 0.0
                 tq = 0.0
                 hit = False
-                for k in range(slot.shape[1]):
-                    p = slot[i, k]
+                for k in range(rows.shape[1]):
+                    p = rows[i, k] & ~ROLE
+                    sign = -1.0 if rows[i, k] & ROLE else 1.0
                     hit = hit or gov[p] > 0.0
-                    fx += sign[i, k] * bfx[p]  # zero for a pair apart: adding it is exact
-                    fy += sign[i, k] * bfy[p]
+                    fx += sign * bfx[p]  # zero for a pair apart: adding it is exact
+                    fy += sign * bfy[p]
                     tq += btq[p]
                 if hit:
                     touched[i] = 1
@@ -304,9 +305,9 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
 def work_arrays(pi, pj, npairs, n, threaded):
     """The arrays `_steps` works in (see its docstring) for one pair list. Pair index
     npairs is the padding of the threaded grain rows: its overlap and force stay zero."""
-    slot, sign = grain_pairs(pi, pj, npairs if threaded else 0, n, npairs)
+    rows = grain_pairs(pi, pj, npairs if threaded else 0, n, npairs)
     forces = npairs + 1 if threaded else n
-    return (slot, sign, np.empty(npairs), np.empty(npairs), np.zeros(npairs + 1),
+    return (rows, np.empty(npairs), np.empty(npairs), np.zeros(npairs + 1),
             np.empty(npairs, np.uint64), np.zeros(forces), np.zeros(forces), np.zeros(forces))
 
 
@@ -324,12 +325,11 @@ def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
     rebuilds = 0
     done = 0
     while True:
-        slot, sign, gnx, gny, gov, live, bfx, bfy, btq = work_arrays(pi, pj, npairs, n,
-                                                                    THREADED)
+        rows, gnx, gny, gov, live, bfx, bfy, btq = work_arrays(pi, pj, npairs, n, THREADED)
         status, ran, culprit, value, rebuild = _steps(
             n_steps - done, t0 + done * dt, x, y, vx, vy, w, img, invm, invI, touched, fdx,
             fdy, xr, yr, pi.view(np.uint64), pj.view(np.uint64), en, es, act, fno, fso,
-            np.uint64(npairs), slot, sign, gnx, gny, gov, live, bfx, bfy, btq, d, kn, eta_n,
+            np.uint64(npairs), rows, gnx, gny, gov, live, bfx, bfy, btq, d, kn, eta_n,
             dt, width, reb2, clip, cap_n, friction, cap_s, weight, fluid, turb, ov_limit,
             v2_limit, y_floor)
         done += ran

@@ -120,25 +120,28 @@ def _carry_history(n, old, np_old, new, npairs):
             act[q] = 1
 
 
+ROLE = np.uint32(1 << 31)  # set in a grain's row where the grain is the pair's j
+
+
 @njit(cache=True)
 def grain_pairs(pi, pj, npairs, n, dummy):
-    """The pairs of each grain, in increasing pair index: row g of `slot` lists them, with
-    `sign` +1 where g is the pair's i (it gets the pair force) and -1 where it is j.
-    Summing in this order gives every grain the same sum as a serial loop over the pairs,
-    whatever the number of threads. Every row has the width of the longest, padded with
-    the pair index `dummy` (whose force is zero), so the loop over a row always runs the
-    same number of times: a loop of varying length mispredicts its exit at every grain."""
+    """The pairs of each grain, in increasing pair index: row g of the result lists
+    them, each a pair index with ROLE set where g is the pair's j (it gets the opposite
+    of the pair force). Summing in this order gives every grain the same sum as a serial
+    loop over the pairs, whatever the number of threads. Every row has the width of the
+    longest, padded with the pair index `dummy` (whose force is zero), so the loop over a
+    row always runs the same number of times: a loop of varying length mispredicts its
+    exit at every grain. 32 bits a slot: the rows are read at every step."""
     count = np.zeros(n, np.int64)
     for p in range(npairs):
         count[pi[p]] += 1
         count[pj[p]] += 1
     width = max(1, count.max()) if n else 1
-    slot = np.full((n, width), dummy, np.uint64)
-    sign = np.zeros((n, width))
+    rows = np.full((n, width), dummy, np.uint32)
     count[:] = 0
     for p in range(npairs):
-        for g, s in ((pi[p], 1.0), (pj[p], -1.0)):
-            slot[g, count[g]] = p
-            sign[g, count[g]] = s
-            count[g] += 1
-    return slot, sign
+        rows[pi[p], count[pi[p]]] = p
+        count[pi[p]] += 1
+        rows[pj[p], count[pj[p]]] = np.uint32(p) | ROLE
+        count[pj[p]] += 1
+    return rows
