@@ -24,6 +24,7 @@ import sys
 import tempfile
 import time
 from dataclasses import asdict, dataclass
+from functools import partial
 from pathlib import Path
 
 from .engines import run
@@ -170,9 +171,21 @@ def engine_cases(quick: bool):
              [("native", 1), ("native", 2), ("liggghts", 1), ("liggghts", 2)])]
 
 
+def _fastest(runs, rounds: int):
+    """Each of runs, (key, measure), `rounds` times in alternation: its fastest record."""
+    best = {}
+    for _ in range(rounds):
+        for key, measure in runs:
+            rec = measure()
+            if key not in best or rec.wall_s < best[key].wall_s:
+                best[key] = rec
+    return list(best.values())
+
+
 def bench(quick: bool = False, only=None, engines: bool = False, rounds: int = 2):
-    """Native cases; with engines, the engine cases too, each code run `rounds` times
-    in alternation and its fastest run kept, so the ratios hold on a noisy machine."""
+    """Native cases; with engines, the engine cases too. Each is run `rounds` times in
+    alternation with the others of its group and its fastest run kept, so the ratios
+    hold on a noisy machine."""
     base = paper_scene()
     records = []
     with tempfile.TemporaryDirectory(prefix="bedload-bench-") as tmp:
@@ -182,22 +195,17 @@ def bench(quick: bool = False, only=None, engines: bool = False, rounds: int = 2
         def scene_of(changes, copies, steps):
             return tiled(base, bed, copies, **changes, **{"time.duration": steps * base.time.dt})
 
-        for name, changes, copies, steps, threads in cases(quick):
-            if not only or name in only:
-                records.append(_measure("native", name, scene_of(changes, copies, steps),
-                                        tmp, threads))
+        records += _fastest([
+            ((name, threads), partial(_measure, "native", name,
+                                      scene_of(changes, copies, steps), tmp, threads))
+            for name, changes, copies, steps, threads in cases(quick)
+            if not only or name in only], rounds)
         for name, changes, copies, steps, codes in (engine_cases(quick) if engines else []):
-            if only and name not in only:
-                continue
-            scene = scene_of(changes, copies, steps)
-            best = {}
-            for _ in range(rounds):
-                for code, threads in codes:
-                    rec = _measure(code, name, scene, tmp, threads)
-                    key = (code, threads)
-                    if key not in best or rec.wall_s < best[key].wall_s:
-                        best[key] = rec
-            records += list(best.values())
+            if not only or name in only:
+                scene = scene_of(changes, copies, steps)
+                records += _fastest([((code, threads), partial(_measure, code, name, scene,
+                                                               tmp, threads))
+                                     for code, threads in codes], rounds)
         if not only or "startup" in only:
             records += _startup(tmp)
     return records
