@@ -119,12 +119,13 @@ def _motion_culprit(status, y, vx, vy, invm):
 
 def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr, yr,
            pi, pj, en, es, act, fno, fso, m, rows, gnx, gny, gov, live,
-           bfx, bfy, btq, d, kn, eta_n, dt, width, reb2, clip, cap_n, friction, cap_s,
+           frc, d, kn, eta_n, dt, width, reb2, clip, cap_n, friction, cap_s,
            weight, fluid, turb, ov_limit, v2_limit, y_floor):
     """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
     value, rebuild due). Work arrays: gnx, gny, gov the normal and overlap, by pair
-    (threaded) or by contact (serial, pairs in `live`); bfx, bfy, btq the contact
-    forces, by pair (threaded) or summed by grain (serial); rows each grain's pairs
+    (threaded) or by contact (serial, pairs in `live`); frc the contact forces (x, y,
+    torque, and threaded the overlap) in one row per pair (threaded: a grain's gather
+    then reads one cache line per pair) or summed per grain (serial); rows each grain's pairs
     (threaded, `neighbours.grain_pairs`)."""
     n = np.uint64(x.size)
     if fluid is not None:
@@ -191,25 +192,27 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
                 fyp = -f_n * ny - f_s * nx
                 tqp = -0.5 * d * f_s
                 if THREADED:
-                    bfx[p] = fxp
-                    bfy[p] = fyp
-                    btq[p] = tqp
+                    frc[p, 0] = fxp
+                    frc[p, 1] = fyp
+                    frc[p, 2] = tqp
+                    frc[p, 3] = overlap
                 else:
-                    bfx[i] += fxp
-                    bfy[i] += fyp
-                    btq[i] += tqp
-                    bfx[j] -= fxp
-                    bfy[j] -= fyp
-                    btq[j] += tqp
+                    frc[i, 0] += fxp
+                    frc[i, 1] += fyp
+                    frc[i, 2] += tqp
+                    frc[j, 0] -= fxp
+                    frc[j, 1] -= fyp
+                    frc[j, 2] += tqp
                     touched[i] = 1
                     touched[j] = 1
                 if last:
                     fno[p] = f_n
                     fso[p] = f_s
             elif THREADED:  # apart: a zero for the gather
-                bfx[q] = 0.0
-                bfy[q] = 0.0
-                btq[q] = 0.0
+                frc[q, 0] = 0.0
+                frc[q, 1] = 0.0
+                frc[q, 2] = 0.0
+                frc[q, 3] = 0.0
         if worst > ov_limit:
             culprit, value = _overlap_culprit(x, y, pi, pj, m, width, d)
             return OVERLAP, step, culprit, value, False
@@ -253,19 +256,19 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
                 for k in range(rows.shape[1]):
                     p = rows[i, k] & ~ROLE
                     sign = -1.0 if rows[i, k] & ROLE else 1.0
-                    hit = hit or gov[p] > 0.0
-                    fx += sign * bfx[p]  # zero for a pair apart: adding it is exact
-                    fy += sign * bfy[p]
-                    tq += btq[p]
+                    hit = hit or frc[p, 3] > 0.0
+                    fx += sign * frc[p, 0]  # zero for a pair apart: adding it is exact
+                    fy += sign * frc[p, 1]
+                    tq += frc[p, 2]
                 if hit:
                     touched[i] = 1
             else:  # the sums of pass 2, cleared for the next step
-                fx = bfx[i]
-                fy = bfy[i]
-                tq = btq[i]
-                bfx[i] = 0.0
-                bfy[i] = 0.0
-                btq[i] = 0.0
+                fx = frc[i, 0]
+                fy = frc[i, 1]
+                tq = frc[i, 2]
+                frc[i, 0] = 0.0
+                frc[i, 1] = 0.0
+                frc[i, 2] = 0.0
             if invm[i] == 0.0:
                 continue
             if fluid is not None:
@@ -306,9 +309,8 @@ def work_arrays(pi, pj, npairs, n, threaded):
     """The arrays `_steps` works in (see its docstring) for one pair list. Pair index
     npairs is the padding of the threaded grain rows: its overlap and force stay zero."""
     rows = grain_pairs(pi, pj, npairs if threaded else 0, n, npairs)
-    forces = npairs + 1 if threaded else n
-    return (rows, np.empty(npairs), np.empty(npairs), np.zeros(npairs + 1),
-            np.empty(npairs, np.uint64), np.zeros(forces), np.zeros(forces), np.zeros(forces))
+    return (rows, np.empty(npairs), np.empty(npairs), np.empty(npairs),
+            np.empty(npairs, np.uint64), np.zeros((npairs + 1, 4)) if threaded else np.zeros((n, 3)))
 
 
 def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
@@ -325,11 +327,11 @@ def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
     rebuilds = 0
     done = 0
     while True:
-        rows, gnx, gny, gov, live, bfx, bfy, btq = work_arrays(pi, pj, npairs, n, THREADED)
+        rows, gnx, gny, gov, live, frc = work_arrays(pi, pj, npairs, n, THREADED)
         status, ran, culprit, value, rebuild = _steps(
             n_steps - done, t0 + done * dt, x, y, vx, vy, w, img, invm, invI, touched, fdx,
             fdy, xr, yr, pi.view(np.uint64), pj.view(np.uint64), en, es, act, fno, fso,
-            np.uint64(npairs), rows, gnx, gny, gov, live, bfx, bfy, btq, d, kn, eta_n,
+            np.uint64(npairs), rows, gnx, gny, gov, live, frc, d, kn, eta_n,
             dt, width, reb2, clip, cap_n, friction, cap_s, weight, fluid, turb, ov_limit,
             v2_limit, y_floor)
         done += ran
