@@ -125,8 +125,8 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
     value, rebuild due). Work arrays: gnx, gny, gov the normal and overlap, by pair
     (threaded) or by contact (serial, pairs in `live`); frc the contact forces (x, y,
     torque, and threaded the overlap) in one row per pair (threaded: a grain's gather
-    then reads one cache line per pair) or summed per grain (serial); rows each grain's pairs
-    (threaded, `neighbours.grain_pairs`)."""
+    then reads one cache line per pair) or summed per grain (serial); rows each grain's
+    pairs (threaded, `neighbours.grain_pairs`)."""
     n = np.uint64(x.size)
     if fluid is not None:
         table, y_lo, inv_dy, c_quad, c_lin, y0 = fluid
@@ -309,8 +309,9 @@ def work_arrays(pi, pj, npairs, n, threaded):
     """The arrays `_steps` works in (see its docstring) for one pair list. Pair index
     npairs is the padding of the threaded grain rows: its overlap and force stay zero."""
     rows = grain_pairs(pi, pj, npairs if threaded else 0, n, npairs)
+    forces = np.zeros((npairs + 1, 4)) if threaded else np.zeros((n, 3))
     return (rows, np.empty(npairs), np.empty(npairs), np.empty(npairs),
-            np.empty(npairs, np.uint64), np.zeros((npairs + 1, 4)) if threaded else np.zeros((n, 3)))
+            np.empty(npairs, np.uint64), forces)
 
 
 def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
