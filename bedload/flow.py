@@ -84,7 +84,7 @@ class FlowTable:
             ue = np.zeros(n)  # still water (the packing stage): U = 0 everywhere
             if self.u_star > 0:
                 # U is smooth on a disk clear of its kinks (k_s/30, h): there 64 points
-                # agree with 2001 to round-off, and the table builds 10x faster
+                # agree with 2001 to round-off, at a fraction of the cost
                 smooth = (y - r > self.z0) & (y + r < fl.depth)
                 ue[smooth] = disk_average(profile, y[smooth], r, n=64)
                 ue[~smooth] = disk_average(profile, y[~smooth], r)
