@@ -145,7 +145,8 @@ def _startup(tmp: Path):
     """Records "startup-cold" and "startup-warm": wall seconds from the start of a new
     process to its first steps of both paper kernels, on an empty, then a filled Numba
     cache."""
-    path = paper_scene().save(tmp / "startup.toml")
+    scene = paper_scene()
+    path = scene.save(tmp / "startup.toml")
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp / "numba-cache")}
     records = []
     for name in ("startup-cold", "startup-warm"):
@@ -153,7 +154,7 @@ def _startup(tmp: Path):
         out = subprocess.run([sys.executable, "-c", FIRST_STEPS, str(path)], env=env,
                              check=True, capture_output=True, text=True).stdout
         records.append(Record(
-            case=name, code="native", n=paper_scene().n_particles, steps=2,
+            case=name, code="native", n=scene.n_particles, steps=2,
             wall_s=float(out.split()[-1]) - started, ns_per_particle_step=float("nan"),
             state_bytes_per_particle=float("nan"),
             peak_rss_mb=resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
