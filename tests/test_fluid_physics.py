@@ -15,7 +15,9 @@ import math
 import numpy as np
 import pytest
 
-from conftest import D, G, disk_mean, explicit_scene, frames_of, log_law
+from conftest import D, G, disk_mean, explicit_scene, frames_of, log_law, paper_scene
+
+from bedload.flow import U_E, FlowTable
 
 A2, A3 = math.pi / 4.0, math.pi / 6.0
 RHO, SIGMA, CM = 1000.0, 2650.0, 0.5
@@ -111,10 +113,6 @@ def test_flow_table_is_the_disk_average_of_the_log_law():
     """The table's U_e rows (built with two quadratures: a fine one where the disk
     crosses the kinks of U at k_s/30 and h, a short one elsewhere) against the
     independent 2-D quadrature, at rows below, across and above both kinks."""
-    from conftest import paper_scene
-
-    from bedload.flow import U_E, FlowTable
-
     scene = paper_scene(**{"fluid.shields": 1.5})
     table = FlowTable(scene)
     r, h = 0.5 * D, scene.fluid.depth
