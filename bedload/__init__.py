@@ -1,6 +1,6 @@
 """bedload: the bed-load DEM of Gotoh & Sakai (2000), native and in YADE and LIGGGHTS."""
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 from .errors import BedloadError  # noqa: E402
 from .scene import Scene, load_scene  # noqa: E402

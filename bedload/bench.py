@@ -27,10 +27,10 @@ from dataclasses import asdict, dataclass
 from functools import partial
 from pathlib import Path
 
+from . import data
 from .engines import run
 from .scene import Body, Scene, load_scene
 
-REFERENCE = Path(__file__).resolve().parent.parent / "reference" / "scenes"
 COLUMNS = ("case", "code", "n", "steps", "wall_s", "ns_per_particle_step",
            "state_bytes_per_particle", "peak_rss_mb", "threads")
 
@@ -49,7 +49,7 @@ class Record:
 
 
 def paper_scene() -> Scene:
-    return load_scene(REFERENCE / "paper_tau1.50.toml")
+    return load_scene(data.scene_path("paper_tau1.50"))
 
 
 def packed_bed(scene: Scene, workdir: Path):

@@ -15,9 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .constants import ROW_GAP
 from .scene import Scene
-
-ROW_GAP = 0.01  # d between rows, on top of the jitter margin
 
 
 @dataclass

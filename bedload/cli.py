@@ -11,8 +11,9 @@ from .errors import BedloadError
 
 
 def _scene(path):
+    from .data import resolve_scene
     from .scene import load_scene
-    return load_scene(path)
+    return load_scene(resolve_scene(path))
 
 
 def cmd_run(args):

@@ -5,18 +5,18 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from . import data
 from .analysis import figures
 from .analysis.transport import transport_rate
 from .engines import run
 from .scene import load_scene
 
-REFERENCE = Path(__file__).resolve().parent.parent / "reference" / "scenes"
-DEMO_SCENE = "paper_tau1.50.toml"
+DEMO_SCENE = "paper_tau1.50"
 
 
 def demo(out: Path, duration: float = 1.0, overwrite: bool = True):
     """Run the paper's tau* = 1.5 case for `duration` s of sheared flow and draw it."""
-    scene = load_scene(REFERENCE / DEMO_SCENE).replace(**{"time.duration": duration})
+    scene = load_scene(data.scene_path(DEMO_SCENE)).replace(**{"time.duration": duration})
     out.mkdir(parents=True, exist_ok=True)
     result = run(scene, engine="native", out=out / "run", overwrite=overwrite, progress=True)
     paths = [figures.snapshots(result, out / "snapshots.png"),

@@ -12,10 +12,9 @@ import math
 
 import numpy as np
 
-from .scene import KAPPA, Scene
+from .constants import FLOW_TABLE_STEP, KAPPA, KS_OVER_Z0, NEZU_GAMMA, NEZU_U, NEZU_V
+from .scene import Scene
 
-NEZU_U, NEZU_V, NEZU_GAMMA = 2.30, 1.27, 0.342  # eqs. 17, 18
-TABLE_STEP = 1.0 / 200.0  # d between table rows
 # columns of the flow table
 U_E, SU_PHI, SV_PHI, GAMMA, ROOT_1MG2, RENEWAL = range(6)
 
@@ -23,7 +22,7 @@ U_E, SU_PHI, SV_PHI, GAMMA, ROOT_1MG2, RENEWAL = range(6)
 def log_law(y, u_star, ks):
     """Mean velocity U(y) = (u*/kappa) ln(30 y / k_s), zero below y = k_s/30 (sec. 4.5)."""
     y = np.asarray(y, dtype=float)
-    z0 = ks / 30.0
+    z0 = ks / KS_OVER_Z0
     with np.errstate(divide="ignore", invalid="ignore"):
         u = u_star / KAPPA * np.log(np.maximum(y, z0) / z0)
     return np.where(y > z0, u, 0.0)
@@ -58,7 +57,7 @@ def disk_average(profile, yc, r, n=2001):
 def renewal_eddy(y, u_star, depth, ks):
     """Eddy lifetime kappa y / s_u(y) with y clamped to [k_s, h] (DESIGN.md 4.6)."""
     y = np.clip(np.asarray(y, dtype=float), ks, depth)
-    su, _, _ = intensities(y, u_star, depth, ks / 30.0)
+    su, _, _ = intensities(y, u_star, depth, ks / KS_OVER_Z0)
     with np.errstate(divide="ignore"):
         return np.where(su > 0, KAPPA * y / np.where(su > 0, su, 1.0), np.inf)
 
@@ -73,9 +72,9 @@ class FlowTable:
         r = 0.5 * d
         self.u_star = 0.0 if still else scene.shear_velocity
         self.ks = fl.ks_over_d * d
-        self.z0 = self.ks / 30.0
+        self.z0 = self.ks / KS_OVER_Z0
         self.depth = fl.depth
-        self.dy = TABLE_STEP * d
+        self.dy = FLOW_TABLE_STEP * d
         self.y_lo = self.z0 - r - self.dy
         n = int(math.ceil((fl.depth + r - self.y_lo) / self.dy)) + 2
         y = self.y_lo + self.dy * np.arange(n)

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .constants import REST_SPEED
 from .errors import RunDirError
 from .scene import Scene, load_scene
 
@@ -32,7 +33,6 @@ FRAME_COLUMNS = ("t", "id", "x", "x_unwrapped", "y", "vx", "vy", "omega", "fixed
 CONTACT_COLUMNS = ("t", "i", "j", "fn", "fs", "fx", "fy", "overlap")
 STREAMS = ("frames", "contacts", "energy")
 FLUSH_FRAMES = 200  # frames per chunk at most (every engine)
-REST_SPEED = 1e-3  # m/s: a packed bed is at rest when no loose grain moves faster
 LOCK = ".lock"
 CHECKPOINT = "checkpoint.npz"
 

@@ -19,11 +19,10 @@ from typing import Union
 
 import tomli_w
 
+from .constants import A3, MAX_JITTER, OVERLAP_TOLERANCE
 from .errors import SceneError
+from .geometry import close_pairs
 
-A2 = math.pi / 4.0  # frontal-area coefficient of a sphere (eq. 1)
-A3 = math.pi / 6.0  # volume coefficient of a sphere (eq. 1)
-KAPPA = 0.4  # von Karman constant of the log law (DESIGN.md 4.5)
 
 
 @dataclass(frozen=True)
@@ -144,10 +143,6 @@ BOUNDS = {
     "output.every": POSITIVE, "run.seed": NON_NEGATIVE, "run.gravity": NON_NEGATIVE,
 }
 INFINITE_ALLOWED = {"contact.en_max", "contact.es_max"}
-MAX_JITTER = 0.25  # d; keeps the lattice rows apart (bedload.build)
-# d; a packed bed written out as bodies overlaps by ~1e-7 d under its own weight, which a
-# new contact takes up exactly (e_n = kn overlap); a larger start overlap is a mistake
-OVERLAP_TOLERANCE = 1e-4
 
 
 def _suggest(name: str, valid) -> str:
@@ -420,17 +415,9 @@ class Scene:
 
 
 def _first_overlap(x, y, width, d):
-    """(j, k) of the first pair of bodies closer than d, or None; O(N) through the
-    model's own neighbour grid."""
-    import numpy as np
-
-    from .native.neighbours import build_pairs, empty_pairs
-
-    x = np.mod(np.asarray(x, dtype=float), width)
-    y = np.asarray(y, dtype=float)
-    pi, pj, *_, npairs = build_pairs(x, y, np.ones(x.size), width,
-                                     d * (1.0 - OVERLAP_TOLERANCE), empty_pairs(), 0)
-    return (int(pi[0]), int(pj[0])) if npairs else None
+    """(j, k) of the first pair of bodies closer than d, or None."""
+    pairs = close_pairs(x, y, width, d * (1.0 - OVERLAP_TOLERANCE))
+    return (int(pairs[0, 0]), int(pairs[0, 1])) if len(pairs) else None
 
 
 def load_scene(path) -> Scene:

@@ -16,7 +16,8 @@ import math
 import numpy as np
 import pandas as pd
 
-from .scene import A2, Scene
+from .constants import A2
+from .scene import Scene
 
 LATTICE_MAX = 12  # columns and layers of the lattice the bed mode is computed on
 

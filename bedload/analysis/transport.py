@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..results import Result
-from ..scene import A3
+from ..constants import A3
 
 
 def transport_rate(result: Result, t_from: float = 0.0) -> float:

@@ -22,13 +22,13 @@ from pathlib import Path
 import jinja2
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..build import initial_bodies, surface_origin
 from ..errors import BlowUpError, EngineError
-from ..flow import NEZU_U, FlowTable
-from ..native.run import SKIN  # noqa: F401 (the engines' neighbour skin too)
+from ..constants import A2, A3, NEZU_U, SKIN, TURBULENT_SIGMAS
+from ..flow import FlowTable
 from ..results import FLUSH_FRAMES, ResultWriter, energy_columns, open_result, packing_record
-from ..scene import A2, A3, Scene
+from ..scene import Scene
 from ..stability import require_stable, restitution
 
 FRAMES_DUMP = "frames.dump"
@@ -36,7 +36,6 @@ CONTACTS_DUMP = "contacts.dump"
 ORIGIN_FILE = "y_origin.txt"
 LOG_TAIL = 20  # lines of the engine's log quoted in an error
 HEADROOM = 10.0  # d above the highest start position (plus the water depth) kept free
-TURBULENT_SIGMAS = 5.0  # a free grain is carried at most this many s_u by turbulence
 # default time limit: a start-up allowance plus, per step, a fixed cost (LIGGGHTS parses
 # its atom-style formulas every step, YADE runs Python every step) and a cost per
 # particle, each about ten times the slowest measured (ENGINES.md, docs/engines.md)

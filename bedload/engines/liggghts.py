@@ -18,7 +18,7 @@ import numpy as np
 
 from . import common
 from ..flow import GAMMA, RENEWAL, ROOT_1MG2, SU_PHI, SV_PHI, U_E
-from ..scene import A3
+from ..constants import A3
 
 NAME = "liggghts"
 TITLE = "LIGGGHTS"

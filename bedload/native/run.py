@@ -14,12 +14,14 @@ import time as wallclock
 import numba
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..build import initial_bodies, surface_origin
 from ..errors import BedloadError, BlowUpError, InterruptedRun, RunDirError
-from ..flow import NEZU_U, FlowTable, log_law
+from ..constants import (A2, ENERGY_SLACK, NEZU_U, OVERLAP_LIMIT, SKIN, SPEED_FACTOR,
+                         SPEED_FLOOR, TURBULENT_SIGMAS)
+from ..flow import FlowTable, log_law
 from ..results import FLUSH_FRAMES, ResultWriter, energy_columns, open_result, packing_record
-from ..scene import A2, Scene
+from ..scene import Scene
 from ..stability import require_stable, verdict
 from . import kernel
 from .neighbours import build_pairs, empty_pairs
@@ -29,9 +31,6 @@ from .rng import seed_key
 # bed gave 1.05x; with OpenMP 1.9x (see README, bedload bench)
 numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
-SKIN = 0.3  # d: Verlet skin; a packed bed has no second neighbour within 1.3 d
-OVERLAP_LIMIT = 0.1  # d: an overlap beyond this is a blow-up
-ENERGY_SLACK = 0.05  # without a flow source, kinetic + potential energy may not grow more
 FLUSH_SECONDS = 2.0  # wall seconds between chunks (and checkpoints) at most
 
 
@@ -78,12 +77,12 @@ class NativeModel:
 
     def _limits(self):
         s = self.scene
-        speeds = [10.0, 10.0 * float(np.hypot(self.vx, self.vy).max(initial=0.0))]
+        speeds = [SPEED_FLOOR, float(np.hypot(self.vx, self.vy).max(initial=0.0))]
         if s.fluid_on:
             u_top = float(log_law(s.fluid.depth, s.shear_velocity, s.fluid.ks_over_d * self.d))
-            speeds.append(10.0 * (u_top + 5 * NEZU_U * s.shear_velocity))
+            speeds.append(u_top + TURBULENT_SIGMAS * NEZU_U * s.shear_velocity)
         y_floor = (self.y[self.fixed].min() - self.d) if self.fixed.any() else -np.inf
-        return (OVERLAP_LIMIT * self.d, max(speeds) ** 2, y_floor)
+        return (OVERLAP_LIMIT * self.d, (SPEED_FACTOR * max(speeds)) ** 2, y_floor)
 
     def fluid_block(self, still: bool):
         """Drag parameters and the flow table; None when the scene has no fluid."""

@@ -11,7 +11,7 @@ import pytest
 
 import bedload
 from bedload.build import surface_origin
-from engine_util import ENGINES, need, small_bed
+from helpers import ENGINES, need, small_bed
 
 pytestmark = pytest.mark.engine
 

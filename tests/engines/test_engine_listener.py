@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 import bedload
-from engine_util import need, small_bed
+from helpers import need, small_bed
 
 pytestmark = pytest.mark.engine
 

@@ -7,12 +7,12 @@ import pytest
 import bedload
 from bedload.errors import SceneError
 from bedload.scene import Scene
+from helpers import shipped
 
-REF = "reference/scenes"
 
 
 def test_reference_scene_loads_with_paper_constants():
-    s = bedload.load_scene(f"{REF}/paper_tau0.50.toml")
+    s = shipped("paper_tau0.50")
     assert s.n_particles == 74 and s.n_loose == 69
     assert (s.contact.kn, s.contact.ks, s.contact.eta_n, s.contact.eta_s) == \
         (9.45e6, 2.36e6, 0.4, 0.2)
@@ -23,7 +23,7 @@ def test_reference_scene_loads_with_paper_constants():
 
 
 def test_save_load_round_trip_is_equal_and_resolved(tmp_path):
-    s = bedload.load_scene(f"{REF}/collision_pair.toml")
+    s = shipped("collision_pair")
     path = s.save(tmp_path / "s.toml")
     again = bedload.load_scene(path)
     assert again == s and again.hash == s.hash

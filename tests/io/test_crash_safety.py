@@ -12,14 +12,14 @@ import pytest
 
 import bedload
 from bedload.errors import RunDirError
+from helpers import shipped
 
-REF = "reference/scenes"
 
 
 @pytest.fixture(scope="module")
 def short_scene(tmp_path_factory):
     """A sheared paper bed that runs ~2 s: long enough to be killed in the middle."""
-    scene = bedload.load_scene(f"{REF}/paper_tau1.50.toml").replace(**{
+    scene = shipped("paper_tau1.50").replace(**{
         "time.packing": 0.05, "time.duration": 0.6, "time.dt": 2e-6, "output.contacts": True})
     path = tmp_path_factory.mktemp("scene") / "s.toml"
     scene.save(path)
@@ -110,7 +110,7 @@ def test_finished_run_is_protected(short_scene):
 
 
 def test_stale_lock_of_a_dead_process_is_taken_over(tmp_path):
-    scene = bedload.load_scene(f"{REF}/collision_pair.toml")
+    scene = shipped("collision_pair")
     out = tmp_path / "r"
     out.mkdir()
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
@@ -129,7 +129,7 @@ def test_unwritable_directory(tmp_path):
         locked = tmp_path / "locked"
         locked.mkdir(mode=0o500)
         target = str(locked / "r")
-    scene = bedload.load_scene(f"{REF}/collision_pair.toml")
+    scene = shipped("collision_pair")
     with pytest.raises(RunDirError, match="cannot create run directory|not writable"):
         bedload.run(scene, out=target)
 
@@ -148,7 +148,7 @@ def small_disk(tmp_path):
 
 
 def test_disk_full_is_a_clear_error_and_keeps_whole_chunks(small_disk):
-    scene = bedload.load_scene(f"{REF}/paper_tau1.50.toml").replace(**{
+    scene = shipped("paper_tau1.50").replace(**{
         "time.packing": 0.02, "time.duration": 0.5, "time.dt": 2e-6,
         "output.every": 2e-6})  # a frame every step: the disk fills within the run
     out = small_disk / "r"

@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import D, disk_mean, explicit_scene, log_law
+from helpers import D, disk_mean, explicit_scene, log_law
 
 U_STAR = 0.2
 DEPTH = 0.2

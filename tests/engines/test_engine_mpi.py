@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import bedload
-from engine_util import need, small_bed
+from helpers import need, small_bed
 
 pytestmark = pytest.mark.engine
 

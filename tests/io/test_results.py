@@ -6,14 +6,14 @@ import pytest
 import bedload
 from bedload.errors import RunDirError
 from bedload.results import CONTACT_COLUMNS, FRAME_COLUMNS, ResultWriter
+from helpers import shipped
 
-REF = "reference/scenes"
 
 
 @pytest.fixture(scope="module")
 def collision(tmp_path_factory):
     out = tmp_path_factory.mktemp("r") / "c"
-    return bedload.run(bedload.load_scene(f"{REF}/collision_pair.toml"), out=out)
+    return bedload.run(shipped("collision_pair"), out=out)
 
 
 def test_columns_and_meta(collision):
@@ -45,7 +45,7 @@ def test_partial_chunk_is_ignored(collision, tmp_path):
 
 
 def test_lock_refuses_a_second_writer(tmp_path):
-    scene = bedload.load_scene(f"{REF}/collision_pair.toml")
+    scene = shipped("collision_pair")
     w = ResultWriter(tmp_path / "r", scene, {})
     with pytest.raises(RunDirError, match="in use by another run"):
         ResultWriter(tmp_path / "r", scene, {})

@@ -15,7 +15,7 @@ import pytest
 import bedload
 from bedload import engines
 from bedload.build import initial_bodies
-from conftest import D, explicit_scene
+from helpers import D, explicit_scene
 
 BLOCK = re.compile(r"^\s*# \[block\] (\w+)", re.M)
 ALL_BLOCKS = {"particles", "periodic", "contact", "friction", "planar", "fixed", "gravity",

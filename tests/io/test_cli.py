@@ -5,7 +5,6 @@ import sys
 
 import pytest
 
-REF = "reference/scenes"
 
 
 def bedload(*args, cwd=None):
@@ -22,9 +21,9 @@ def one_line_error(proc):
 
 
 def test_check_flags_the_papers_time_step():
-    ok = bedload("check", f"{REF}/paper_tau0.50.toml")
+    ok = bedload("check", "paper_tau0.50.toml")
     assert ok.returncode == 0 and "stable: dt = 1e-06" in ok.stdout
-    bad = bedload("check", f"{REF}/paper_table1_dt.toml")
+    bad = bedload("check", "paper_table1_dt.toml")
     assert bad.returncode == 1
     assert "unstable: dt = 2e-05 s against dt_crit = 3.65e-06 s (bed)" in bad.stderr
     for kind in ("pair", "fixed", "bed", "drag"):
@@ -32,14 +31,14 @@ def test_check_flags_the_papers_time_step():
 
 
 def test_run_refuses_unstable_scene_without_force(tmp_path):
-    proc = bedload("run", f"{REF}/paper_table1_dt.toml", "--out", str(tmp_path / "r"))
+    proc = bedload("run", "paper_table1_dt.toml", "--out", str(tmp_path / "r"))
     assert "past the critical step" in one_line_error(proc) and proc.returncode == 1
     assert not (tmp_path / "r").exists()
 
 
 def test_forced_unstable_run_blows_up_cleanly_and_keeps_frames(tmp_path):
     out = tmp_path / "r"
-    proc = bedload("run", f"{REF}/paper_table1_dt.toml", "--out", str(out), "--force")
+    proc = bedload("run", "paper_table1_dt.toml", "--out", str(out), "--force")
     line = one_line_error(proc)
     assert proc.returncode == 3 and line.startswith("bedload: error: blow-up at t = ")
     assert "past dt_crit" in line and "particle" in line
@@ -73,13 +72,13 @@ def test_help_on_every_subcommand():
 
 def test_run_and_export_a_collision(tmp_path):
     out = tmp_path / "c"
-    proc = bedload("run", f"{REF}/collision_pair.toml", "--out", str(out), "--export", "lammps",
+    proc = bedload("run", "collision_pair.toml", "--out", str(out), "--export", "lammps",
                    "--export", "vtk")
     assert proc.returncode == 0, proc.stderr
     dump = (out / "frames.lammpstrj").read_text()
     assert dump.count("ITEM: TIMESTEP") == 101 and "ITEM: ATOMS id type x y z" in dump
     assert (out / "vtk" / "frames.vtk.series").is_file()
-    again = bedload("run", f"{REF}/collision_pair.toml", "--out", str(out))
+    again = bedload("run", "collision_pair.toml", "--out", str(out))
     assert "already holds results" in one_line_error(again)
-    assert bedload("run", f"{REF}/collision_pair.toml", "--out", str(out),
+    assert bedload("run", "collision_pair.toml", "--out", str(out),
                    "--overwrite").returncode == 0

@@ -24,7 +24,7 @@ import bedload
 from bedload.errors import BlowUpError, UnstableError
 from bedload.native import kernel
 from bedload.stability import verdict
-from conftest import D, G, explicit_scene, paper_scene
+from helpers import D, G, explicit_scene, paper_scene
 
 A3 = math.pi / 6.0
 STILL = {"fluid.shields": 0.0, "turbulence.enabled": False}

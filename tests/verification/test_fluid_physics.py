@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import D, G, disk_mean, explicit_scene, frames_of, log_law, paper_scene
+from helpers import D, G, disk_mean, explicit_scene, frames_of, log_law, paper_scene
 
 from bedload.flow import U_E, FlowTable
 

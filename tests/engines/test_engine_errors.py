@@ -14,7 +14,7 @@ import pytest
 import bedload
 from bedload.engines import yade
 from bedload.errors import BedloadError, EngineError
-from conftest import D, explicit_scene
+from helpers import D, explicit_scene
 
 ENGINE_ENV = {"yade": "BEDLOAD_YADE_PYTHON", "liggghts": "BEDLOAD_LIGGGHTS"}
 

@@ -17,8 +17,8 @@ import pytest
 
 import bedload
 from bedload.stability import restitution
-from conftest import D, explicit_scene
-from engine_util import need
+from helpers import D, explicit_scene
+from helpers import need
 
 pytestmark = pytest.mark.engine
 

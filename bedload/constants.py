@@ -1,0 +1,45 @@
+"""Constants of the model and of its numerics, each with its unit and source.
+
+Physical constants come from the paper (Gotoh, H. & Sakai, T. (2000), Behavior of
+bed-material particles as a granular material in a bed-load transport process, Journal
+of Hydroscience and Hydraulic Engineering 18(1), 141-151; equation numbers as printed)
+and the works it cites; numerical constants are choices of this implementation,
+explained in docs/model.md. Scene defaults (Table 1) live beside their scene keys in
+bedload/scene.py, not here.
+"""
+
+import math
+
+# -- geometry of a sphere (eqs. 1-2) ------------------------------------------------------
+A2 = math.pi / 4.0  # 1: frontal area / d^2 of a sphere (eq. 1)
+A3 = math.pi / 6.0  # 1: volume / d^3 of a sphere (eqs. 1, 2)
+
+# -- the carrier flow ---------------------------------------------------------------------
+KAPPA = 0.4  # 1: von Karman constant of the rough-wall log law U = (u*/kappa) ln(30 y/k_s)
+KS_OVER_Z0 = 30.0  # 1: the rough-wall log law is zero at y0 = k_s / 30
+# Nezu (1977), as used by the paper's eqs. 17-18: s_u/u* = 2.30 exp(-y/h),
+# s_v/u* = 1.27 exp(-y/h), gamma = 0.342 (1 - y/h) exp(2y/h)
+NEZU_U = 2.30  # 1
+NEZU_V = 1.27  # 1
+NEZU_GAMMA = 0.342  # 1
+FLOW_TABLE_STEP = 1.0 / 200.0  # d: rows of the tabulated flow (bedload.flow.FlowTable)
+
+# -- neighbours ---------------------------------------------------------------------------
+SKIN = 0.3  # d: Verlet skin of the pair list (native, YADE, LIGGGHTS); a packed bed has no
+#             second neighbour within 1.3 d, and the list is rebuilt after a move of skin/2
+
+# -- blow-up bounds (docs/model.md, "Blow-up detection") ----------------------------------
+OVERLAP_LIMIT = 0.1  # d: an overlap deeper than this is a blow-up
+SPEED_FLOOR = 1.0  # m/s: the speed bound is SPEED_FACTOR x the largest of this, the start
+SPEED_FACTOR = 10.0  # speeds and U(h) + TURBULENT_SIGMAS s_u
+TURBULENT_SIGMAS = 5.0  # 1: a grain is carried at most this many s_u past the mean flow
+ENERGY_SLACK = 0.05  # 1: where nothing feeds energy in, the mechanical energy may not rise
+#                      above its start by more than this fraction of its scale
+REST_SPEED = 1e-3  # m/s: a packed bed is at rest when no loose grain moves faster
+
+# -- scene validation ---------------------------------------------------------------------
+MAX_JITTER = 0.25  # d: largest initial displacement; keeps the lattice rows apart
+# d: a packed bed written out as bodies overlaps by ~1e-7 d under its own weight, which a
+# new contact takes up exactly (e_n = kn overlap); a larger start overlap is a mistake
+OVERLAP_TOLERANCE = 1e-4
+ROW_GAP = 0.01  # d between the rows of the initial lattice, on top of the jitter margin

@@ -1,0 +1,39 @@
+"""Data files that ship inside the package (the top-level reference/ and templates/ of a
+checkout are linked into it as bedload/reference and bedload/templates), found through
+importlib.resources, so a wheel, an editable install and a checkout find them alike.
+
+    reference/scenes/*.toml   the paper's five cases and the verification scenes
+"""
+
+from __future__ import annotations
+
+from importlib.resources import files
+from pathlib import Path
+
+from .errors import SceneError
+
+REFERENCE = files("bedload") / "reference"
+SCENES = REFERENCE / "scenes"
+
+
+def scene_names() -> list[str]:
+    """The shipped scenes, by name (file name without .toml)."""
+    return sorted(p.name[:-5] for p in SCENES.iterdir() if p.name.endswith(".toml"))
+
+
+def scene_path(name: str):
+    """The shipped scene `name` ("paper_tau0.50", with or without .toml)."""
+    stem = name.removesuffix(".toml")
+    if stem not in scene_names():
+        raise SceneError(f"no shipped scene '{stem}' (shipped: {', '.join(scene_names())})")
+    return SCENES / f"{stem}.toml"
+
+
+def resolve_scene(argument) -> Path:
+    """A scene argument of the CLI: a file that exists, or else the shipped scene of that
+    file name, so `reference/scenes/paper_tau0.50.toml` works from any directory."""
+    path = Path(argument)
+    stem = path.name.removesuffix(".toml")
+    if path.is_file() or stem not in scene_names():
+        return path  # load_scene says so if it is missing
+    return Path(str(scene_path(stem)))
