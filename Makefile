@@ -15,11 +15,13 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-# The real engines the engine tests run (Debian packages).
+# What the tests run besides the package (Debian packages): the real engines, and the
+# browser (with its driver) the report is opened in.
+DEBIAN := yade liggghts chromium chromium-driver
 engines:
-	@if ! command -v yade >/dev/null || ! command -v liggghts >/dev/null; then \
+	@if ! dpkg -s $(DEBIAN) >/dev/null 2>&1; then \
 	  $(SUDO) apt-get update -qq && \
-	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq yade liggghts; \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $(DEBIAN); \
 	fi
 
 demo: setup
