@@ -2,7 +2,7 @@
 python3 with yade imported as a library.
 
 The `yade` launcher is not used: it opens a Python prompt and an XMLRPC server on all
-interfaces (ENGINES.md). Threads are OpenMP threads (OMP_NUM_THREADS).
+interfaces (docs/engines.md). Threads are OpenMP threads (OMP_NUM_THREADS).
 """
 
 from __future__ import annotations
