@@ -28,18 +28,16 @@ def run(scene, engine: str = "native", out=None, force: bool = False,
 
     mpi: LIGGGHTS MPI ranks (mpirun -np) or YADE OpenMP threads; timeout: the engine's
     time limit in s (default: from the number of particle-steps). `progress` is for
-    the native model's progress bar; the engines write their log instead."""
+    the native model's progress bar; the engines write their log instead. LIGGGHTS takes
+    route="fix" (default: the compiled fluid fix, bedload-liggghts) or "deck" (stock
+    liggghts, the flow as fitted formulas)."""
     if engine == "native":
         from ..native.run import run_native
         return run_native(scene, out, force=force, overwrite=overwrite, progress=progress,
                           **options)
-    from ..errors import BedloadError
     from .common import run_engine
-    module = _module(engine)
-    if options:
-        raise BedloadError(f"{engine} takes no option {', '.join(sorted(options))}")
-    return run_engine(module, scene, out, force=force, overwrite=overwrite, mpi=mpi,
-                      timeout=timeout)
+    return run_engine(_module(engine), scene, out, force=force, overwrite=overwrite, mpi=mpi,
+                      timeout=timeout, **options)
 
 
 def generate(scene, engine: str, out_dir) -> list:
@@ -49,14 +47,16 @@ def generate(scene, engine: str, out_dir) -> list:
     return _module(engine).render_inputs(plan(scene), out_dir)
 
 
-def equivalence(engine: str, scene=None) -> dict:
+def equivalence(engine: str, scene=None, **options) -> dict:
     """How `engine` treats each element of the model: {element: {treatment, how}} with
-    treatment exact | approximated | absent (| unused, where the scene has no such block)."""
-    return _module(engine).equivalence(scene)
+    treatment exact | approximated | absent (| unused, where the scene has no such block).
+    options: the engine's (LIGGGHTS: route)."""
+    return _module(engine).equivalence(scene, **options)
 
 
-def explain(engine: str, scene=None) -> str:
+def explain(engine: str, scene=None, **options) -> str:
     """The equivalence table of `engine` as text (resolved for `scene` if given)."""
     from .common import explain as format_table
     module = _module(engine)
-    return format_table(module.equivalence(scene), module.TITLE)
+    title = module.TITLE + "".join(f", {k} {v}" for k, v in sorted(options.items()))
+    return format_table(module.equivalence(scene, **options), title)

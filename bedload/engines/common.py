@@ -34,6 +34,7 @@ from ..stability import require_stable, restitution
 FRAMES_DUMP = "frames.dump"
 CONTACTS_DUMP = "contacts.dump"
 ORIGIN_FILE = "y_origin.txt"
+FLOW_FILE = "flow_table.txt"
 LOG_TAIL = 20  # lines of the engine's log quoted in an error
 HEADROOM = 10.0  # d above the highest start position (plus the water depth) kept free
 # default time limit: a start-up allowance plus, per step, a fixed cost (LIGGGHTS parses
@@ -152,6 +153,17 @@ def render(engine: str, files: dict, context: dict, out_dir) -> list[Path]:
         path.write_text(env.get_template(f"{engine}/{template}").render(**context))
         paths.append(path)
     return paths
+
+
+def write_flow_table(p: Plan, out_dir, engine: str) -> Path:
+    """The flow table beside the generated input (YADE's script and LIGGGHTS' fluid fix
+    interpolate it): numbers, not text, written by numpy at full precision."""
+    table = np.column_stack([p.flow.y, p.flow.table])
+    path = Path(out_dir) / FLOW_FILE
+    columns = ("# columns: flow elevation (m), U_e (m/s), s_u phi, s_v phi (m/s), gamma, "
+               "sqrt(1 - gamma^2), renewal time (s)")
+    np.savetxt(path, table, fmt="%.17g", header=header(engine, p.scene) + columns, comments="")
+    return path
 
 
 # -- running ----------------------------------------------------------------------------
@@ -377,19 +389,21 @@ def frame_steps(p: Plan) -> list[int]:
 
 # -- one engine run ---------------------------------------------------------------------
 def run_engine(module, scene: Scene, out, force=False, overwrite=False, mpi: int = 1,
-               timeout: float | None = None):
+               timeout: float | None = None, **options):
     """Render `scene` for the engine `module` into `out`, run it there, read its output
-    into the Result format; returns the Result (bedload.results)."""
+    into the Result format; returns the Result (bedload.results). `options` are the
+    engine's own (module.options checks them and fills in its defaults)."""
     forced = require_stable(scene, force)
     if mpi < 1:
         raise EngineError(f"--mpi must be at least 1, got {mpi}")
     p = plan(scene)
-    argv, env = module.command(mpi)  # a missing engine fails before the directory is made
+    options = module.options(p, **options)
+    argv, env = module.command(mpi, **options)  # a missing engine fails before the run dir
     limit = default_timeout(p) if timeout is None else float(timeout)
     meta = dict(engine=module.NAME, engine_version=None, dt=scene.time.dt,
                 n_particles=len(p.bodies), steps=p.n_total, y_origin=p.y_origin,
                 forced=forced, parallel=mpi, timeout_s=limit,
-                command=argv, log=module.LOG, bedload_version=__version__)
+                command=argv, log=module.LOG, bedload_version=__version__, **options)
     writer = ResultWriter(out, scene, meta, overwrite=overwrite)
     work = writer.dir
     try:
@@ -397,7 +411,7 @@ def run_engine(module, scene: Scene, out, force=False, overwrite=False, mpi: int
             (work / stale).unlink(missing_ok=True)
         inputs = module.render_inputs(p, work)
         writer.write_meta(inputs=[f.name for f in inputs])
-        wall = execute(argv + module.arguments(inputs), work, work / module.LOG, limit, env,
+        wall = execute(argv + module.arguments(inputs, **options), work, work / module.LOG, limit, env,
                        module.TITLE, module.PACKAGE)
         writer.write_meta(engine_version=module.version(work / module.LOG), wall_time_s=wall)
         updates = collect(p, Reader(p, module.inertia(p)), work, writer, module.RENAME)

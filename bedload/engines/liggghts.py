@@ -1,9 +1,14 @@
 """LIGGGHTS (Debian package `liggghts`, 3.8.0): a generated input deck and data file.
 
-The flow felt by a grain is a function of its elevation only (bedload.flow.FlowTable);
-LIGGGHTS cannot interpolate a table in an atom-style variable, so each column is fitted
-by a piecewise-linear function written as a sum of hinge terms, to a stated tolerance.
-With --mpi N the deck runs under `mpirun -np N` (domain decomposition).
+Two routes drive the fluid forcing (route="fix", the default, or "deck"):
+- fix: bedload-liggghts, LIGGGHTS with the compiled fix bedload/fluid
+  (bedload.engines.fluidfix), reads the flow table of bedload.flow.FlowTable and
+  evaluates drag, flow and turbulence as the native model does; deck in.fluidfix.liggghts.
+- deck: stock `liggghts -in in.liggghts`. LIGGGHTS cannot interpolate a table in an
+  atom-style variable, so each column of the flow table is fitted by a piecewise-linear
+  function written as a sum of hinge terms, to a stated tolerance.
+Both decks are always generated (a scene without fluid has one deck, run by stock
+liggghts on either route). With --mpi N a deck runs under `mpirun -np N`.
 """
 
 from __future__ import annotations
@@ -17,19 +22,25 @@ from pathlib import Path
 import numpy as np
 
 from . import common
+from . import fluidfix
 from ..flow import GAMMA, RENEWAL, ROOT_1MG2, SU_PHI, SV_PHI, U_E
 from ..constants import A3
+from ..native.rng import seed_key
 
 NAME = "liggghts"
 TITLE = "LIGGGHTS"
 PACKAGE = "liggghts"
 LOG = "liggghts.log"
 DECK = "in.liggghts"
+FIX_DECK = "in.fluidfix.liggghts"
 DATA = "bodies.data"
+ROUTES = ("fix", "deck")
 BINARY = "liggghts"
 MPIRUN = "mpirun"
 # dump column names -> the reader's (c_/f_/v_ prefixes are dropped by the reader)
-RENAME = {"c_pairs[1]": "i", "c_pairs[2]": "j", "c_pairs[4]": "fx", "c_pairs[5]": "fy"}
+RENAME = {"c_pairs[1]": "i", "c_pairs[2]": "j", "c_pairs[4]": "fx", "c_pairs[5]": "fy",
+          "f_contacts[1]": "ncontact", "f_contacts[2]": "touched",
+          "f_fluid[1]": "fdx", "f_fluid[2]": "fdy"}
 # Tolerance of the flow fits: |fit - table| <= ATOL + RTOL |table| on the table's grid.
 # Each hinge term costs LIGGGHTS about 2 us per step to parse plus its evaluation per
 # grain, so the absolute part is set where it stops mattering: 1e-3 u* is the flow felt by
@@ -76,6 +87,59 @@ EQUIVALENCE = {
             "added-mass inertia is the submerged weight (eq. 2)"),
     "drag_law": dict(
         treatment="exact",
+        how="1/2 rho A2 d^2 (C_Dinf |u_r| + 24 nu/d) u_r (eqs. 1, 4) by fix bedload/fluid "
+            "(compiled into bedload-liggghts) in post_force, where velocity Verlet holds the "
+            "positions at t and the velocities at t - dt/2: the native kernel's point of "
+            "the step and its operations"),
+    "log_law_flow": dict(
+        treatment="exact",
+        how="the same tabulated U_e (bedload.flow.FlowTable, exposure over the frontal "
+            "disk, the file flow_table.txt) with the native kernel's linear interpolation "
+            "and clamping, at the positions of the step"),
+    "turbulence": dict(
+        treatment="exact",
+        how="the same model (eqs. 14-18, exposure scaling, renewal time), renewal rule "
+            "and normals: the native counter-based generator (draw k of grain i from "
+            "run.seed, i, k), so the same numbers on any number of ranks; the clock "
+            "(step - start) dt can differ from the native one in its last bit"),
+    "periodicity": dict(
+        treatment="exact",
+        how="boundary p f f with the bed's width"),
+    "planar_constraint": dict(
+        treatment="exact",
+        how="all centres at z = 0 and fix setforce NULL NULL 0: no z motion; in-plane "
+            "forces give torque about z only"),
+    "fixed_row": dict(
+        treatment="exact",
+        how="fix freeze on the fixed grains (type 2)"),
+    "integrator": dict(
+        treatment="approximated",
+        how="velocity Verlet started as the leapfrog: each run begins at the half-step "
+            "velocities (the data file holds the scene's v(-dt/2); between runs they are "
+            "moved back by half a step of the last forces) and fix leapfrog adds the forces "
+            "once more at its first step, so the first half kick is a whole leapfrog kick "
+            "and the positions follow the native leapfrog; the spin's first kick of a run "
+            "stays a half one (stock LIGGGHTS adds no torque per grain), exact while no "
+            "torque acts at a run's start; saved velocities are at t, the native model's "
+            "half a step earlier"),
+    "contact_counts": dict(
+        treatment="exact",
+        how="ncontact and touched from compute contact/atom, kept one step by fix "
+            "contacts: a frame reports the contacts of its last step's forces and any "
+            "contact since the previous frame, as the native model; a contact counts while "
+            "the grains overlap (the native model: while its incremental spring e_n > 0, "
+            "see normal_spring)"),
+    "contact_output": dict(
+        treatment="exact",
+        how="compute pair/gran/local: the total force on i; fn, fs split from the "
+            "positions as the native model"),
+}
+
+
+# the rows of the plain deck (route "deck") that differ from the fix's
+DECK_ROWS = {
+    "drag_law": dict(
+        treatment="exact",
         how="1/2 rho A2 d^2 (C_Dinf |u_r| + 24 nu/d) u_r (eqs. 1, 4) as atom-style "
             "variables and fix addforce, with the half-step velocity of velocity Verlet"),
     "log_law_flow": dict(
@@ -93,38 +157,22 @@ EQUIVALENCE = {
             "that late and u', v' follow the grain's elevation in those steps; normals from "
             "LIGGGHTS' per-process generator: statistically equal, not the native numbers, "
             "and they change with --mpi"),
-    "periodicity": dict(
-        treatment="exact",
-        how="boundary p f f with the bed's width"),
-    "planar_constraint": dict(
-        treatment="exact",
-        how="all centres at z = 0 and fix setforce NULL NULL 0: no z motion; in-plane "
-            "forces give torque about z only"),
-    "fixed_row": dict(
-        treatment="exact",
-        how="fix freeze on the fixed grains (type 2)"),
-    "integrator": dict(
-        treatment="approximated",
-        how="velocity Verlet: the leapfrog's trajectory once the start velocity, given "
-            "at -dt/2, is moved to t = 0 by half a step of gravity (the data file does); "
-            "saved velocities are at t, the native model's half a step earlier"),
-    "contact_output": dict(
-        treatment="exact",
-        how="compute pair/gran/local: the total force on i; fn, fs split from the "
-            "positions as the native model"),
 }
 
 
-def equivalence(scene=None) -> dict:
-    """The equivalence table, resolved for `scene` where its options decide a row."""
-    table = common.resolved_table(EQUIVALENCE, scene)
+def equivalence(scene=None, route: str = "fix") -> dict:
+    """The equivalence table of `route`, resolved for `scene` where its options decide a
+    row."""
+    _check_route(route)
+    base = EQUIVALENCE if route == "fix" else {**EQUIVALENCE, **DECK_ROWS}
+    table = common.resolved_table(base, scene)
     if scene is not None:
         p = common.plan(scene)
         ratio = inertia(p) / scene.inertia
         table["inertia"] = dict(
             treatment="exact" if abs(ratio - 1.0) < 1e-12 else "approximated",
             how=table["inertia"]["how"] + f"; this scene: {ratio:.4g} times the scene's")
-        if scene.fluid_on:
+        if scene.fluid_on and route == "deck":
             fits = flow_fits(p)
             table["log_law_flow"]["how"] += (f"; this scene: {fits['ue'].knots} knots, max "
                                              f"error {fits['ue'].error:.3g} m/s")
@@ -198,11 +246,28 @@ def prime_seed(seed: int) -> int:
     return n
 
 
-def command(ranks: int):
-    """Argument vector and environment; an EngineError where LIGGGHTS (or mpirun) is
-    not installed. stdbuf keeps messages of a failing rank from being lost in buffers."""
+def _check_route(route: str):
+    if route not in ROUTES:
+        raise common.EngineError(f"liggghts route '{route}' is unknown (choose "
+                                 f"{' or '.join(ROUTES)})")
+
+
+def options(p: common.Plan, route: str = "fix", **given) -> dict:
+    """The engine options of a run: route "fix" (bedload-liggghts) or "deck" (stock
+    liggghts). A scene without fluid has no fluid fix: it runs the plain deck."""
+    if given:
+        raise common.EngineError(f"liggghts takes no option {', '.join(sorted(given))}")
+    _check_route(route)
+    return dict(route=route if p.blocks["fluid"] else "deck")
+
+
+def command(ranks: int, route: str = "deck"):
+    """Argument vector and environment; an EngineError where LIGGGHTS (or mpirun, or for
+    the fix route the launcher's build) is not available. stdbuf keeps messages of a
+    failing rank from being lost in buffers."""
+    _check_route(route)
     binary = common.require(os.environ.get("BEDLOAD_LIGGGHTS", BINARY), PACKAGE, "LIGGGHTS")
-    argv = [binary]
+    argv = [str(fluidfix.launcher()) if route == "fix" else binary]
     stdbuf = shutil.which("stdbuf")
     if stdbuf:
         argv = [stdbuf, "-o0", "-e0"] + argv
@@ -213,20 +278,33 @@ def command(ranks: int):
     return argv, dict(os.environ, OMP_NUM_THREADS="1")
 
 
-def arguments(inputs: list[Path]) -> list[str]:
-    return ["-in", inputs[0].name, "-log", "none", "-echo", "screen"]
+def arguments(inputs: list[Path], route: str = "deck") -> list[str]:
+    deck = FIX_DECK if route == "fix" else DECK
+    return ["-in", deck, "-log", "none", "-echo", "screen"]
 
 
 def render_inputs(p: common.Plan, out_dir) -> list[Path]:
-    """The deck and the data file of the initial bodies."""
+    """The plain deck, the data file of the initial bodies and, with a fluid, the deck of
+    the fix route with the flow table and the launcher's source."""
     context = dict(plan=p, blocks=p.blocks, skin=common.SKIN, data_file=DATA,
-                   half_kick=0.5 * p.g_eff * p.scene.time.dt,
                    frames_dump=common.FRAMES_DUMP, contacts_dump=common.CONTACTS_DUMP,
                    origin_file=common.ORIGIN_FILE, prime_seed=prime_seed(p.scene.run.seed),
                    fits=flow_fits(p) if p.flow is not None else {},
-                   turb_stride=turb_stride(p) if p.blocks["turbulence"] else None)
-    return common.render(NAME, {DECK: "in.liggghts.j2", DATA: "bodies.data.j2"}, context,
-                         out_dir)
+                   turb_stride=turb_stride(p) if p.blocks["turbulence"] else None,
+                   flow_file=common.FLOW_FILE, plain_deck=DECK,
+                   launcher_source=fluidfix.SOURCE,
+                   turbulence_key=int(seed_key(p.scene.run.seed)))
+    paths = common.render(NAME, {DECK: "in.liggghts.j2", DATA: "bodies.data.j2"},
+                          dict(context, route="deck", deck=DECK), out_dir)
+    if p.flow is not None:
+        paths += common.render(NAME, {FIX_DECK: "in.liggghts.j2"},
+                               dict(context, route="fix", deck=FIX_DECK), out_dir)
+        paths.append(common.write_flow_table(p, out_dir, NAME))
+        source = Path(out_dir) / fluidfix.SOURCE
+        head = common.header(NAME, p.scene).replace("# ", "// ")
+        source.write_text(head + fluidfix.source_text())
+        paths.append(source)
+    return paths
 
 
 def version(log: Path) -> str:

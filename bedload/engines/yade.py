@@ -12,8 +12,6 @@ import os
 import re
 from pathlib import Path
 
-import numpy as np
-
 from . import common
 
 NAME = "yade"
@@ -21,7 +19,6 @@ TITLE = "YADE"
 PACKAGE = "yade"
 LOG = "yade.log"
 SCRIPT = "yade_script.py"
-FLOW_FILE = "flow_table.txt"
 PYTHON = "/usr/bin/python3"  # Debian's interpreter: the one yade's library is built for
 LIBRARY_GLOB = "/usr/lib/*/yade*/py"  # where the package installs yade's Python modules
 RENAME = {}  # the script writes the column names the reader expects
@@ -93,13 +90,21 @@ EQUIVALENCE = {
 }
 
 
-def equivalence(scene=None) -> dict:
+def equivalence(scene=None, **given) -> dict:
     """The equivalence table, resolved for `scene` where its options decide a row."""
+    options(None, **given)
     return common.resolved_table(EQUIVALENCE, scene)
 
 
 def library_dirs() -> list[str]:
     return sorted(glob.glob(LIBRARY_GLOB))
+
+
+def options(p: common.Plan | None, **given) -> dict:
+    """YADE takes no engine options."""
+    if given:
+        raise common.EngineError(f"yade takes no option {', '.join(sorted(given))}")
+    return {}
 
 
 def command(threads: int):
@@ -121,17 +126,10 @@ def render_inputs(p: common.Plan, out_dir) -> list[Path]:
     """The script and, with a fluid, the flow table it interpolates."""
     context = dict(plan=p, blocks=p.blocks, skin=common.SKIN, frames_dump=common.FRAMES_DUMP,
                    contacts_dump=common.CONTACTS_DUMP, origin_file=common.ORIGIN_FILE,
-                   flow_file=FLOW_FILE)
+                   flow_file=common.FLOW_FILE)
     paths = common.render(NAME, {SCRIPT: "script.py.j2"}, context, out_dir)
     if p.flow is not None:
-        # numbers, not text: written by numpy at full precision next to the script
-        table = np.column_stack([p.flow.y, p.flow.table])
-        path = Path(out_dir) / FLOW_FILE
-        columns = ("# columns: flow elevation (m), U_e (m/s), s_u phi, s_v phi (m/s), gamma, "
-                   "sqrt(1 - gamma^2), renewal time (s)")
-        np.savetxt(path, table, fmt="%.17g", header=common.header(NAME, p.scene) + columns,
-                   comments="")
-        paths.append(path)
+        paths.append(common.write_flow_table(p, out_dir, NAME))
     return paths
 
 

@@ -1,4 +1,4 @@
-"""The generated engine inputs (DESIGN.md 3, 5): which blocks a scene renders and which
+"""The generated engine inputs (docs/engines.md): which blocks a scene renders and which
 it leaves out, the header, the parameter mapping written into them, the initial bodies,
 and the equivalence table. No engine is run here."""
 
@@ -47,12 +47,13 @@ def generate(scene, engine, tmp_path):
 def test_packing_scene_has_no_fluid_blocks(engine, tmp_path):
     _, text, blocks = generate(packing_scene(), engine, tmp_path)
     assert blocks == ALL_BLOCKS - {"drag", "flow", "turbulence", "added_mass", "origin"}
-    for absent in ("addforce", "DRAG_QUAD", "FLOW", "normal(", "store/state 1 v_ue"):
+    for absent in ("fix drag", "bedload/fluid", "DRAG_QUAD", "FLOW", "normal(",
+                   "store/state 1 v_ue"):
         assert absent not in text
 
 
 ABSENT_WITHOUT_GRAVITY_AND_BED = {"yade": ("gravity=", "Y_ORIGIN", "DRAG_QUAD"),
-                                  "liggghts": ("fix gravity", "fix frozen", "addforce",
+                                  "liggghts": ("fix gravity", "fix frozen", "fix drag",
                                                "y_origin", "group fixed")}
 
 
@@ -98,7 +99,7 @@ def test_yade_script_parses_as_python(tmp_path):
 
 
 def test_contact_parameters_are_mapped(tmp_path):
-    """ENGINES.md: YADE's Ip2 puts the two materials in series, so each gets 2x the
+    """YADE's Ip2 puts the two materials in series, so each gets 2x the
     contact's kn, ks, cn, cs; LIGGGHTS gets them as they are, damping absolute."""
     scene = sheared_scene().replace(**{"contact.kn": 1.25e7, "contact.ks": 3.5e6,
                                        "contact.eta_n": 0.75, "contact.eta_s": 0.125,
@@ -123,7 +124,7 @@ def test_added_mass_and_buoyancy_in_density_and_gravity(tmp_path):
     assert density * math.pi / 6 * D**3 * g_eff == pytest.approx(scene.weight, rel=1e-14)
     y = engines.generate(scene, "yade", tmp_path / "y")[0].read_text()
     assert f"DENSITY = {density!r}" in y and f"gravity=(0.0, -{g_eff!r}, 0.0)" in y
-    deck, data = (f.read_text() for f in engines.generate(scene, "liggghts", tmp_path / "l"))
+    deck, data = (f.read_text() for f in engines.generate(scene, "liggghts", tmp_path / "l")[:2])
     assert f"gravity {g_eff!r} vector 0.0 -1.0 0.0" in deck
     assert f" {density!r} " in data
 
