@@ -14,7 +14,7 @@ import pytest
 import bedload
 from bedload.engines import yade
 from bedload.errors import BedloadError, EngineError
-from helpers import D, explicit_scene
+from helpers import D, explicit_scene, need
 
 ENGINE_ENV = {"yade": "BEDLOAD_YADE_PYTHON", "liggghts": "BEDLOAD_LIGGGHTS"}
 
@@ -142,8 +142,6 @@ def test_engine_gets_no_stdin(engine, tmp_path, monkeypatch):
 def test_real_engine_rejecting_its_input(name, bad_line, tmp_path, monkeypatch):
     """A deck or script the real engine rejects: one EngineError with the engine's own
     complaint from the log, and the run directory (input and log) kept."""
-    from engine_util import need
-
     from bedload.engines import liggghts
     need(name)
     module = {"yade": yade, "liggghts": liggghts}[name]
