@@ -10,7 +10,9 @@ The case "startup" times two new processes from their start to their first steps
 the paper scene's two kernels (packing, sheared), with Numba's cache in an empty
 folder: the first compiles the kernels, the second finds them cached.
 
-`--engines` adds YADE and LIGGGHTS on the same scenes, run in alternation.
+`--engines` adds YADE and LIGGGHTS: the marginal cost of their fluid forcing (fluid on
+against fluid off on the packed paper bed, 74 and 9990 grains, each LIGGGHTS route), and a
+contacts-only bed of 3996 grains on one and two ranks, each group run in alternation.
 `--json` prints a list of records with the keys of COLUMNS (documented in README).
 """
 
@@ -163,13 +165,60 @@ def _startup(tmp: Path):
 
 
 def engine_cases(quick: bool):
-    """(name, scene changes, copies, steps, [(code, threads), ...]) for --engines."""
+    """(name, scene changes, copies, steps, [(code, threads), ...]) for --engines: whole
+    runs, start-up included."""
     dry = {"fluid.enabled": False, "turbulence.enabled": False}
-    codes = [("native", 1), ("liggghts", 1), ("yade", 1)]
-    return [("paper", {}, 1, 5_000 if quick else 20_000, codes),
-            ("packing-only", dry, 1, 20_000 if quick else 100_000, codes),
-            ("bed-4000", dry, 54, 500 if quick else 2_000,
+    return [("bed-4000", dry, 54, 500 if quick else 2_000,
              [("native", 1), ("native", 2), ("liggghts", 1), ("liggghts", 2)])]
+
+
+# The engines' fluid forcing: the marginal cost per particle-step of the paper bed at
+# tau* = 0.5 with the fluid on (drag, added mass, flow, turbulence) and off (contacts and
+# gravity), from the difference of a short and a longer sheared run so that start-up
+# cancels; each route of each engine.
+FLUID_ON = {"fluid.shields": 0.5, "time.dt": 2e-6}
+FLUID_OFF = {**FLUID_ON, "fluid.enabled": False, "turbulence.enabled": False}
+FLUID_ROUTES = (("liggghts", {"route": "fix"}), ("liggghts", {"route": "deck"}), ("yade", {}))
+DRY_CODES = (("liggghts", {}), ("yade", {}))  # without fluid both routes run the same deck
+FLUID_TARGETS = {"liggghts": 1.5, "yade": 2.0}  # fluid on / off, at most (issue 14)
+
+
+def fluid_cases(quick: bool):
+    """(name, copies of the 5-wide bed, short and long sheared steps)."""
+    return [("bed-74", 1, (2_000, 7_000) if quick else (20_000, 70_000)),
+            ("bed-9990", 135, (20, 80) if quick else (100, 400))]
+
+
+def _code_name(code: str, options: dict) -> str:
+    return "-".join([code, *options.values()])
+
+
+def _marginal(code, options, name, scenes, steps, tmp):
+    """The cost of the steps a long run has beyond a short one (start-up cancels)."""
+    walls = []
+    for scene, n_steps in zip(scenes, steps):
+        result = run(scene, engine=code, out=tmp / f"{name}-{_code_name(code, options)}",
+                     overwrite=True, **options)
+        walls.append(result.meta["wall_time_s"])
+    n, extra = scenes[0].n_particles, steps[1] - steps[0]
+    wall = walls[1] - walls[0]
+    return Record(case=name, code=_code_name(code, options), n=n, steps=extra, wall_s=wall,
+                  ns_per_particle_step=1e9 * wall / (extra * n),
+                  state_bytes_per_particle=float("nan"),
+                  peak_rss_mb=resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
+                  threads=1)
+
+
+def fluid_ratios(records):
+    """(code, bed, fluid-on ns, fluid-off ns, ratio, target) for each measured pair."""
+    by = {(r.code, r.case): r.ns_per_particle_step for r in records}
+    out = []
+    for (code, case), on in by.items():
+        engine, bed = code.split("-")[0], case.removesuffix("-fluid")
+        if case.endswith("-fluid") and (engine, bed + "-dry") in by:
+            off = by[(engine, bed + "-dry")]
+            out.append((code, bed, on, off, on / off, FLUID_TARGETS[engine]))
+    return out
 
 
 def _fastest(runs, rounds: int):
@@ -194,13 +243,25 @@ def bench(quick: bool = False, only=None, engines: bool = False, rounds: int = 2
         bed = packed_bed(base, tmp)
 
         def scene_of(changes, copies, steps):
-            return tiled(base, bed, copies, **changes, **{"time.duration": steps * base.time.dt})
+            dt = changes.get("time.dt", base.time.dt)
+            return tiled(base, bed, copies, **changes, **{"time.duration": steps * dt})
 
         records += _fastest([
             ((name, threads), partial(_measure, "native", name,
                                       scene_of(changes, copies, steps), tmp, threads))
             for name, changes, copies, steps, threads in cases(quick)
             if not only or name in only], rounds)
+        for name, copies, steps in (fluid_cases(quick) if engines else []):
+            if only and name not in only:
+                continue
+            group = []
+            for label, changes, codes in (("fluid", FLUID_ON, FLUID_ROUTES),
+                                          ("dry", FLUID_OFF, DRY_CODES)):
+                scenes = [scene_of(changes, copies, n) for n in steps]
+                group += [((code, label, *options.values()),
+                           partial(_marginal, code, options, f"{name}-{label}", scenes, steps,
+                                   tmp)) for code, options in codes]
+            records += _fastest(group, rounds)
         for name, changes, copies, steps, codes in (engine_cases(quick) if engines else []):
             if not only or name in only:
                 scene = scene_of(changes, copies, steps)
@@ -229,6 +290,10 @@ def main(args):
         print(json.dumps([asdict(r) for r in records], indent=1))
     else:
         print(format_table(records))
+        for code, bed, on, off, ratio, target in fluid_ratios(records):
+            verdict = "met" if ratio <= target else f"missed by {ratio / target:.2f}x"
+            print(f"{code:<14} {bed:<9} fluid on {on:8.0f} ns, off {off:8.0f} ns per "
+                  f"particle-step (marginal): {ratio:5.2f}x (target {target:g}x, {verdict})")
         print(f"({time.perf_counter() - started:.0f} s in all)")
     return 0
 
