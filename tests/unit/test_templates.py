@@ -188,3 +188,55 @@ def test_equivalence_resolved_for_a_scene():
 def test_unknown_engine_is_one_clear_error(tmp_path):
     with pytest.raises(bedload.BedloadError, match="unknown engine"):
         engines.generate(sheared_scene(), "lammps", tmp_path)
+
+
+# the developers' briefing and paths outside the repository: never named in what a user gets
+OUTSIDE = re.compile(r"DESIGN\.md|ENGINES\.md|STYLE\.md|\.\./|/work/|shared/")
+
+
+@pytest.mark.parametrize("engine", engines.EXTERNAL)
+def test_generated_files_name_nothing_outside_the_repository(engine, tmp_path):
+    for scene in (packing_scene(), collision_scene(), sheared_scene()):
+        for path in engines.generate(scene, engine, tmp_path / scene.hash):
+            found = OUTSIDE.search(path.read_text())
+            assert found is None, (path.name, found and found.group())
+
+
+def test_engine_sources_name_nothing_outside_the_repository():
+    root = importlib.resources.files("bedload")
+    sources = [*(root / "templates").rglob("*"), *(root / "engines").glob("*.py")]
+    docs = root / ".." / "docs" / "engines.md"
+    for path in sources + ([docs] if docs.is_file() else []):
+        if path.is_file():
+            found = OUTSIDE.search(path.read_text())
+            assert found is None, (path.name, found and found.group())
+
+
+def test_liggghts_writes_both_routes(tmp_path):
+    """With a fluid: the plain deck for stock liggghts and, beside it, the fix route's
+    deck, the flow table it reads and the launcher's source; without, the plain deck."""
+    names = [p.name for p in engines.generate(sheared_scene(), "liggghts", tmp_path / "a")]
+    assert names == ["in.liggghts", "bodies.data", "in.fluidfix.liggghts", "flow_table.txt",
+                     "bedload_liggghts.cpp"]
+    fix = (tmp_path / "a" / "in.fluidfix.liggghts").read_text()
+    plain = (tmp_path / "a" / "in.liggghts").read_text()
+    assert set(BLOCK.findall(fix)) & ALL_BLOCKS == ALL_BLOCKS
+    assert "bedload/fluid" in fix and "hinge" not in fix and "variable ue atom" not in fix
+    assert "bedload/fluid" not in plain and "variable ue atom" in plain
+    dry = [p.name for p in engines.generate(packing_scene(), "liggghts", tmp_path / "b")]
+    assert dry == ["in.liggghts", "bodies.data"]
+
+
+def test_routes_have_their_own_equivalence_rows():
+    scene = sheared_scene()
+    fix = engines.equivalence("liggghts", scene)
+    deck = engines.equivalence("liggghts", scene, route="deck")
+    for row in ("drag_law", "log_law_flow", "turbulence"):
+        assert fix[row]["treatment"] == "exact", row
+    assert deck["log_law_flow"]["treatment"] == "approximated"
+    assert "knots" in deck["log_law_flow"]["how"]
+    assert "route deck" in engines.explain("liggghts", scene, route="deck")
+    with pytest.raises(bedload.BedloadError, match="route 'tube' is unknown"):
+        engines.equivalence("liggghts", route="tube")
+    with pytest.raises(bedload.BedloadError, match="yade takes no option route"):
+        engines.equivalence("yade", route="fix")
