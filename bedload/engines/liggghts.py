@@ -1,14 +1,14 @@
 """LIGGGHTS (Debian package `liggghts`, 3.8.0): a generated input deck and data file.
 
-Two routes drive the fluid forcing (route="fix", the default, or "deck"):
-- fix: bedload-liggghts, LIGGGHTS with the compiled fix bedload/fluid
-  (bedload.engines.fluidfix), reads the flow table of bedload.flow.FlowTable and
-  evaluates drag, flow and turbulence as the native model does; deck in.fluidfix.liggghts.
+Two routes (route="fix", the default, or "deck"), both decks always generated:
+- fix: bedload-liggghts, LIGGGHTS with bedload's fixes compiled in
+  (bedload.engines.fluidfix): bedload/fluid reads the flow table of
+  bedload.flow.FlowTable and evaluates drag, flow and turbulence as the native model
+  does; bedload/leapfrog starts each run as the native leapfrog. Deck in.bedload.liggghts.
 - deck: stock `liggghts -in in.liggghts`. LIGGGHTS cannot interpolate a table in an
   atom-style variable, so each column of the flow table is fitted by a piecewise-linear
   function written as a sum of hinge terms, to a stated tolerance.
-Both decks are always generated (a scene without fluid has one deck, run by stock
-liggghts on either route). With --mpi N a deck runs under `mpirun -np N`.
+With --mpi N a deck runs under `mpirun -np N`.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ TITLE = "LIGGGHTS"
 PACKAGE = "liggghts"
 LOG = "liggghts.log"
 DECK = "in.liggghts"
-FIX_DECK = "in.fluidfix.liggghts"
+FIX_DECK = "in.bedload.liggghts"
 DATA = "bodies.data"
 ROUTES = ("fix", "deck")
 BINARY = "liggghts"
@@ -114,14 +114,13 @@ EQUIVALENCE = {
         how="fix freeze on the fixed grains (type 2)"),
     "integrator": dict(
         treatment="approximated",
-        how="velocity Verlet started as the leapfrog: each run begins at the half-step "
-            "velocities (the data file holds the scene's v(-dt/2); between runs they are "
-            "moved back by half a step of the last forces) and fix leapfrog adds the forces "
-            "once more at its first step, so the first half kick is a whole leapfrog kick "
-            "and the positions follow the native leapfrog; the spin's first kick of a run "
-            "stays a half one (stock LIGGGHTS adds no torque per grain), exact while no "
-            "torque acts at a run's start; saved velocities are at t, the native model's "
-            "half a step earlier"),
+        how="velocity Verlet started as the leapfrog by fix bedload/leapfrog: each run "
+            "begins at the half-step velocities and spins (the data file holds the "
+            "scene's, at -dt/2; at the end of a run the fix moves them back by half a step "
+            "of the last forces and torques) and the fix doubles the forces and torques of "
+            "the run's setup, so the first half kick is a whole leapfrog kick: positions "
+            "and spins follow the native leapfrog; saved velocities are at t, the native "
+            "model's half a step earlier"),
     "contact_counts": dict(
         treatment="exact",
         how="ncontact and touched from compute contact/atom, kept one step by fix "
@@ -138,6 +137,16 @@ EQUIVALENCE = {
 
 # the rows of the plain deck (route "deck") that differ from the fix's
 DECK_ROWS = {
+    "integrator": dict(
+        treatment="approximated",
+        how="velocity Verlet started as the leapfrog for the translation: each run begins "
+            "at the half-step velocities (the data file holds the scene's, at -dt/2; "
+            "between runs velocity set moves them back by half a step of the last "
+            "forces) and fix leapfrog (addforce of an atom-style variable) adds the "
+            "setup's forces once more, so the positions follow the native leapfrog; a "
+            "run's first spin kick is half a leapfrog kick (stock LIGGGHTS adds no torque "
+            "per grain), exact while no torque acts at a run's start; saved velocities "
+            "are at t, the native model's half a step earlier"),
     "drag_law": dict(
         treatment="exact",
         how="1/2 rho A2 d^2 (C_Dinf |u_r| + 24 nu/d) u_r (eqs. 1, 4) as atom-style "
@@ -254,11 +263,11 @@ def _check_route(route: str):
 
 def options(p: common.Plan, route: str = "fix", **given) -> dict:
     """The engine options of a run: route "fix" (bedload-liggghts) or "deck" (stock
-    liggghts). A scene without fluid has no fluid fix: it runs the plain deck."""
+    liggghts)."""
     if given:
         raise common.EngineError(f"liggghts takes no option {', '.join(sorted(given))}")
     _check_route(route)
-    return dict(route=route if p.blocks["fluid"] else "deck")
+    return dict(route=route)
 
 
 def command(ranks: int, route: str = "deck"):
@@ -266,8 +275,10 @@ def command(ranks: int, route: str = "deck"):
     the fix route the launcher's build) is not available. stdbuf keeps messages of a
     failing rank from being lost in buffers."""
     _check_route(route)
-    binary = common.require(os.environ.get("BEDLOAD_LIGGGHTS", BINARY), PACKAGE, "LIGGGHTS")
-    argv = [str(fluidfix.launcher()) if route == "fix" else binary]
+    if route == "fix":
+        argv = [str(fluidfix.launcher())]
+    else:
+        argv = [common.require(os.environ.get("BEDLOAD_LIGGGHTS", BINARY), PACKAGE, "LIGGGHTS")]
     stdbuf = shutil.which("stdbuf")
     if stdbuf:
         argv = [stdbuf, "-o0", "-e0"] + argv
@@ -284,8 +295,8 @@ def arguments(inputs: list[Path], route: str = "deck") -> list[str]:
 
 
 def render_inputs(p: common.Plan, out_dir) -> list[Path]:
-    """The plain deck, the data file of the initial bodies and, with a fluid, the deck of
-    the fix route with the flow table and the launcher's source."""
+    """The plain deck, the data file of the initial bodies, the deck of the fix route with
+    the launcher's source and, with a fluid, the flow table the fix reads."""
     context = dict(plan=p, blocks=p.blocks, skin=common.SKIN, data_file=DATA,
                    frames_dump=common.FRAMES_DUMP, contacts_dump=common.CONTACTS_DUMP,
                    origin_file=common.ORIGIN_FILE, prime_seed=prime_seed(p.scene.run.seed),
@@ -296,14 +307,13 @@ def render_inputs(p: common.Plan, out_dir) -> list[Path]:
                    turbulence_key=int(seed_key(p.scene.run.seed)))
     paths = common.render(NAME, {DECK: "in.liggghts.j2", DATA: "bodies.data.j2"},
                           dict(context, route="deck", deck=DECK), out_dir)
+    paths += common.render(NAME, {FIX_DECK: "in.liggghts.j2"},
+                           dict(context, route="fix", deck=FIX_DECK), out_dir)
+    source = Path(out_dir) / fluidfix.SOURCE
+    source.write_text(common.header(NAME, p.scene).replace("# ", "// ") + fluidfix.source_text())
+    paths.append(source)
     if p.flow is not None:
-        paths += common.render(NAME, {FIX_DECK: "in.liggghts.j2"},
-                               dict(context, route="fix", deck=FIX_DECK), out_dir)
         paths.append(common.write_flow_table(p, out_dir, NAME))
-        source = Path(out_dir) / fluidfix.SOURCE
-        head = common.header(NAME, p.scene).replace("# ", "// ")
-        source.write_text(head + fluidfix.source_text())
-        paths.append(source)
     return paths
 
 

@@ -59,17 +59,19 @@ EQUIVALENCE = {
     "drag_law": dict(
         treatment="exact",
         how="1/2 rho A2 d^2 (C_Dinf |u_r| + 24 nu/d) u_r (eqs. 1, 4) from a PyRunner "
-            "between the contact loop and the integrator: positions at t, velocities at "
-            "t - dt/2, as the native kernel"),
+            "between the contact loop and the integrator, from the first step on "
+            "(initRun): positions at t, velocities at t - dt/2 and the operations of the "
+            "native kernel"),
     "log_law_flow": dict(
         treatment="exact",
         how="the same tabulated U_e (bedload.flow.FlowTable, exposure over the frontal "
-            "disk) with the same linear interpolation (numpy.interp)"),
+            "disk) with the native kernel's linear interpolation and clamping"),
     "turbulence": dict(
-        treatment="approximated",
-        how="the same model (eqs. 14-18, exposure scaling, renewal time) and renewal "
-            "rule; the normals come from numpy's PCG64 seeded with run.seed, not the "
-            "native counter-based stream: statistically equal, not the same numbers"),
+        treatment="exact",
+        how="the same model (eqs. 14-18, exposure scaling, renewal time), renewal rule "
+            "and normals: the native counter-based generator (draw k of grain i from "
+            "run.seed, i, k) in numpy, whose log, cos and sin may differ from the C "
+            "library's in the last bit; the clock (step - start) dt likewise"),
     "periodicity": dict(
         treatment="exact",
         how="periodic cell of the bed's width; the cell is periodic in y and z too, made "
@@ -84,6 +86,13 @@ EQUIVALENCE = {
         treatment="exact",
         how="NewtonIntegrator (damping 0): leapfrog as the native model; saved velocities "
             "at t - dt/2"),
+    "contact_counts": dict(
+        treatment="exact",
+        how="ncontact: the real interactions after the step's contact loop (the contacts "
+            "of the frame's last step); touched: any real interaction at a step since the "
+            "previous frame, as the native model; a contact counts while the grains "
+            "overlap (the native model: while its incremental spring e_n > 0, see "
+            "normal_spring)"),
     "contact_output": dict(
         treatment="approximated",
         how="fs is the elastic part of the shear force only (the law does not store its "

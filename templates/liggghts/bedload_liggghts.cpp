@@ -7,15 +7,18 @@
 // normal deviates (draw k of grain i depends on the seed, i and k only), so the forcing
 // does not depend on the number of MPI ranks.
 //
+// It also starts each run as the native model's leapfrog (fix style bedload/leapfrog).
+//
 // The program is LIGGGHTS' own main with one addition: before the input is read it adds
-// the fix style "bedload/fluid" to the library's table of fix styles. Build it against
+// the fix styles "bedload/fluid" and "bedload/leapfrog" to the library's table of fix
+// styles. Build it against
 // Debian's libliggghts-dev (headers in /usr/include/liggghts):
 //
 //   mpicxx -O2 -ffp-contract=off -I/usr/include/liggghts bedload_liggghts.cpp \
 //       -lliggghts -o bedload-liggghts
 //
 // (-ffp-contract=off: no fused multiply-adds, so the arithmetic rounds as the native
-// model's does.) Run it as liggghts: bedload-liggghts -in in.fluidfix.liggghts
+// model's does.) Run it as liggghts: bedload-liggghts -in in.bedload.liggghts
 //
 // fix ID group bedload/fluid drag C_QUAD C_LIN [flow FILE Y_LO DY Y0]
 //                                              [turbulence KEY START DT]
@@ -32,6 +35,13 @@
 // and the velocities at t - dt/2: the point of the step where the native model's
 // leapfrog evaluates it. Per-atom output (f_ID[1], f_ID[2]): the fluid force of the
 // previous step, the one that moved the grain to where a frame finds it.
+//
+// fix ID group bedload/leapfrog   (defined after every other force, before each run)
+//   The native model's leapfrog from velocity Verlet. A run starts at the half-step
+//   velocities (the scene's v(-dt/2), then those this fix leaves at the end of a run:
+//   the velocity and spin moved back by half a step of the run's last forces and
+//   torques), its setup evaluates the forces there, and this fix doubles them, so the
+//   first half kick is a whole leapfrog kick. Nothing is done at the steps between.
 
 #include <mpi.h>
 
@@ -263,8 +273,51 @@ class FixBedloadFluid : public Fix {
   }
 };
 
+class FixBedloadLeapfrog : public Fix {
+ public:
+  FixBedloadLeapfrog(LAMMPS *lmp, int narg, char **arg) : Fix(lmp, narg, arg) {
+    if (narg != 3) error->all(FLERR, "fix bedload/leapfrog takes no arguments");
+  }
+
+  int setmask() { return 0; }
+
+  // called after every force of the setup, in the order the fixes were defined
+  void setup(int) {
+    double **f = atom->f, **torque = atom->torque;
+    int *mask = atom->mask;
+    for (int i = 0; i < atom->nlocal; i++) {
+      if (!(mask[i] & groupbit)) continue;
+      for (int k = 0; k < 3; k++) {
+        f[i][k] *= 2.0;
+        torque[i][k] *= 2.0;
+      }
+    }
+  }
+
+  // at the end of a run: undo the half kick of its last forces (nve/sphere's: the spin
+  // with the inertia 2/5 m r^2)
+  void post_run() {
+    double **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
+    double *rmass = atom->rmass, *radius = atom->radius;
+    int *mask = atom->mask;
+    const double half = 0.5 * update->dt;
+    for (int i = 0; i < atom->nlocal; i++) {
+      if (!(mask[i] & groupbit)) continue;
+      const double inertia = 0.4 * rmass[i] * radius[i] * radius[i];
+      for (int k = 0; k < 3; k++) {
+        v[i][k] -= half * f[i][k] / rmass[i];
+        omega[i][k] -= half * torque[i][k] / inertia;
+      }
+    }
+  }
+};
+
 Fix *create_fluid_fix(LAMMPS *lmp, int narg, char **arg) {
   return new FixBedloadFluid(lmp, narg, arg);
+}
+
+Fix *create_leapfrog_fix(LAMMPS *lmp, int narg, char **arg) {
+  return new FixBedloadLeapfrog(lmp, narg, arg);
 }
 
 // Modify keeps its table of fix styles private. An explicit instantiation may name a
@@ -283,7 +336,9 @@ template struct FixMapOpener<&Modify::fix_map>;
 int main(int argc, char **argv) {
   MPI_Init(&argc, &argv);
   LAMMPS *lmp = new LAMMPS(argc, argv, MPI_COMM_WORLD);
-  (*(lmp->modify->*fix_map_member()))["bedload/fluid"] = &create_fluid_fix;
+  std::map<std::string, FixCreator> &styles = *(lmp->modify->*fix_map_member());
+  styles["bedload/fluid"] = &create_fluid_fix;
+  styles["bedload/leapfrog"] = &create_leapfrog_fix;
   lmp->input->file();
   delete lmp;
   MPI_Barrier(MPI_COMM_WORLD);

@@ -39,6 +39,9 @@ def engine(request, monkeypatch):
 
 
 def run(engine, tmp_path, **kw):
+    """A run of the stock engine (for LIGGGHTS the plain deck: BEDLOAD_LIGGGHTS names it)."""
+    if engine == "liggghts":
+        kw.setdefault("route", "deck")
     return bedload.run(scene(), engine=engine, out=tmp_path / "run", **kw)
 
 
@@ -135,13 +138,14 @@ def test_engine_gets_no_stdin(engine, tmp_path, monkeypatch):
 
 
 @pytest.mark.engine
-@pytest.mark.parametrize("name, bad_line", [
-    ("liggghts", "bogus_command 1 2 3"),
-    ("yade", "O.bogus_attribute()"),
+@pytest.mark.parametrize("name, options, bad_line", [
+    ("liggghts", {"route": "deck"}, "bogus_command 1 2 3"),
+    ("liggghts", {"route": "fix"}, "bogus_command 1 2 3"),
+    ("yade", {}, "O.bogus_attribute()"),
 ])
-def test_real_engine_rejecting_its_input(name, bad_line, tmp_path, monkeypatch):
-    """A deck or script the real engine rejects: one EngineError with the engine's own
-    complaint from the log, and the run directory (input and log) kept."""
+def test_real_engine_rejecting_its_input(name, options, bad_line, tmp_path, monkeypatch):
+    """An input the real engine rejects: one EngineError with the engine's own complaint
+    from the log, and the run directory (input and log) kept."""
     from bedload.engines import liggghts
     need(name)
     module = {"yade": yade, "liggghts": liggghts}[name]
@@ -149,14 +153,41 @@ def test_real_engine_rejecting_its_input(name, bad_line, tmp_path, monkeypatch):
 
     def broken(plan, out_dir):
         paths = render(plan, out_dir)
-        main = paths[0]
-        main.write_text(main.read_text() + "\n" + bad_line + "\n")
+        for main in paths:
+            if main.name in (yade.SCRIPT, liggghts.DECK, liggghts.FIX_DECK):
+                main.write_text(main.read_text() + "\n" + bad_line + "\n")
         return paths
 
     monkeypatch.setattr(module, "render_inputs", broken)
     with pytest.raises(EngineError) as info:
-        bedload.run(scene(), engine=name, out=tmp_path / "run")
+        bedload.run(scene(), engine=name, out=tmp_path / "run", **options)
     message = str(info.value)
     assert ("bogus_command" in message) or ("bogus_attribute" in message), message
     kept = {p.name for p in (tmp_path / "run").iterdir()}
     assert status(tmp_path)["status"] == "failed" and len(kept) > 2
+
+
+def test_fix_route_names_what_its_build_needs(tmp_path, monkeypatch):
+    """The fix route's launcher is built on first use: a missing header package, compiler
+    or a failing build is one EngineError naming the Debian package, before any run."""
+    from bedload.engines import fluidfix
+    monkeypatch.setenv("BEDLOAD_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(fluidfix, "HEADERS", tmp_path / "no-headers")
+    with pytest.raises(EngineError, match="apt-get install libliggghts-dev"):
+        run("liggghts", tmp_path, route="fix")
+    assert not (tmp_path / "run").exists()
+    (tmp_path / "headers").mkdir()
+    (tmp_path / "headers" / "lammps.h").write_text("")
+    monkeypatch.setattr(fluidfix, "HEADERS", tmp_path / "headers")
+    monkeypatch.setattr(fluidfix, "COMPILER", "no-such-mpicxx")
+    with pytest.raises(EngineError, match="apt-get install libopenmpi-dev"):
+        run("liggghts", tmp_path, route="fix")
+    monkeypatch.setattr(fluidfix, "COMPILER", fake(tmp_path, "echo 'fatal: no luck' >&2; exit 1"))
+    with pytest.raises(EngineError, match="(?s)building bedload-liggghts failed.*no luck"):
+        run("liggghts", tmp_path, route="fix")
+
+
+def test_unknown_route_is_refused(tmp_path):
+    with pytest.raises(EngineError, match="route 'tube' is unknown"):
+        run("liggghts", tmp_path, route="tube")
+    assert not (tmp_path / "run").exists()

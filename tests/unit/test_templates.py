@@ -213,18 +213,21 @@ def test_engine_sources_name_nothing_outside_the_repository():
 
 
 def test_liggghts_writes_both_routes(tmp_path):
-    """With a fluid: the plain deck for stock liggghts and, beside it, the fix route's
-    deck, the flow table it reads and the launcher's source; without, the plain deck."""
+    """The plain deck for stock liggghts and, beside it, the fix route's deck with the
+    launcher's source and, with a fluid, the flow table the fix reads."""
     names = [p.name for p in engines.generate(sheared_scene(), "liggghts", tmp_path / "a")]
-    assert names == ["in.liggghts", "bodies.data", "in.fluidfix.liggghts", "flow_table.txt",
-                     "bedload_liggghts.cpp"]
-    fix = (tmp_path / "a" / "in.fluidfix.liggghts").read_text()
+    assert names == ["in.liggghts", "bodies.data", "in.bedload.liggghts",
+                     "bedload_liggghts.cpp", "flow_table.txt"]
+    fix = (tmp_path / "a" / "in.bedload.liggghts").read_text()
     plain = (tmp_path / "a" / "in.liggghts").read_text()
     assert set(BLOCK.findall(fix)) & ALL_BLOCKS == ALL_BLOCKS
-    assert "bedload/fluid" in fix and "hinge" not in fix and "variable ue atom" not in fix
+    assert "bedload/fluid" in fix and "variable ue atom" not in fix
     assert "bedload/fluid" not in plain and "variable ue atom" in plain
-    dry = [p.name for p in engines.generate(packing_scene(), "liggghts", tmp_path / "b")]
-    assert dry == ["in.liggghts", "bodies.data"]
+    assert "bedload/leapfrog" in fix and "bedload/leapfrog" not in plain
+    dry = engines.generate(packing_scene(), "liggghts", tmp_path / "b")
+    assert [p.name for p in dry] == ["in.liggghts", "bodies.data", "in.bedload.liggghts",
+                                     "bedload_liggghts.cpp"]
+    assert "bedload/fluid" not in dry[2].read_text()
 
 
 def test_routes_have_their_own_equivalence_rows():
