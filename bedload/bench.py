@@ -175,11 +175,10 @@ def engine_cases(quick: bool):
 # The engines' fluid forcing: the marginal cost per particle-step of the paper bed at
 # tau* = 0.5 with the fluid on (drag, added mass, flow, turbulence) and off (contacts and
 # gravity), from the difference of a short and a longer sheared run so that start-up
-# cancels; each route of each engine.
+# cancels; each route of each engine, in CPU time.
 FLUID_ON = {"fluid.shields": 0.5, "time.dt": 2e-6}
 FLUID_OFF = {**FLUID_ON, "fluid.enabled": False, "turbulence.enabled": False}
 FLUID_ROUTES = (("liggghts", {"route": "fix"}), ("liggghts", {"route": "deck"}), ("yade", {}))
-DRY_CODES = (("liggghts", {}), ("yade", {}))  # without fluid both routes run the same deck
 FLUID_TARGETS = {"liggghts": 1.5, "yade": 2.0}  # fluid on / off, at most (issue 14)
 
 
@@ -193,15 +192,22 @@ def _code_name(code: str, options: dict) -> str:
     return "-".join([code, *options.values()])
 
 
+def _cpu_seconds(scene, code, options, out) -> float:
+    """User + system seconds of the engine process (a one-thread engine: its run time,
+    whatever else the machine is doing)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    run(scene, engine=code, out=out, overwrite=True, **options)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
 def _marginal(code, options, name, scenes, steps, tmp):
-    """The cost of the steps a long run has beyond a short one (start-up cancels)."""
-    walls = []
-    for scene, n_steps in zip(scenes, steps):
-        result = run(scene, engine=code, out=tmp / f"{name}-{_code_name(code, options)}",
-                     overwrite=True, **options)
-        walls.append(result.meta["wall_time_s"])
+    """The engine CPU time of the steps a long run has beyond a short one (start-up
+    cancels)."""
+    out = tmp / f"{name}-{_code_name(code, options)}"
+    short, long = (_cpu_seconds(scene, code, options, out) for scene in scenes)
     n, extra = scenes[0].n_particles, steps[1] - steps[0]
-    wall = walls[1] - walls[0]
+    wall = long - short
     return Record(case=name, code=_code_name(code, options), n=n, steps=extra, wall_s=wall,
                   ns_per_particle_step=1e9 * wall / (extra * n),
                   state_bytes_per_particle=float("nan"),
@@ -214,10 +220,10 @@ def fluid_ratios(records):
     by = {(r.code, r.case): r.ns_per_particle_step for r in records}
     out = []
     for (code, case), on in by.items():
-        engine, bed = code.split("-")[0], case.removesuffix("-fluid")
-        if case.endswith("-fluid") and (engine, bed + "-dry") in by:
-            off = by[(engine, bed + "-dry")]
-            out.append((code, bed, on, off, on / off, FLUID_TARGETS[engine]))
+        bed = case.removesuffix("-fluid")
+        if case.endswith("-fluid") and (code, bed + "-dry") in by:
+            off = by[(code, bed + "-dry")]
+            out.append((code, bed, on, off, on / off, FLUID_TARGETS[code.split("-")[0]]))
     return out
 
 
@@ -255,12 +261,11 @@ def bench(quick: bool = False, only=None, engines: bool = False, rounds: int = 2
             if only and name not in only:
                 continue
             group = []
-            for label, changes, codes in (("fluid", FLUID_ON, FLUID_ROUTES),
-                                          ("dry", FLUID_OFF, DRY_CODES)):
+            for label, changes in (("fluid", FLUID_ON), ("dry", FLUID_OFF)):
                 scenes = [scene_of(changes, copies, n) for n in steps]
                 group += [((code, label, *options.values()),
                            partial(_marginal, code, options, f"{name}-{label}", scenes, steps,
-                                   tmp)) for code, options in codes]
+                                   tmp)) for code, options in FLUID_ROUTES]
             records += _fastest(group, rounds)
         for name, changes, copies, steps, codes in (engine_cases(quick) if engines else []):
             if not only or name in only:
@@ -290,7 +295,11 @@ def main(args):
         print(json.dumps([asdict(r) for r in records], indent=1))
     else:
         print(format_table(records))
-        for code, bed, on, off, ratio, target in fluid_ratios(records):
+        ratios = fluid_ratios(records)
+        if ratios:
+            print("fluid cases: marginal engine CPU seconds (user + system) of the steps a "
+                  "long run has beyond a short one")
+        for code, bed, on, off, ratio, target in ratios:
             verdict = "met" if ratio <= target else f"missed by {ratio / target:.2f}x"
             print(f"{code:<14} {bed:<9} fluid on {on:8.0f} ns, off {off:8.0f} ns per "
                   f"particle-step (marginal): {ratio:5.2f}x (target {target:g}x, {verdict})")
