@@ -1,4 +1,4 @@
-"""The contact parameter mapping proven by binary collisions (ENGINES.md): the same normal
+"""The contact parameter mapping proven by binary collisions (docs/engines.md): the same normal
 and oblique impacts in YADE, LIGGGHTS and the native model with contact.normal_rule =
 "clip" (both engines clip the total normal force at zero), against the analytic
 restitution of the linear spring-dashpot, bedload.stability.restitution(zeta, "clip").

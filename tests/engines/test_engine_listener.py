@@ -1,4 +1,4 @@
-"""No engine run opens a network listener (DESIGN.md 5). The `yade` launcher opens a
+"""No engine run opens a network listener (docs/engines.md). The `yade` launcher opens a
 Python prompt and an XMLRPC server on all interfaces; bedload runs the generated script
 with Debian's python3 importing yade as a library instead. While a YADE run goes on, the
 listening TCP sockets of every process it started are polled from /proc."""

@@ -1,5 +1,5 @@
 """YADE and LIGGGHTS run a small bed through packing and a short sheared run, and their
-results load like the native model's (DESIGN.md 3, 5): same columns, same particles and
+results load like the native model's (docs/engines.md): same columns, same particles and
 ids, the same frame times, the flow origin of bedload.build.surface_origin, and a
 packing that follows the native model's while no difference of the laws is at work.
 """
