@@ -168,7 +168,10 @@ def engine_cases(quick: bool):
     """(name, scene changes, copies, steps, [(code, threads), ...]) for --engines: whole
     runs, start-up included."""
     dry = {"fluid.enabled": False, "turbulence.enabled": False}
-    return [("bed-4000", dry, 54, 500 if quick else 2_000,
+    codes = [("native", 1), ("liggghts", 1), ("yade", 1)]
+    return [("paper", {}, 1, 5_000 if quick else 20_000, codes),
+            ("packing-only", dry, 1, 20_000 if quick else 100_000, codes),
+            ("bed-4000", dry, 54, 500 if quick else 2_000,
              [("native", 1), ("native", 2), ("liggghts", 1), ("liggghts", 2)])]
 
 
