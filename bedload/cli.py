@@ -9,6 +9,9 @@ from pathlib import Path
 
 from .errors import BedloadError
 
+DESCRIPTION = ("The bed-load DEM of Gotoh & Sakai (2000): run a scene natively or in YADE "
+               "and LIGGGHTS, check its time step, and read every code's results alike.")
+
 
 def _scene(path):
     from .data import resolve_scene
@@ -85,6 +88,12 @@ def _export(result, fmt):
     print(f"exported {fmt}: {path}")
 
 
+def cmd_keys(args):
+    from .keys import reference
+    print(reference(args.section), end="")
+    return 0
+
+
 def cmd_bench(args):
     from .bench import main
     return main(args)
@@ -103,7 +112,7 @@ def cmd_demo(args):
 
 
 def parser():
-    p = argparse.ArgumentParser(prog="bedload", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="bedload", description=DESCRIPTION)
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run a scene with an engine into a run directory")
@@ -137,6 +146,10 @@ def parser():
     e.add_argument("run_dir")
     e.add_argument("--format", action="append", required=True, choices=("lammps", "vtk"))
     e.set_defaults(func=cmd_export)
+
+    k = sub.add_parser("keys", help="the scene key reference (type, default, unit, range)")
+    k.add_argument("section", nargs="?", help="one section (e.g. fluid, body)")
+    k.set_defaults(func=cmd_keys)
 
     b = sub.add_parser("bench", help="speed and memory of the native model on named cases")
     b.add_argument("--quick", action="store_true", help="fewer steps and smaller beds")

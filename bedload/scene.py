@@ -13,6 +13,7 @@ import functools
 import hashlib
 import math
 import tomllib
+import typing
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Union
@@ -25,87 +26,129 @@ from .geometry import close_pairs
 
 
 
+def key(default, unit: str, doc: str, *, low=None, strict: bool = False, high=None,
+        choices=None, infinite: bool = False):
+    """A scene key: its default, unit, meaning and allowed values, declared once beside
+    the field. Validation, `docs/scene.md` and `bedload keys` all read this metadata."""
+    meta = dict(unit=unit, doc=doc, low=low, strict=strict, high=high, choices=choices,
+                infinite=infinite)
+    if default is dataclasses.MISSING:
+        return field(metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+POSITIVE = dict(low=0.0, strict=True)
+NON_NEGATIVE = dict(low=0.0)
+
+
 @dataclass(frozen=True)
 class Particles:
-    diameter: float = 0.005
-    density: float = 2650.0
-    inertia: str = "disk"  # "disk": sigma pi d^5/32 (eq. 3); "sphere": sigma pi d^5/60
+    """The grains: uniform spheres moving in the x-y plane (eqs. 1-3)."""
+    diameter: float = key(0.005, "m", "grain diameter d", **POSITIVE)
+    density: float = key(2650.0, "kg/m3", "grain density sigma", **POSITIVE)
+    inertia: str = key("disk", "", "rotational inertia: \"disk\" sigma pi d^5/32 (eq. 3), "
+                       "\"sphere\" sigma pi d^5/60 (as the engines)", choices=("disk", "sphere"))
 
 
 @dataclass(frozen=True)
 class Bed:
-    columns: int = 5
-    layers: int = 14
-    fixed_row: bool = True
-    jitter: float = 0.05
+    """The bed of a bed scene: a fixed row, then loose layers on a jittered lattice."""
+    columns: int = key(5, "", "grains per layer; the domain is columns d wide (periodic in x)",
+                       low=2)
+    layers: int = key(14, "", "loose layers; the top one holds columns - 1 grains", low=1)
+    fixed_row: bool = key(True, "", "a fixed row of grains at the bottom (the rough bed)")
+    jitter: float = key(0.05, "d", "initial random displacement of the loose grains",
+                        low=0.0, high=MAX_JITTER)
 
 
 @dataclass(frozen=True)
 class Domain:
-    width: float = 0.0  # m; 0 means bed.columns * particles.diameter
+    width: float = key(0.0, "m", "width of the periodic domain; 0: bed.columns d", **NON_NEGATIVE)
 
 
 @dataclass(frozen=True)
 class Contact:
-    kn: float = 9.45e6
-    ks: float = 2.36e6
-    eta_n: float = 0.4
-    eta_s: float = 0.2
-    mu: float = 0.5
-    en_max: float = 750.0  # inf switches the cap off
-    es_max: float = 3.5  # inf switches the cap off
-    normal_rule: str = "paper"  # "paper": f_n = e_n + d_n may turn tensile; "clip": max(0, .)
+    """The spring-dashpot contact with capped springs and Coulomb slip (eqs. 5-13)."""
+    kn: float = key(9.45e6, "N/m", "normal spring constant k_n (Table 1)", **POSITIVE)
+    ks: float = key(2.36e6, "N/m", "tangential spring constant k_s (Table 1)", **NON_NEGATIVE)
+    eta_n: float = key(0.4, "N s/m", "normal damping coefficient eta_n (Table 1)", **NON_NEGATIVE)
+    eta_s: float = key(0.2, "N s/m", "tangential damping coefficient eta_s (Table 1)",
+                       **NON_NEGATIVE)
+    mu: float = key(0.5, "", "coefficient of friction (Table 1); 0: no tangential spring",
+                    **NON_NEGATIVE)
+    en_max: float = key(750.0, "N", "cap of the normal spring force e_n (Table 1); inf: none",
+                        **POSITIVE, infinite=True)
+    es_max: float = key(3.5, "N", "cap of the tangential spring force e_s (Table 1); inf: none",
+                        **POSITIVE, infinite=True)
+    normal_rule: str = key("paper", "", "\"paper\": f_n = e_n + d_n may turn tensile at the end "
+                           "of a contact; \"clip\": f_n = max(0, e_n + d_n), as the engines",
+                           choices=("paper", "clip"))
 
 
 @dataclass(frozen=True)
 class Fluid:
-    enabled: bool = True
-    density: float = 1000.0
-    viscosity: float = 1.0e-6
-    depth: float = 0.20
-    shields: float = 0.5
-    shear_velocity: float = 0.0  # m/s; > 0 sets u* directly (e.g. for scenes without gravity)
-    cd_inf: float = 0.4
-    added_mass: float = 0.5
-    ks_over_d: float = 1.0
-    origin_offset: float = 0.0  # d; bed scenes only
-    origin: float = 0.0  # m; flow origin of explicit-body scenes
-    exposure: str = "area"
+    """The one-way fluid: drag, buoyancy and added mass in a log-law flow (eqs. 1, 2, 4)."""
+    enabled: bool = key(True, "", "fluid forces at all; false: no drag, buoyancy, added mass")
+    density: float = key(1000.0, "kg/m3", "fluid density rho", **POSITIVE)
+    viscosity: float = key(1.0e-6, "m2/s", "kinematic viscosity nu (eq. 4)", **NON_NEGATIVE)
+    depth: float = key(0.20, "m", "water depth h above the flow origin", **POSITIVE)
+    shields: float = key(0.5, "", "Shields number tau*: u* = sqrt(tau* (s-1) g d); 0: still "
+                         "water", **NON_NEGATIVE)
+    shear_velocity: float = key(0.0, "m/s", "u* given directly (instead of fluid.shields, e.g. "
+                                "without gravity); 0: from fluid.shields", **NON_NEGATIVE)
+    cd_inf: float = key(0.4, "", "drag coefficient C_Dinf at high Reynolds number (eq. 4)",
+                        **NON_NEGATIVE)
+    added_mass: float = key(0.5, "", "added-mass coefficient C_M (eq. 1)", **NON_NEGATIVE)
+    ks_over_d: float = key(1.0, "d", "roughness height k_s of the log law", **POSITIVE)
+    origin_offset: float = key(0.0, "d", "shift of the flow origin from the packed surface "
+                               "(bed scenes)")
+    origin: float = key(0.0, "m", "elevation of the flow origin (explicit-body scenes)")
+    exposure: str = key("area", "", "where a grain samples the flow: \"area\" its exposed "
+                        "frontal disk, \"centre\" its centre", choices=("area", "centre"))
 
 
 @dataclass(frozen=True)
 class Turbulence:
-    enabled: bool = True
-    renewal_time: Union[str, float] = "eddy"
+    """Monte-Carlo turbulence after Nezu (eqs. 14-18)."""
+    enabled: bool = key(True, "", "velocity fluctuations u', v' (needs fluid.enabled)")
+    renewal_time: Union[str, float] = key(
+        "eddy", "s", "how long a grain keeps its draw: seconds, or \"eddy\": the eddy "
+        "lifetime kappa y / s_u(y) at its elevation", low=0.0, strict=True)
 
 
 @dataclass(frozen=True)
 class Time:
-    dt: float = 1.0e-6
-    packing: float = 0.3
-    duration: float = 10.0
+    dt: float = key(1.0e-6, "s", "time step (Table 1 prints 2e-5 s, past the stability limit)",
+                    **POSITIVE)
+    packing: float = key(0.3, "s", "settling in still water before the flow starts "
+                         "(bed scenes; the paper: 0.1 s)", **NON_NEGATIVE)
+    duration: float = key(10.0, "s", "sheared run after the packing", **NON_NEGATIVE)
 
 
 @dataclass(frozen=True)
 class Output:
-    every: float = 1.0e-3
-    contacts: bool = False
+    every: float = key(1.0e-3, "s", "time between saved frames", **POSITIVE)
+    contacts: bool = key(False, "", "save the contacts (forces, overlaps) at every frame")
+    collisions: bool = key(False, "", "count the contacts each grain starts between frames "
+                           "(native model: frames column `collisions`)")
 
 
 @dataclass(frozen=True)
 class Run:
-    seed: int = 1
-    gravity: float = 9.81
+    seed: int = key(1, "", "seed of the lattice jitter and the turbulence", **NON_NEGATIVE)
+    gravity: float = key(9.81, "m/s2", "gravitational acceleration g; 0: none", **NON_NEGATIVE)
 
 
 @dataclass(frozen=True)
 class Body:
-    x: float
-    y: float
-    vx: float = 0.0
-    vy: float = 0.0
-    omega: float = 0.0
-    fixed: bool = False
+    """A grain placed explicitly ([[body]]): a verification scene instead of a bed."""
+    x: float = key(dataclasses.MISSING, "m", "centre, streamwise (any real; wrapped into the "
+                   "periodic domain)")
+    y: float = key(dataclasses.MISSING, "m", "centre, vertical")
+    vx: float = key(0.0, "m/s", "start velocity (the leapfrog's v(-dt/2))")
+    vy: float = key(0.0, "m/s", "start velocity (the leapfrog's v(-dt/2))")
+    omega: float = key(0.0, "1/s", "start spin")
+    fixed: bool = key(False, "", "never moves (like the bed's fixed row)")
 
 
 SECTIONS = {
@@ -120,45 +163,20 @@ SECTIONS = {
     "run": Run,
 }
 
-CHOICES = {
-    "particles.inertia": ("disk", "sphere"),
-    "contact.normal_rule": ("paper", "clip"),
-    "fluid.exposure": ("area", "centre"),
-}
-
-# (lower bound, strict?) for each numeric key; keys absent here may take any finite value.
-POSITIVE, NON_NEGATIVE = (0.0, True), (0.0, False)
-BOUNDS = {
-    "particles.diameter": POSITIVE, "particles.density": POSITIVE,
-    "bed.columns": (2, False), "bed.layers": (1, False), "bed.jitter": NON_NEGATIVE,
-    "domain.width": NON_NEGATIVE,
-    "contact.kn": POSITIVE, "contact.ks": NON_NEGATIVE,
-    "contact.eta_n": NON_NEGATIVE, "contact.eta_s": NON_NEGATIVE, "contact.mu": NON_NEGATIVE,
-    "contact.en_max": POSITIVE, "contact.es_max": POSITIVE,
-    "fluid.density": POSITIVE, "fluid.viscosity": NON_NEGATIVE, "fluid.depth": POSITIVE,
-    "fluid.shields": NON_NEGATIVE, "fluid.shear_velocity": NON_NEGATIVE,
-    "fluid.cd_inf": NON_NEGATIVE,
-    "fluid.added_mass": NON_NEGATIVE, "fluid.ks_over_d": POSITIVE,
-    "time.dt": POSITIVE, "time.packing": NON_NEGATIVE, "time.duration": NON_NEGATIVE,
-    "output.every": POSITIVE, "run.seed": NON_NEGATIVE, "run.gravity": NON_NEGATIVE,
-}
-INFINITE_ALLOWED = {"contact.en_max", "contact.es_max"}
-
 
 def _suggest(name: str, valid) -> str:
     near = difflib.get_close_matches(name, list(valid), n=1)
     return f" (did you mean '{near[0]}'?)" if near else ""
 
 
-def _coerce(key: str, value, default):
-    """Check `value` against the type of `default`; ints are accepted for floats."""
-    if key == "turbulence.renewal_time":
+def _coerce(key: str, value, kind):
+    """Check `value` against the field type `kind`; ints are accepted for floats."""
+    if kind == Union[str, float]:  # a choice word or seconds (turbulence.renewal_time)
         if value == "eddy":
             return value
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             return float(value)
         raise SceneError(f"scene key '{key}': must be \"eddy\" or seconds, got {value!r}")
-    kind = type(default)
     if kind is bool:
         ok = isinstance(value, bool)
     elif kind is int:
@@ -174,63 +192,44 @@ def _coerce(key: str, value, default):
     return value
 
 
-def _check_value(key: str, value):
-    if key in CHOICES and value not in CHOICES[key]:
-        raise SceneError(f"scene key '{key}': must be one of {', '.join(CHOICES[key])}, "
+def _check_value(key: str, value, meta):
+    if meta["choices"] and value not in meta["choices"]:
+        raise SceneError(f"scene key '{key}': must be one of {', '.join(meta['choices'])}, "
                          f"got {value!r}")
-    if isinstance(value, float):
-        if math.isnan(value) or (math.isinf(value) and key not in INFINITE_ALLOWED):
-            raise SceneError(f"scene key '{key}': must be finite, got {value}")
-    if key == "turbulence.renewal_time" and isinstance(value, float) and value <= 0:
-        raise SceneError(f"scene key '{key}': must be > 0 s, got {value}")
-    if key in BOUNDS:
-        low, strict = BOUNDS[key]
-        if value < low or (strict and value == low):
-            raise SceneError(f"scene key '{key}': must be {'>' if strict else '>='} {low}, "
-                             f"got {value}")
+    if isinstance(value, str):
+        return
+    if isinstance(value, float) and (math.isnan(value) or
+                                     (math.isinf(value) and not meta["infinite"])):
+        raise SceneError(f"scene key '{key}': must be finite, got {value}")
+    low, high = meta["low"], meta["high"]
+    if low is not None and (value < low or (meta["strict"] and value == low)):
+        raise SceneError(f"scene key '{key}': must be {'>' if meta['strict'] else '>='} {low}, "
+                         f"got {value}")
+    if high is not None and value > high:
+        raise SceneError(f"scene key '{key}': must be <= {high}, got {value}")
 
 
-def _build_section(name: str, cls, table) -> object:
+def _build(cls, prefix: str, table):
+    """One section (or body) from its TOML table: unknown keys, types and ranges checked,
+    defaults filled."""
     if not isinstance(table, dict):
-        raise SceneError(f"scene key '{name}': must be a table, got {table!r}")
+        raise SceneError(f"scene key '{prefix}': must be a table, got {table!r}")
     valid = {f.name: f for f in fields(cls)}
-    for key in table:
-        if key not in valid:
-            raise SceneError(f"unknown scene key '{name}.{key}'"
-                             f"{_suggest(key, valid)}")
+    for name in table:
+        if name not in valid:
+            raise SceneError(f"unknown scene key '{prefix}.{name}'{_suggest(name, valid)}")
+    kinds = typing.get_type_hints(cls)
     values = {}
     for f in fields(cls):
-        key = f"{name}.{f.name}"
+        dotted = f"{prefix}.{f.name}"
         if f.name in table:
-            value = _coerce(key, table[f.name], f.default)
+            values[f.name] = _coerce(dotted, table[f.name], kinds[f.name])
         elif f.default is dataclasses.MISSING:
-            raise SceneError(f"scene key '{key}': is required")
+            raise SceneError(f"scene key '{dotted}': is required")
         else:
-            value = f.default
-        _check_value(key, value)
-        values[f.name] = value
-    return cls(**values)
-
-
-def _build_body(k: int, table) -> Body:
-    if not isinstance(table, dict):
-        raise SceneError(f"scene key 'body[{k}]': must be a table")
-    valid = {f.name: f for f in fields(Body)}
-    for key in table:
-        if key not in valid:
-            raise SceneError(f"unknown scene key 'body[{k}].{key}'{_suggest(key, valid)}")
-    values = {}
-    for f in fields(Body):
-        key = f"body[{k}].{f.name}"
-        if f.name not in table:
-            if f.default is dataclasses.MISSING:
-                raise SceneError(f"scene key '{key}': is required")
             values[f.name] = f.default
-            continue
-        default = f.default if f.default is not dataclasses.MISSING else 0.0
-        values[f.name] = _coerce(key, table[f.name], default)
-        _check_value(key, values[f.name])
-    return Body(**values)
+        _check_value(dotted, values[f.name], f.metadata)
+    return cls(**values)
 
 
 @dataclass(frozen=True)
@@ -255,17 +254,25 @@ class Scene:
         for name in data:
             if name not in valid:
                 raise SceneError(f"unknown scene section '{name}'{_suggest(name, valid)}")
-        sections = {name: _build_section(name, sec, data.get(name, {}))
-                    for name, sec in SECTIONS.items()}
+        sections = {name: _build(sec, name, data.get(name, {})) for name, sec in SECTIONS.items()}
         bodies = data.get("body", [])
         if not isinstance(bodies, list):
             raise SceneError("scene key 'body': must be an array of tables ([[body]])")
-        scene = cls(**sections, body=tuple(_build_body(k, b) for k, b in enumerate(bodies)))
+        scene = cls(**sections, body=tuple(_build(Body, f"body[{k}]", b)
+                                           for k, b in enumerate(bodies)))
+        fluid = data.get("fluid", {})
+        if "shields" in fluid and fluid.get("shear_velocity", 0.0):
+            raise SceneError("scene keys 'fluid.shields' and 'fluid.shear_velocity' both set the "
+                             "flow; give one of them")
         scene._check_consistency()
         return scene
 
     def to_dict(self) -> dict:
+        """The resolved scene as TOML tables; fluid.shields is left out where
+        fluid.shear_velocity sets the flow (a scene may give only one of them)."""
         out = {name: dataclasses.asdict(getattr(self, name)) for name in SECTIONS}
+        if self.fluid.shear_velocity > 0:
+            del out["fluid"]["shields"]
         if self.body:
             out["body"] = [dataclasses.asdict(b) for b in self.body]
         return out
@@ -314,6 +321,11 @@ class Scene:
     @property
     def turbulence_on(self) -> bool:
         return self.fluid.enabled and self.turbulence.enabled
+
+    @property
+    def flow_on(self) -> bool:
+        """A flow feeds energy in: a fluid with u* > 0 (not still water)."""
+        return self.fluid.enabled and self.shear_velocity > 0
 
     @property
     def mass(self) -> float:
@@ -394,9 +406,6 @@ class Scene:
         if self.output.every < self.time.dt:
             raise SceneError(f"scene key 'output.every': {self.output.every} s is shorter than "
                              f"time.dt = {self.time.dt} s")
-        if self.bed.jitter > MAX_JITTER:
-            raise SceneError(f"scene key 'bed.jitter': must be <= {MAX_JITTER} d, "
-                             f"got {self.bed.jitter}")
         if self.width < 2.0 * d * (1.0 + 1e-9):
             raise SceneError(f"scene key 'domain.width': {self.width} m is narrower than two "
                              f"diameters ({2 * d} m); a grain would touch its own image")
@@ -412,12 +421,63 @@ class Scene:
             self._check_overlaps()
         if self.explicit and self.n_loose == 0:
             raise SceneError("scene key 'body': every body is fixed; nothing would move")
+        if self.fluid.enabled and self.run.gravity == 0 and self.fluid.shields > 0 \
+                and self.fluid.shear_velocity == 0:
+            raise SceneError("scene key 'fluid.shields': sets no flow with run.gravity = 0 "
+                             "(u* = sqrt(tau* (s-1) g d) = 0); give fluid.shear_velocity "
+                             "(or fluid.shields = 0 for still water)")
+        for rule in INERT:
+            if rule.refused and rule.applies(self):
+                for dotted in rule.keys:
+                    section, name = dotted.split(".")
+                    value = getattr(getattr(self, section), name)
+                    if value != _default(section, name):
+                        raise SceneError(f"scene key '{dotted}' = {value!r} has no effect "
+                                         f"{rule.why}")
 
 
 def _first_overlap(x, y, width, d):
     """(j, k) of the first pair of bodies closer than d, or None."""
     pairs = close_pairs(x, y, width, d * (1.0 - OVERLAP_TOLERANCE))
     return (int(pairs[0, 0]), int(pairs[0, 1])) if len(pairs) else None
+
+
+def _default(section: str, name: str):
+    return next(f.default for f in fields(SECTIONS[section]) if f.name == name)
+
+
+@dataclass(frozen=True)
+class Inert:
+    """Keys that have no effect where `applies(scene)`. A refused key with a value other
+    than its default is an error naming it; the others are documented (docs/scene.md):
+    a block switched off keeps its keys, so switching it on again restores them."""
+    keys: tuple
+    applies: typing.Callable
+    why: str
+    refused: bool
+
+
+_FLUID_KEYS = tuple(f"fluid.{f.name}" for f in fields(Fluid) if f.name != "enabled")
+INERT = (
+    Inert(("bed.layers", "bed.fixed_row", "bed.jitter", "time.packing", "fluid.origin_offset"),
+          lambda s: s.explicit, "in an explicit-body scene, which builds no bed and has no "
+          "packing stage (its flow origin is fluid.origin)", refused=True),
+    Inert(("bed.columns",), lambda s: s.explicit and s.domain.width > 0,
+          "in an explicit-body scene with domain.width > 0 (that sets the width)", refused=True),
+    Inert(("fluid.origin",), lambda s: not s.explicit,
+          "in a bed scene, whose flow origin is its packed surface shifted by "
+          "fluid.origin_offset",
+          refused=True),
+    Inert(_FLUID_KEYS + ("turbulence.renewal_time",), lambda s: not s.fluid.enabled,
+          "with fluid.enabled = false", refused=False),
+    Inert(("turbulence.renewal_time",), lambda s: not s.turbulence.enabled,
+          "with turbulence.enabled = false", refused=False),
+    Inert(("contact.ks", "contact.eta_s", "contact.es_max"), lambda s: s.contact.mu == 0,
+          "with contact.mu = 0 (no tangential spring)", refused=False),
+    Inert(("turbulence.enabled", "turbulence.renewal_time", "fluid.exposure",
+           "fluid.ks_over_d", "fluid.depth"), lambda s: s.fluid.enabled and not s.flow_on,
+          "in still water (u* = 0: no mean flow, no fluctuations)", refused=False),
+)
 
 
 def load_scene(path) -> Scene:

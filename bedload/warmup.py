@@ -11,7 +11,8 @@ from pathlib import Path
 
 from .scene import Body, Scene
 
-_COLLISION = dict(body=[Body(x=0.01, y=0.01, vx=0.1), Body(x=0.0151, y=0.01, vx=-0.1)])
+_COLLISION = dict(body=[Body(x=0.01, y=0.01, vx=0.1), Body(x=0.0151, y=0.01, vx=-0.1)],
+                  **{"domain.width": 0.05})
 _NO_FLUID = {"fluid.enabled": False, "turbulence.enabled": False}
 # One scene per combination of blocks (caps, friction, gravity, fluid, turbulence).
 SPECIALISATIONS = {
@@ -31,11 +32,13 @@ SPECIALISATIONS = {
 def _compile(changes) -> float:
     from .engines import run
     start = time.perf_counter()
-    scene = Scene().replace(**{"bed.columns": 3, "bed.layers": 2, "time.packing": 2e-5,
-                               "time.duration": 2e-5, "output.every": 1e-5},
-                            **{k: v for k, v in changes.items() if k != "body"})
+    short = {"time.duration": 2e-5, "output.every": 1e-5}
     if "body" in changes:
-        scene = scene.replace(body=changes["body"])
+        scene = Scene(body=tuple(changes["body"])).replace(
+            **short, **{k: v for k, v in changes.items() if k != "body"})
+    else:
+        scene = Scene().replace(**{"bed.columns": 3, "bed.layers": 2, "time.packing": 2e-5},
+                                **short, **changes)
     with tempfile.TemporaryDirectory() as tmp:
         run(scene, out=Path(tmp) / "r")
     return time.perf_counter() - start

@@ -1,14 +1,17 @@
 """Scene files: defaults, round trip, replace, and every kind of bad input."""
 
+import dataclasses
 import math
+import re
+from pathlib import Path
 
 import pytest
 
 import bedload
 from bedload.errors import SceneError
-from bedload.scene import Scene
+from bedload.keys import reference
+from bedload.scene import SECTIONS, Body, Scene
 from helpers import shipped
-
 
 
 def test_reference_scene_loads_with_paper_constants():
@@ -80,3 +83,62 @@ def test_caps_switch_off_with_inf():
     s = Scene().replace(**{"contact.en_max": math.inf, "contact.es_max": math.inf})
     assert s.cap_n is None and s.cap_s is None
     assert Scene().cap_n == 750.0 and Scene().cap_s == 3.5
+
+
+def test_key_reference_is_current():
+    """docs/scene.md is what `bedload keys` prints from the scene definitions."""
+    doc = Path(__file__).resolve().parents[2] / "docs" / "scene.md"
+    assert doc.read_text() == reference(), "stale: run `bedload keys > docs/scene.md`"
+
+
+def test_every_key_has_a_unit_and_a_meaning():
+    for cls in [*SECTIONS.values(), Body]:
+        for f in dataclasses.fields(cls):
+            assert f.metadata["doc"] and "unit" in f.metadata, (cls.__name__, f.name)
+
+
+BODY = [{"x": 0.01, "y": 0.01}]
+NO_FLUID = {"fluid": {"enabled": False}, "turbulence": {"enabled": False}}
+
+
+# Keys that would be ignored: refused with a line naming the key, or accepted and then
+# listed as inert in docs/scene.md.
+@pytest.mark.parametrize("data, refused, inert", [
+    ({"body": BODY, **NO_FLUID, "bed": {"layers": 3}}, "bed.layers", ()),
+    ({"body": BODY, **NO_FLUID, "bed": {"jitter": 0.1}}, "bed.jitter", ()),
+    ({"body": BODY, **NO_FLUID, "bed": {"fixed_row": False}}, "bed.fixed_row", ()),
+    ({"body": BODY, **NO_FLUID, "time": {"packing": 0.1}}, "time.packing", ()),
+    ({"body": BODY, "fluid": {"origin_offset": 1.0}}, "fluid.origin_offset", ()),
+    ({"body": BODY, **NO_FLUID, "domain": {"width": 0.05}, "bed": {"columns": 7}},
+     "bed.columns", ()),
+    ({"fluid": {"origin": 0.01}}, "fluid.origin", ()),
+    ({"run": {"gravity": 0.0}}, "fluid.shear_velocity", ()),
+    ({"fluid": {"shields": 1.0, "shear_velocity": 0.03}},
+     "'fluid.shields' and 'fluid.shear_velocity'", ()),
+    ({"body": BODY, **NO_FLUID, "bed": {"columns": 7}}, None, ()),  # it sets the width
+    ({**NO_FLUID, "fluid": {"enabled": False, "shields": 1.5, "depth": 0.1}}, None,
+     ("fluid.shields", "fluid.depth")),
+    ({"turbulence": {"enabled": False, "renewal_time": 0.01}}, None,
+     ("turbulence.renewal_time",)),
+    ({"contact": {"mu": 0.0, "ks": 1e6, "es_max": 2.0}}, None, ("contact.ks", "contact.es_max")),
+    ({"fluid": {"shields": 0.0, "exposure": "centre"}}, None, ("fluid.exposure",)),
+    ({"run": {"gravity": 0.0}, "fluid": {"shields": 0.0}}, None, ()),
+    ({"run": {"gravity": 0.0}, "fluid": {"shear_velocity": 0.03}}, None, ()),
+])
+def test_keys_without_effect_are_refused_or_documented(data, refused, inert):
+    if refused is not None:
+        with pytest.raises(SceneError, match=re.escape(refused)):
+            Scene.from_dict(data)
+        return
+    Scene.from_dict(data)
+    doc = reference()
+    for key in inert:
+        assert re.search(rf"`{re.escape(key)}`[^\n]*\*inert\*", doc), key
+
+
+def test_shear_velocity_scene_saves_without_shields(tmp_path):
+    scene = Scene.from_dict({"run": {"gravity": 0.0}, "fluid": {"shear_velocity": 0.03}})
+    assert "shields" not in scene.to_toml()
+    assert bedload.load_scene(scene.save(tmp_path / "s.toml")) == scene
+    with pytest.raises(SceneError, match="both set the flow"):
+        scene.replace(**{"fluid.shields": 1.0})
