@@ -117,8 +117,9 @@ def _measure(code, name, scene, tmp, threads=1):
         wall = result.meta["stages"]["sheared"]["wall_s"]
         state = _state_bytes(scene, threads)
     else:
+        parallel = {"yade": "threads", "liggghts": "mpi"}[code]
         result = run(scene, engine=code, out=tmp / f"{name}-{code}", overwrite=True,
-                     mpi=threads)
+                     **{parallel: threads})
         wall = result.meta["wall_time_s"]
         state = float("nan")
     return Record(case=name, code=code, n=scene.n_particles, steps=steps, wall_s=wall,

@@ -29,13 +29,9 @@ def cmd_run(args):
         out = Path(args.out or Path("runs") / Path(args.scene).stem)
     else:
         raise BedloadError("run needs a SCENE (or --resume RUN_DIR)")
-    if args.engine == "native":
-        options = dict(resume=bool(args.resume), threads=args.threads)
-    else:
-        if args.resume or args.threads != 1:
-            raise BedloadError("--resume and --threads are for the native engine "
-                               "(use --mpi N for the engines)")
-        options = dict(mpi=args.mpi, timeout=args.timeout)
+    # only the options given: the engine refuses one it does not have
+    options = {k: v for k, v in dict(resume=bool(args.resume) or None, threads=args.threads,
+                                     mpi=args.mpi, timeout=args.timeout).items() if v is not None}
     result = run(scene, engine=args.engine, out=out, force=args.force,
                  overwrite=args.overwrite, progress=True, **options)
     for fmt in args.export or []:
@@ -123,9 +119,9 @@ def parser():
     r.add_argument("--out", help="run directory (default runs/<scene name>)")
     r.add_argument("--force", action="store_true", help="run even if dt is past dt_crit")
     r.add_argument("--overwrite", action="store_true", help="replace results already there")
-    r.add_argument("--threads", type=int, default=1, help="native model threads (OpenMP)")
-    r.add_argument("--mpi", type=int, default=1, help="LIGGGHTS ranks / YADE threads")
-    r.add_argument("--timeout", type=float, default=None, help="engine time limit, s")
+    r.add_argument("--threads", type=int, help="OpenMP threads (native, yade)")
+    r.add_argument("--mpi", type=int, help="MPI ranks (liggghts)")
+    r.add_argument("--timeout", type=float, help="time limit of an engine run, s (yade, liggghts)")
     r.add_argument("--export", action="append", choices=("lammps", "vtk"),
                    help="also write a LAMMPS dump (OVITO) or VTK files (ParaView)")
     r.set_defaults(func=cmd_run)

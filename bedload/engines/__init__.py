@@ -1,62 +1,71 @@
 """Engines behind one interface: each turns a Scene into a run directory.
 
-"native" is the Numba model; "yade" and "liggghts" render the scene from templates/,
-run the engine as a subprocess and read its output into the same Result format.
+Every engine is a module registered in ENGINES that declares NAME, OPTIONS (the keyword
+options its `run` takes, each with its meaning) and `run(scene, out, force, overwrite,
+progress, **options)`. "native" is the Numba model; "yade" and "liggghts" render the
+scene from templates/, run the engine as a subprocess and read its output into the same
+Result format. An option an engine does not declare is an error, never ignored.
 """
 
 from __future__ import annotations
 
+import importlib
+
+ENGINES = {"native": "bedload.native.run", "yade": "bedload.engines.yade",
+           "liggghts": "bedload.engines.liggghts"}
 EXTERNAL = ("yade", "liggghts")
 
 
-def _module(engine: str):
+def engine_module(name: str):
+    """The module of engine `name`."""
     from ..errors import BedloadError
 
-    if engine == "yade":
-        from . import yade
-        return yade
-    if engine == "liggghts":
-        from . import liggghts
-        return liggghts
-    raise BedloadError(f"unknown engine '{engine}' (choose native, yade or liggghts)")
+    if name not in ENGINES:
+        raise BedloadError(f"unknown engine '{name}' (choose {', '.join(ENGINES)})")
+    return importlib.import_module(ENGINES[name])
 
 
 def run(scene, engine: str = "native", out=None, force: bool = False,
-        overwrite: bool = False, progress: bool = False, mpi: int = 1,
-        timeout: float | None = None, **options):
+        overwrite: bool = False, progress: bool = False, **options):
     """Run `scene` with `engine` into directory `out`; returns the Result.
 
-    mpi: LIGGGHTS MPI ranks (mpirun -np) or YADE OpenMP threads; timeout: the engine's
-    time limit in s (default: from the number of particle-steps). `progress` is for
-    the native model's progress bar; the engines write their log instead."""
-    if engine == "native":
-        from ..native.run import run_native
-        return run_native(scene, out, force=force, overwrite=overwrite, progress=progress,
-                          **options)
+    options: what the engine declares in its OPTIONS (native: threads, resume; yade:
+    threads, timeout; liggghts: mpi, timeout). `progress` shows the native model's
+    progress bar; the engines write their log instead."""
     from ..errors import BedloadError
-    from .common import run_engine
-    module = _module(engine)
-    if options:
-        raise BedloadError(f"{engine} takes no option {', '.join(sorted(options))}")
-    return run_engine(module, scene, out, force=force, overwrite=overwrite, mpi=mpi,
-                      timeout=timeout)
+
+    module = engine_module(engine)
+    unknown = sorted(set(options) - set(module.OPTIONS))
+    if unknown:
+        raise BedloadError(f"engine '{engine}' has no option {', '.join(unknown)} "
+                           f"(its options: {', '.join(module.OPTIONS)})")
+    return module.run(scene, out, force=force, overwrite=overwrite, progress=progress,
+                      **options)
 
 
 def generate(scene, engine: str, out_dir) -> list:
     """Write the engine's input for `scene` into out_dir (nothing is run); returns the
     paths written."""
     from .common import plan
-    return _module(engine).render_inputs(plan(scene), out_dir)
+    return _external(engine).render_inputs(plan(scene), out_dir)
 
 
 def equivalence(engine: str, scene=None) -> dict:
     """How `engine` treats each element of the model: {element: {treatment, how}} with
     treatment exact | approximated | absent (| unused, where the scene has no such block)."""
-    return _module(engine).equivalence(scene)
+    return _external(engine).equivalence(scene)
 
 
 def explain(engine: str, scene=None) -> str:
     """The equivalence table of `engine` as text (resolved for `scene` if given)."""
     from .common import explain as format_table
-    module = _module(engine)
+    module = _external(engine)
     return format_table(module.equivalence(scene), module.TITLE)
+
+
+def _external(name: str):
+    from ..errors import BedloadError
+
+    if name not in EXTERNAL:
+        raise BedloadError(f"unknown engine '{name}' (choose {' or '.join(EXTERNAL)})")
+    return engine_module(name)

@@ -376,19 +376,19 @@ def frame_steps(p: Plan) -> list[int]:
 
 
 # -- one engine run ---------------------------------------------------------------------
-def run_engine(module, scene: Scene, out, force=False, overwrite=False, mpi: int = 1,
+def run_engine(module, scene: Scene, out, force=False, overwrite=False, parallel: int = 1,
                timeout: float | None = None):
-    """Render `scene` for the engine `module` into `out`, run it there, read its output
-    into the Result format; returns the Result (bedload.results)."""
+    """Render `scene` for the engine `module` into `out`, run it there on `parallel`
+    threads or ranks, read its output into the Result format; returns the Result."""
     forced = require_stable(scene, force)
-    if mpi < 1:
-        raise EngineError(f"--mpi must be at least 1, got {mpi}")
+    if parallel < 1:
+        raise EngineError(f"{module.TITLE} needs at least 1 thread or rank, got {parallel}")
     p = plan(scene)
-    argv, env = module.command(mpi)  # a missing engine fails before the directory is made
+    argv, env = module.command(parallel)  # a missing engine fails before the directory is made
     limit = default_timeout(p) if timeout is None else float(timeout)
     meta = dict(engine=module.NAME, engine_version=None, dt=scene.time.dt,
                 n_particles=len(p.bodies), steps=p.n_total, y_origin=p.y_origin,
-                forced=forced, parallel=mpi, timeout_s=limit,
+                forced=forced, parallel=parallel, timeout_s=limit,
                 command=argv, log=module.LOG, bedload_version=__version__)
     writer = ResultWriter(out, scene, meta, overwrite=overwrite)
     work = writer.dir

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -113,6 +114,17 @@ EQUIVALENCE = {
         how="compute pair/gran/local: the total force on i; fn, fs split from the "
             "positions as the native model"),
 }
+
+
+OPTIONS = {"mpi": "MPI ranks (mpirun -np N, domain decomposition along the bed)",
+           "timeout": "time limit in s (default: from the number of particle-steps)"}
+
+
+def run(scene, out, force=False, overwrite=False, progress=False, mpi: int = 1,
+        timeout: float | None = None):
+    """The LIGGGHTS engine's run (bedload.engines.run); LIGGGHTS writes its log."""
+    return common.run_engine(sys.modules[__name__], scene, out, force=force,
+                             overwrite=overwrite, parallel=mpi, timeout=timeout)
 
 
 def equivalence(scene=None) -> dict:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import glob
 import os
 import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -91,6 +92,17 @@ EQUIVALENCE = {
         how="fs is the elastic part of the shear force only (the law does not store its "
             "viscous part); fn is the total normal force"),
 }
+
+
+OPTIONS = {"threads": "OpenMP threads of YADE (OMP_NUM_THREADS)",
+           "timeout": "time limit in s (default: from the number of particle-steps)"}
+
+
+def run(scene, out, force=False, overwrite=False, progress=False, threads: int = 1,
+        timeout: float | None = None):
+    """The YADE engine's run (bedload.engines.run); YADE writes its log, no progress bar."""
+    return common.run_engine(sys.modules[__name__], scene, out, force=force,
+                             overwrite=overwrite, parallel=threads, timeout=timeout)
 
 
 def equivalence(scene=None) -> dict:

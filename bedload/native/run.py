@@ -224,8 +224,14 @@ def stages_of(scene: Scene):
     return stages
 
 
-def run_native(scene: Scene, out, force=False, overwrite=False, progress=False, resume=False,
-               threads: int = 1):
+NAME = "native"
+OPTIONS = {"threads": "OpenMP threads of the kernel (results bit-identical to one thread)",
+           "resume": "continue the stopped run in `out` from its last checkpoint"}
+
+
+def run(scene: Scene, out, force=False, overwrite=False, progress=False, resume=False,
+        threads: int = 1):
+    """The native engine's run (bedload.engines.run)."""
     forced = require_stable(scene, force)
     if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
         raise BedloadError(f"threads = {threads}: this machine offers 1 to "

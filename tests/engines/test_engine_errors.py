@@ -12,9 +12,9 @@ import time
 import pytest
 
 import bedload
-from bedload.engines import yade
+from bedload.engines import liggghts, yade
 from bedload.errors import BedloadError, EngineError
-from helpers import D, explicit_scene
+from helpers import D, explicit_scene, need
 
 ENGINE_ENV = {"yade": "BEDLOAD_YADE_PYTHON", "liggghts": "BEDLOAD_LIGGGHTS"}
 
@@ -124,7 +124,7 @@ def test_bad_parallel_count(tmp_path):
 
 def test_unknown_option_is_refused(tmp_path):
     with pytest.raises(BedloadError, match="no option"):
-        run("yade", tmp_path, threads=2)
+        run("yade", tmp_path, mpi=2)
 
 
 def test_engine_gets_no_stdin(engine, tmp_path, monkeypatch):
@@ -142,9 +142,6 @@ def test_engine_gets_no_stdin(engine, tmp_path, monkeypatch):
 def test_real_engine_rejecting_its_input(name, bad_line, tmp_path, monkeypatch):
     """A deck or script the real engine rejects: one EngineError with the engine's own
     complaint from the log, and the run directory (input and log) kept."""
-    from engine_util import need
-
-    from bedload.engines import liggghts
     need(name)
     module = {"yade": yade, "liggghts": liggghts}[name]
     render = module.render_inputs

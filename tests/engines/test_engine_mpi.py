@@ -44,7 +44,7 @@ def test_liggghts_two_ranks_read_back_whole(tmp_path):
 def test_yade_threads(tmp_path):
     need("yade")
     result = bedload.run(small_bed(**{"time.packing": 0.004, "time.duration": 0.002}),
-                         engine="yade", out=tmp_path / "threads", mpi=2)
+                         engine="yade", out=tmp_path / "threads", threads=2)
     assert result.meta["parallel"] == 2
     assert "(2 threads)" in result.meta["engine_version"]
     whole(result)
