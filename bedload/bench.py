@@ -99,10 +99,9 @@ def _state_bytes(scene: Scene, threads: int) -> float:
     from .native.kernel import work_arrays
     from .native.run import NativeModel
     model = NativeModel(scene)
-    arrays = [getattr(model, k) for k in model.STATE] + list(model.pairs) + \
-        [model.invm, model.invI, model.fixed] + list(model.turb_state or ()) + \
-        list(work_arrays(*model.pairs[:2], model.npairs, model.x.size, threads > 1))
-    return sum(a.nbytes for a in arrays) / model.x.size
+    arrays = [*model.grains, *model.pairs, model.fixed, *(model.turb or ())[:-1],
+              *work_arrays(model.pairs, model.n, threads > 1)]
+    return sum(a.nbytes for a in arrays) / model.n
 
 
 def _measure(code, name, scene, tmp, threads=1):
@@ -137,7 +136,7 @@ from bedload.native.run import NativeModel
 from bedload.scene import load_scene
 model = NativeModel(load_scene(sys.argv[1]))
 model.advance(1, -model.dt, model.fluid_block(True), None)
-model.advance(1, 0.0, model.fluid_block(False), model.turb_state)
+model.advance(1, 0.0, model.fluid_block(False), model.turb)
 print(time.time())
 """
 

@@ -3,8 +3,8 @@
 One call advances the system n_steps with the leapfrog (symplectic Euler) scheme:
 forces from positions at t and velocities at t - dt/2, then v += a dt, x += v dt.
 
-Every optional block is an argument that is either a tuple of its parameters or
-None. Numba compiles one specialisation per combination of types and prunes the
+The arguments are the named structures of bedload.native.structures. Every optional
+block is an argument that is either its structure (or value) or None. Numba compiles one specialisation per combination of types and prunes the
 `is None` branches at compile time, so a block a scene switches off is not in the
 machine code that runs it (DESIGN.md 3): no drag in a packing-only scene, no
 tangential spring without friction, no cap test without caps, no weight without
@@ -35,6 +35,7 @@ from numba import njit, prange
 
 from .neighbours import ROLE, build_pairs, grain_pairs
 from .rng import normal_pair
+from .structures import Work
 
 OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
 # Which build a twin of `_steps` is (see `_twin`): threaded, pass 2 keeps its forces per
@@ -61,34 +62,33 @@ def _flow_row(s, nrow):
 
 
 @njit(cache=True)
-def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, d, kn, eta_n, dt,
-                 clip, cap_n, friction, cap_s):
+def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, law, cap_n, friction,
+                 cap_s):
     """Springs and forces of a pair in contact (eqs. 5-13): (e_n, e_s, f_n, f_s).
     dv = v_i - v_j; e_n, e_s are the springs of the last step. A joint that would
     pull (e_n < 0, eq. 11) gives no force and drops its history: all four zero."""
     vn = dvx * nx + dvy * ny  # rate of approach, d(xi_n)/dt
     if active:
-        e_n = e_n + kn * vn * dt  # eq. 7
+        e_n = e_n + law.kn * vn * law.dt  # eq. 7
     else:
-        e_n = kn * overlap  # first detection (DESIGN.md 4.2)
+        e_n = law.kn * overlap  # first detection: the overlap, not a whole step of approach
     if cap_n is not None:
         e_n = min(e_n, cap_n)
     if e_n < 0.0:
         return 0.0, 0.0, 0.0, 0.0
-    f_n = e_n + eta_n * vn  # eqs. 5, 8
-    if clip and f_n < 0.0:
+    f_n = e_n + law.eta_n * vn  # eqs. 5, 8
+    if law.clip and f_n < 0.0:
         f_n = 0.0
     f_s = 0.0
     if friction is not None:
-        ks, eta_s, mu = friction
-        vt = -dvx * ny + dvy * nx + 0.5 * d * w_sum  # sliding rate incl. spin
-        e_s = e_s + ks * vt * dt  # eq. 9
+        vt = -dvx * ny + dvy * nx + 0.5 * law.d * w_sum  # sliding rate incl. spin
+        e_s = e_s + friction.ks * vt * law.dt  # eq. 9
         if cap_s is not None:
             e_s = max(-cap_s, min(e_s, cap_s))
-        limit = mu * e_n
+        limit = friction.mu * e_n
         slid = max(-limit, min(e_s, limit))  # Coulomb slip, eqs. 12-13
         # a select, not a branch: whether a grain slips is as good as random
-        f_s = slid if slid != e_s else e_s + eta_s * vt  # eqs. 6, 10
+        f_s = slid if slid != e_s else e_s + friction.eta_s * vt  # eqs. 6, 10
         e_s = slid
     return e_n, e_s, f_n, f_s
 
@@ -117,16 +117,24 @@ def _motion_culprit(status, y, vx, vy, invm):
     return i, y[i]
 
 
-def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr, yr,
-           pi, pj, en, es, act, fno, fso, m, rows, gnx, gny, gov, live,
-           frc, d, kn, eta_n, dt, width, reb2, clip, cap_n, friction, cap_s,
-           weight, fluid, turb, ov_limit, v2_limit, y_floor):
+def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight, fluid, turb,
+           bounds):
     """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
-    value, rebuild due). Work arrays: gnx, gny, gov the normal and overlap, by pair
-    (threaded) or by contact (serial, pairs in `live`); frc the contact forces (x, y,
-    torque, and threaded the overlap) in one row per pair (threaded: a grain's gather
-    then reads one cache line per pair) or summed per grain (serial); rows each grain's
-    pairs (threaded, `neighbours.grain_pairs`)."""
+    value, rebuild due). `work` (structures.Work) holds one row per pair in the
+    threaded build, so that a grain's gather reads one cache line per pair."""
+    # locals, not attributes, in the loops: names the parallel loops capture once
+    x, y, vx, vy, w = grains.x, grains.y, grains.vx, grains.vy, grains.omega
+    img, invm, invI = grains.image, grains.inv_mass, grains.inv_inertia
+    touched, fdx, fdy, xr, yr = grains.touched, grains.fdx, grains.fdy, grains.x_ref, grains.y_ref
+    # unsigned pair indices: see ZERO, ONE
+    pi, pj = pairs.i.view(np.uint64), pairs.j.view(np.uint64)
+    en, es, act, fno, fso = pairs.e_n, pairs.e_s, pairs.active, pairs.f_n, pairs.f_s
+    rows, gnx, gny, gov, live, frc = work.rows, work.nx, work.ny, work.overlap, work.live, \
+        work.forces
+    d, dt, width = law.d, law.dt, law.width
+    reb2 = 0.25 * law.skin * law.skin
+    ov_limit, v2_limit, y_floor = bounds.overlap, bounds.speed2, bounds.floor
+    m = np.uint64(pi.size)
     n = np.uint64(x.size)
     if fluid is not None:
         table, y_lo, inv_dy, c_quad, c_lin, y0 = fluid
@@ -184,7 +192,7 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
                 ny = gny[q]
                 e_n, e_s, f_n, f_s = _contact_law(
                     overlap, nx, ny, vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j], en[p], es[p],
-                    act[p], d, kn, eta_n, dt, clip, cap_n, friction, cap_s)
+                    act[p], law, cap_n, friction, cap_s)
                 act[p] = 1
                 en[p] = e_n
                 es[p] = e_s
@@ -305,48 +313,40 @@ def _steps(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy, xr,
 
 
 @njit(cache=True)
-def work_arrays(pi, pj, npairs, n, threaded):
-    """The arrays `_steps` works in (see its docstring) for one pair list. Pair index
+def work_arrays(pairs, n, threaded):
+    """The structures.Work `_steps` works in for one pair list of n grains. Pair index
     npairs is the padding of the threaded grain rows: its overlap and force stay zero."""
-    rows = grain_pairs(pi, pj, npairs if threaded else 0, n, npairs)
+    npairs = pairs.i.size
+    rows = grain_pairs(pairs.i, pairs.j, npairs if threaded else 0, n, npairs)
     forces = np.zeros((npairs + 1, 4)) if threaded else np.zeros((n, 3))
-    return (rows, np.empty(npairs), np.empty(npairs), np.empty(npairs),
-            np.empty(npairs, np.uint64), forces)
+    return Work(rows, np.empty(npairs), np.empty(npairs), np.empty(npairs),
+                np.empty(npairs, np.uint64), forces)
 
 
-def _advance(n_steps, t0, x, y, vx, vy, w, img, invm, invI, touched, fdx, fdy,
-             xr, yr, pairs, npairs,
-             d, kn, eta_n, dt, width, skin, clip, cap_n,
-             friction, cap_s, weight, fluid, turb, limits):
-    """Advance n_steps. Returns (status, steps done, culprit grain, value, pairs, npairs,
-    rebuilds). pairs = (pi, pj, en, es, act, fn, fs); fn, fs hold the forces of the
-    last step (the contact output)."""
-    n = x.size
-    ov_limit, v2_limit, y_floor = limits
-    reb2 = 0.25 * skin * skin
-    pi, pj, en, es, act, fno, fso = pairs
+def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, weight, fluid, turb,
+             bounds):
+    """Advance n_steps. Returns (status, steps done, culprit grain, value, pairs,
+    rebuilds); the pair list is rebuilt between `_steps` calls once some grain has moved
+    half the skin, and f_n, f_s of the pairs hold the forces of the last step."""
+    n = grains.x.size
     rebuilds = 0
     done = 0
     while True:
-        rows, gnx, gny, gov, live, frc = work_arrays(pi, pj, npairs, n, THREADED)
         status, ran, culprit, value, rebuild = _steps(
-            n_steps - done, t0 + done * dt, x, y, vx, vy, w, img, invm, invI, touched, fdx,
-            fdy, xr, yr, pi.view(np.uint64), pj.view(np.uint64), en, es, act, fno, fso,
-            np.uint64(npairs), rows, gnx, gny, gov, live, frc, d, kn, eta_n,
-            dt, width, reb2, clip, cap_n, friction, cap_s, weight, fluid, turb, ov_limit,
-            v2_limit, y_floor)
+            n_steps - done, t0 + done * law.dt, grains, pairs,
+            work_arrays(pairs, n, THREADED), law, friction, cap_n, cap_s, weight, fluid,
+            turb, bounds)
         done += ran
         if not rebuild:
-            return status, done, culprit, value, (pi, pj, en, es, act, fno, fso), npairs, \
-                rebuilds
-        pi, pj, en, es, act, fno, fso, npairs = build_pairs(
-            x, y, invm, width, d + skin, (pi, pj, en, es, act, fno, fso), npairs)
+            return status, done, culprit, value, pairs, rebuilds
+        pairs = build_pairs(grains.x, grains.y, grains.inv_mass, law.width, law.d + law.skin,
+                            pairs)
         for i in range(n):
-            xr[i] = x[i] + img[i] * width
-            yr[i] = y[i]
+            grains.x_ref[i] = grains.x[i] + grains.image[i] * law.width
+            grains.y_ref[i] = grains.y[i]
         rebuilds += 1
         if done == n_steps:
-            return OK, done, -1, 0.0, (pi, pj, en, es, act, fno, fso), npairs, rebuilds
+            return OK, done, -1, 0.0, pairs, rebuilds
 
 
 def _twin(func, name, **replaced):

@@ -10,15 +10,17 @@ Pairs of two fixed grains are never listed: their contact carries no motion.
 import numpy as np
 from numba import njit
 
+from .structures import Pairs
 
-def empty_pairs():
-    """The (pi, pj, en, es, act, fn, fs) of a list with no pairs: the first build's `old`."""
+
+def empty_pairs() -> Pairs:
+    """A list with no pairs: the first build's `old`."""
     i, f = np.zeros(0, np.int64), np.zeros(0)
-    return (i, i, f, f, np.zeros(0, np.uint8), f, f)
+    return Pairs(i, i, f, f, np.zeros(0, np.uint8), f, f)
 
 
 @njit(cache=True)
-def _fill(x, y, invm, width, cutoff, pi, pj):
+def _fill(x, y, inv_mass, width, cutoff, pi, pj):
     """List the pairs into pi, pj; returns their number, or -1 when more than fit.
     Nothing is reassigned inside the loops, so they carry no reference counting."""
     n = x.size
@@ -51,7 +53,7 @@ def _fill(x, y, invm, width, cutoff, pi, pj):
             for b in range(max(cy[i] - 1, 0), min(cy[i] + 2, ncy)):
                 j = head[b * ncx + a]
                 while j >= 0:
-                    if j > i and not (invm[i] == 0.0 and invm[j] == 0.0):
+                    if j > i and not (inv_mass[i] == 0.0 and inv_mass[j] == 0.0):
                         dx = x[j] - x[i]
                         if dx > half:
                             dx -= width
@@ -69,55 +71,55 @@ def _fill(x, y, invm, width, cutoff, pi, pj):
 
 
 @njit(cache=True)
-def build_pairs(x, y, invm, width, cutoff, old, np_old):
-    """New pair list; old = (pi, pj, en, es, act, fn, fs) of the previous list. The
-    arrays hold exactly the pairs (a 2-D grain has at most a handful within the cut-off,
-    so the first guess of the count, 8 per grain, only grows in an overlapping heap)."""
+def build_pairs(x, y, inv_mass, width, cutoff, old):
+    """New pair list (structures.Pairs) carrying the histories of `old`. The arrays hold
+    exactly the pairs (a 2-D grain has at most a handful within the cut-off, so the
+    first guess of the count, 8 per grain, only grows in an overlapping heap)."""
     cap = 8 * x.size + 16
     while True:
         pi = np.empty(cap, np.int64)
         pj = np.empty(cap, np.int64)
-        npairs = _fill(x, y, invm, width, cutoff, pi, pj)
+        npairs = _fill(x, y, inv_mass, width, cutoff, pi, pj)
         if npairs >= 0:
             break
         cap *= 2
-    new = (pi[:npairs].copy(), pj[:npairs].copy(), np.zeros(npairs), np.zeros(npairs),
-           np.zeros(npairs, np.uint8), np.zeros(npairs), np.zeros(npairs))
-    _carry_history(x.size, old, np_old, new, npairs)
-    return new + (npairs,)
+    new = Pairs(pi[:npairs].copy(), pj[:npairs].copy(), np.zeros(npairs), np.zeros(npairs),
+                np.zeros(npairs, np.uint8), np.zeros(npairs), np.zeros(npairs))
+    _carry_history(x.size, old, new)
+    return new
 
 
 @njit(cache=True)
-def _carry_history(n, old, np_old, new, npairs):
-    pi_old, pj_old, en_old, es_old, act_old, fn_old, fs_old = old
-    pi, pj, en, es, act, fn, fs = new
+def _carry_history(n, old, new):
+    """Copy the springs, forces and contact flag of every pair of `old` in contact to
+    the same pair (i, j) of `new`."""
     live = 0
-    for p in range(np_old):
-        if act_old[p]:
+    for p in range(old.i.size):
+        if old.active[p]:
             live += 1
     if live == 0:
         return
     keys = np.empty(live, np.int64)
     src = np.empty(live, np.int64)
     k = 0
-    for p in range(np_old):
-        if act_old[p]:
-            keys[k] = pi_old[p] * n + pj_old[p]
+    for p in range(old.i.size):
+        if old.active[p]:
+            keys[k] = old.i[p] * n + old.j[p]
             src[k] = p
             k += 1
     order = np.argsort(keys)
     keys = keys[order]
     src = src[order]
-    for q in range(npairs):
-        key = pi[q] * n + pj[q]
+    for q in range(new.i.size):
+        key = new.i[q] * n + new.j[q]
         s = np.searchsorted(keys, key)
         if s < live and keys[s] == key:
             p = src[s]
-            en[q] = en_old[p]
-            es[q] = es_old[p]
-            fn[q] = fn_old[p]
-            fs[q] = fs_old[p]
-            act[q] = 1
+            new.e_n[q] = old.e_n[p]
+            new.e_s[q] = old.e_s[p]
+            new.f_n[q] = old.f_n[p]
+            new.f_s[q] = old.f_s[p]
+            new.active[q] = 1
 
 
 ROLE = np.uint32(1 << 31)  # set in a grain's row where the grain is the pair's j

@@ -25,6 +25,7 @@ from ..scene import Scene
 from ..stability import require_stable, verdict
 from . import kernel
 from .neighbours import build_pairs, empty_pairs
+from .structures import Bounds, Friction, Fluid, Grains, Law, Pairs, Turbulence
 from .rng import seed_key
 
 # OpenMP first: with the TBB build these machines carry, two threads on a 15,000-grain
@@ -43,128 +44,138 @@ class NativeModel:
         d = scene.particles.diameter
         self.d, self.width, self.dt = d, scene.width, scene.time.dt
         self.fixed = b.fixed
-        self.x = np.mod(b.x, self.width)
-        self.img = np.floor_divide(b.x, self.width).astype(np.int64)
-        self.y, self.vx, self.vy, self.w = b.y.copy(), b.vx.copy(), b.vy.copy(), b.omega.copy()
         n = len(b)
-        self.invm = np.where(b.fixed, 0.0, 1.0 / scene.mass)
-        self.invI = np.where(b.fixed, 0.0, 1.0 / scene.inertia)
-        self.touched = np.zeros(n, np.uint8)
-        self.fdx, self.fdy = np.zeros(n), np.zeros(n)
-        self.xr, self.yr = self.x + self.img * self.width, self.y.copy()
-        *pairs, self.npairs = build_pairs(self.x, self.y, self.invm, self.width, d * (1 + SKIN),
-                                          empty_pairs(), 0)
-        self.pairs = tuple(pairs)
+        x = np.mod(b.x, self.width)
+        image = np.floor_divide(b.x, self.width).astype(np.int64)
+        self.grains = Grains(
+            x=x, y=b.y.copy(), vx=b.vx.copy(), vy=b.vy.copy(), omega=b.omega.copy(),
+            image=image, inv_mass=np.where(b.fixed, 0.0, 1.0 / scene.mass),
+            inv_inertia=np.where(b.fixed, 0.0, 1.0 / scene.inertia),
+            touched=np.zeros(n, np.uint8), fdx=np.zeros(n), fdy=np.zeros(n),
+            x_ref=x + image * self.width, y_ref=b.y.copy())
+        self.pairs = build_pairs(x, self.grains.y, self.grains.inv_mass, self.width,
+                                 d * (1 + SKIN), empty_pairs())
         self.rebuilds = 0
         self.steps = 0
         c = scene.contact
-        self.contact_args = (d, c.kn, c.eta_n, self.dt, self.width, SKIN * d,
-                             c.normal_rule == "clip", scene.cap_n,
-                             (c.ks, c.eta_s, c.mu) if scene.friction_on else None,
-                             scene.cap_s if scene.friction_on else None,
-                             scene.weight if scene.run.gravity > 0 else None)
+        self.law = Law(d=d, kn=c.kn, eta_n=c.eta_n, dt=self.dt, width=self.width,
+                       skin=SKIN * d, clip=c.normal_rule == "clip")
+        # the blocks: None where the scene switches them off (absent from the kernel)
+        self.friction = Friction(c.ks, c.eta_s, c.mu) if scene.friction_on else None
+        self.cap_n = scene.cap_n
+        self.cap_s = scene.cap_s if scene.friction_on else None
+        self.weight = scene.weight if scene.run.gravity > 0 else None
         self.y_origin = scene.fluid.origin if scene.explicit else None
-        self.turb_state = None
+        self.turb = None
         if scene.turbulence_on:
-            self.turb_state = (np.zeros(n), np.zeros(n), np.full(n, -np.inf),
-                               np.zeros(n, np.int64), seed_key(scene.run.seed))
-        self.limits = self._limits()
+            self.turb = Turbulence(xi=np.zeros(n), zeta=np.zeros(n), t_next=np.full(n, -np.inf),
+                                   counter=np.zeros(n, np.int64), key=seed_key(scene.run.seed))
+        self.bounds = self._bounds()
         self.threads = threads
         self._advance = kernel.advance
         if threads > 1:
             numba.set_num_threads(threads)
             self._advance = kernel.advance_parallel
 
-    def _limits(self):
-        s = self.scene
-        speeds = [SPEED_FLOOR, float(np.hypot(self.vx, self.vy).max(initial=0.0))]
+    @property
+    def n(self) -> int:
+        return self.grains.x.size
+
+    def _bounds(self) -> Bounds:
+        s, g = self.scene, self.grains
+        speeds = [SPEED_FLOOR, float(np.hypot(g.vx, g.vy).max(initial=0.0))]
         if s.fluid_on:
             u_top = float(log_law(s.fluid.depth, s.shear_velocity, s.fluid.ks_over_d * self.d))
             speeds.append(u_top + TURBULENT_SIGMAS * NEZU_U * s.shear_velocity)
-        y_floor = (self.y[self.fixed].min() - self.d) if self.fixed.any() else -np.inf
-        return (OVERLAP_LIMIT * self.d, (SPEED_FACTOR * max(speeds)) ** 2, y_floor)
+        floor = (g.y[self.fixed].min() - self.d) if self.fixed.any() else -np.inf
+        return Bounds(overlap=OVERLAP_LIMIT * self.d, speed2=(SPEED_FACTOR * max(speeds)) ** 2,
+                      floor=floor)
 
     def fluid_block(self, still: bool):
-        """Drag parameters and the flow table; None when the scene has no fluid."""
+        """The fluid structure (drag and flow table); None when the scene has no fluid."""
         s = self.scene
         if not s.fluid_on:
             return None
         table = FlowTable(s, still=still)
         area = 0.5 * s.fluid.density * A2 * self.d**2
-        return (table.table, table.y_lo, 1.0 / table.dy, area * s.fluid.cd_inf,
-                area * 24.0 * s.fluid.viscosity / self.d,
-                0.0 if self.y_origin is None else self.y_origin)
+        return Fluid(table=table.table, y_lo=table.y_lo, inv_dy=1.0 / table.dy,
+                     c_quad=area * s.fluid.cd_inf, c_lin=area * 24.0 * s.fluid.viscosity / self.d,
+                     y0=0.0 if self.y_origin is None else self.y_origin)
 
     def advance(self, n_steps, t0, fluid, turb):
-        status, done, culprit, value, self.pairs, self.npairs, rebuilds = self._advance(
-            n_steps, t0, self.x, self.y, self.vx, self.vy, self.w, self.img, self.invm,
-            self.invI, self.touched, self.fdx, self.fdy, self.xr, self.yr, self.pairs,
-            self.npairs, *self.contact_args, fluid, turb, self.limits)
+        status, done, culprit, value, self.pairs, rebuilds = self._advance(
+            n_steps, t0, self.grains, self.pairs, self.law, self.friction, self.cap_n,
+            self.cap_s, self.weight, fluid, turb, self.bounds)
         self.steps += done
         self.rebuilds += rebuilds
         return status, done, culprit, value
 
     # -- checkpoint -----------------------------------------------------------------------
-    STATE = ("x", "y", "vx", "vy", "w", "img", "touched", "fdx", "fdy", "xr", "yr")
-
     def state(self) -> dict:
         """Everything a resumed run needs to continue bit-identically."""
-        out = {k: getattr(self, k) for k in self.STATE}
-        out.update({f"pair_{k}": a for k, a in enumerate(self.pairs)})
-        out.update(npairs=self.npairs, rebuilds=self.rebuilds, steps=self.steps,
-                   limits=np.array(self.limits),
+        out = {f"grain_{k}": a for k, a in self.grains._asdict().items()}
+        out.update({f"pair_{k}": a for k, a in self.pairs._asdict().items()})
+        out.update(rebuilds=self.rebuilds, steps=self.steps, bounds=np.array(self.bounds),
                    y_origin=np.nan if self.y_origin is None else self.y_origin)
-        if self.turb_state is not None:
-            out.update({f"turb_{k}": a for k, a in enumerate(self.turb_state[:4])})
+        if self.turb is not None:  # the arrays; the key follows from the seed
+            out.update({f"turb_{k}": a for k, a in self.turb._asdict().items() if k != "key"})
         return out
 
     def restore(self, saved: dict) -> dict:
         """Load a checkpoint; returns the entries that are not model state."""
         saved = dict(saved)
-        for k in self.STATE:
-            getattr(self, k)[:] = saved.pop(k)
-        self.pairs = tuple(saved.pop(f"pair_{k}") for k in range(len(self.pairs)))
-        self.npairs, self.rebuilds, self.steps = (int(saved.pop(k))
-                                                  for k in ("npairs", "rebuilds", "steps"))
-        self.limits = tuple(float(v) for v in saved.pop("limits"))
+        for k, a in self.grains._asdict().items():
+            a[:] = saved.pop(f"grain_{k}")
+        self.pairs = Pairs(**{k: saved.pop(f"pair_{k}") for k in Pairs._fields})
+        self.rebuilds, self.steps = int(saved.pop("rebuilds")), int(saved.pop("steps"))
+        self.bounds = Bounds(*(float(v) for v in saved.pop("bounds")))
         y0 = float(saved.pop("y_origin"))
         self.y_origin = None if np.isnan(y0) else y0
-        if self.turb_state is not None:  # the arrays; the key follows from the seed
-            for k, a in enumerate(self.turb_state[:4]):
-                a[:] = saved.pop(f"turb_{k}")
+        if self.turb is not None:
+            for k, a in self.turb._asdict().items():
+                if k != "key":
+                    a[:] = saved.pop(f"turb_{k}")
         return saved
 
     # -- what a frame holds ------------------------------------------------------------
     def live_contacts(self):
-        pi, pj, en, es, act, fn, fs = (a[:self.npairs] for a in self.pairs)
-        live = (act == 1) & (en > 0)
-        return pi[live], pj[live], fn[live], fs[live]
+        p = self.pairs
+        live = (p.active == 1) & (p.e_n > 0)
+        return p.i[live], p.j[live], p.f_n[live], p.f_s[live]
 
     def frame_columns(self, t):
-        n = self.x.size
+        g, n = self.grains, self.n
         i, j, _, _ = self.live_contacts()
         ncontact = np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
-        cols = dict(t=np.full(n, t), id=np.arange(n), x=self.x.copy(),
-                    x_unwrapped=self.x + self.img * self.width, y=self.y.copy(),
-                    vx=self.vx.copy(), vy=self.vy.copy(), omega=self.w.copy(),
-                    fixed=self.fixed.copy(), ncontact=ncontact, touched=self.touched.copy())
+        cols = dict(t=np.full(n, t), id=np.arange(n), x=g.x.copy(),
+                    x_unwrapped=g.x + g.image * self.width, y=g.y.copy(),
+                    vx=g.vx.copy(), vy=g.vy.copy(), omega=g.omega.copy(),
+                    fixed=self.fixed.copy(), ncontact=ncontact, touched=g.touched.copy())
         if self.scene.fluid_on:
-            cols.update(fdx=self.fdx.copy(), fdy=self.fdy.copy())
-        self.touched[:] = 0
+            cols.update(fdx=g.fdx.copy(), fdy=g.fdy.copy())
+        g.touched[:] = 0
         return cols
 
-    def contact_columns(self, t):
-        i, j, fn, fs = self.live_contacts()
-        dx = self.x[j] - self.x[i]
+    def _normals(self, i, j):
+        """Unit normal (from i to j, minimum image) and centre distance of pairs."""
+        g = self.grains
+        dx = g.x[j] - g.x[i]
         dx -= self.width * np.round(dx / self.width)
-        dy = self.y[j] - self.y[i]
+        dy = g.y[j] - g.y[i]
         dist = np.hypot(dx, dy)
-        nx, ny = dx / dist, dy / dist
+        return dx / dist, dy / dist, dist
+
+    def contact_columns(self, t):
+        """The contacts now. fn, fs in the pair's frame (n from i to j, t = (-n_y, n_x)):
+        the force on i is -fn n - fs t, the torque on both -(d/2) fs (docs/model.md)."""
+        i, j, fn, fs = self.live_contacts()
+        nx, ny, dist = self._normals(i, j)
         return dict(t=np.full(i.size, t), i=i, j=j, fn=fn, fs=fs,
                     fx=-fn * nx + fs * ny, fy=-fn * ny - fs * nx, overlap=self.d - dist)
 
     def energy_columns(self, t):
-        return energy_columns(t, self.vx, self.vy, self.w, self.fixed, self.scene.mass,
+        g = self.grains
+        return energy_columns(t, g.vx, g.vy, g.omega, self.fixed, self.scene.mass,
                               self.scene.inertia)
 
     def kinetic_energy(self) -> float:
@@ -172,30 +183,27 @@ class NativeModel:
 
     def spring_energy(self):
         """Energy held in the contact springs; a pair not yet seen in contact holds
-        kn * overlap from its first step on (DESIGN.md 4.2)."""
-        pi, pj, en, es, act = (a[:self.npairs] for a in self.pairs[:5])
-        c = self.scene.contact
-        dx = self.x[pj] - self.x[pi]
-        dx -= self.width * np.round(dx / self.width)
-        overlap = (self.d - np.hypot(dx, self.y[pj] - self.y[pi])).clip(0)
-        en = np.where(act == 1, en, c.kn * overlap)
+        kn * overlap from its first step on (the start of a new contact)."""
+        p, c = self.pairs, self.scene.contact
+        overlap = (self.d - self._normals(p.i, p.j)[2]).clip(0)
+        en = np.where(p.active == 1, p.e_n, c.kn * overlap)
         energy = (en**2).sum() / (2.0 * c.kn)
         if self.scene.friction_on and c.ks > 0:
-            energy += (es**2).sum() / (2.0 * c.ks)
+            energy += (p.e_s**2).sum() / (2.0 * c.ks)
         return float(energy)
 
     def mechanical_energy(self):
         """Kinetic, gravitational and spring energy: without a flow source it can only
         fall (the dashpots, slip and drag dissipate)."""
-        return (self.kinetic_energy() + self.scene.weight * self.y[~self.fixed].sum()
+        return (self.kinetic_energy() + self.scene.weight * self.grains.y[~self.fixed].sum()
                 + self.spring_energy())
 
     def energy_budget(self):
         """(start energy, scale): the scale is the kinetic and spring energy now plus the
         potential the grains could release by falling to the floor."""
         drop = 0.0
-        if np.isfinite(self.limits[2]):
-            drop = self.scene.weight * (self.y[~self.fixed] - self.limits[2]).clip(0).sum()
+        if np.isfinite(self.bounds.floor):
+            drop = self.scene.weight * (self.grains.y[~self.fixed] - self.bounds.floor).clip(0).sum()
         scale = self.kinetic_energy() + self.spring_energy() + drop + 1e-12
         return self.mechanical_energy(), scale
 
@@ -238,7 +246,7 @@ def run(scene: Scene, out, force=False, overwrite=False, progress=False, resume=
                            f"{numba.config.NUMBA_NUM_THREADS}")
     model = NativeModel(scene, threads=threads)
     meta = dict(engine="native", engine_version=f"bedload {__version__}, numba {numba.__version__}",
-                dt=scene.time.dt, n_particles=int(model.x.size), steps=0, threads=threads,
+                dt=scene.time.dt, n_particles=model.n, steps=0, threads=threads,
                 y_origin=model.y_origin, forced=forced)
     writer = ResultWriter(out, scene, meta, overwrite=overwrite, resume=resume)
     with _Interrupts() as interrupts:
@@ -309,10 +317,10 @@ class _Driver:
             name, t_start, n_total = self.stages[index]
             still = name == "packing"
             if not still and model.y_origin is None:
-                model.y_origin = surface_origin(model.y, model.fixed, scene)
+                model.y_origin = surface_origin(model.grains.y, model.fixed, scene)
                 writer.write_meta(y_origin=model.y_origin)
             fluid = model.fluid_block(still)
-            turb = None if still else model.turb_state
+            turb = None if still else model.turb
             if index != first_stage or writer.resumed is None:
                 done = 0
                 self.budget = None
@@ -347,13 +355,13 @@ class _Driver:
                                                          model.energy_columns(0.0)))
         wall = self.wall()
         self._close("finished", rebuilds=model.rebuilds,
-                    ns_per_particle_step=1e9 * wall / max(1, model.steps * model.x.size))
+                    ns_per_particle_step=1e9 * wall / max(1, model.steps * model.n))
 
     def _time_stage(self, name, steps, wall):
         """Wall time of a stage in this process, frames and chunks included."""
         stages = dict(self.writer.meta.get("stages", {}))
         stages[name] = dict(steps=steps, wall_s=wall, ns_per_particle_step=(
-            1e9 * wall / (steps * self.model.x.size) if steps else None))
+            1e9 * wall / (steps * self.model.n) if steps else None))
         self.writer.write_meta(stages=stages)
 
     def _close(self, status, **extra):

@@ -41,24 +41,24 @@ grains = st.integers(2, 60).flatmap(lambda n: st.tuples(
 def test_pair_list_is_the_brute_force_one(g):
     x, y, fixed = (np.array(a) for a in g)
     invm = np.where(fixed, 0.0, 1.0)
-    pi, pj, en, es, act, fn, fs, npairs = build_pairs(x, y, invm, WIDTH, CUT, empty_pairs(), 0)
-    assert pi.size == npairs == len(brute_pairs(x, y, fixed))
-    assert set(zip(pi.tolist(), pj.tolist())) == brute_pairs(x, y, fixed)
-    assert np.all(np.diff(pi) >= 0)
+    pairs = build_pairs(x, y, invm, WIDTH, CUT, empty_pairs())
+    assert pairs.i.size == len(brute_pairs(x, y, fixed))
+    assert set(zip(pairs.i.tolist(), pairs.j.tolist())) == brute_pairs(x, y, fixed)
+    assert np.all(np.diff(pairs.i) >= 0)
 
     # history travels with the pair key to the next list
-    en[:] = np.arange(npairs) + 1.0
-    act[:] = 1
-    again = build_pairs(x, y, invm, WIDTH, CUT, (pi, pj, en, es, act, fn, fs), npairs)
-    assert np.array_equal(again[2], en) and np.array_equal(again[4], act)
+    pairs.e_n[:] = np.arange(pairs.i.size) + 1.0
+    pairs.active[:] = 1
+    again = build_pairs(x, y, invm, WIDTH, CUT, pairs)
+    assert np.array_equal(again.e_n, pairs.e_n) and np.array_equal(again.active, pairs.active)
 
 
 @settings(max_examples=60, deadline=None)
 @given(grains)
 def test_grain_rows_list_each_grains_pairs_in_pair_order(g):
     x, y, fixed = (np.array(a) for a in g)
-    pi, pj, *_, npairs = build_pairs(x, y, np.where(fixed, 0.0, 1.0), WIDTH, CUT,
-                                     empty_pairs(), 0)
+    pairs = build_pairs(x, y, np.where(fixed, 0.0, 1.0), WIDTH, CUT, empty_pairs())
+    pi, pj, npairs = pairs.i, pairs.j, pairs.i.size
     rows = grain_pairs(pi, pj, npairs, x.size, npairs)
     for grain in range(x.size):
         row = rows[grain].astype(np.int64)

@@ -1,0 +1,46 @@
+"""The named structures the kernel takes, one per concern (Numba compiles named tuples
+of arrays and scalars in nopython mode, and caches them).
+
+A block a scene switches off is not a structure with empty fields but None in its
+place (friction, the caps, the weight, the fluid, the turbulence): Numba prunes the
+`is None` branches at compile time, so the machine code that runs the scene does not
+contain the block.
+
+Legend of the short names left (paper notation where the paper has one):
+    i, j         the grains of a pair, i < j; n points from i to j, t = (-n_y, n_x)
+    e_n, e_s     the spring forces of a contact (eqs. 7, 9); f_n, f_s its forces (eqs. 5, 6)
+    image        how many domain widths a grain has crossed the periodic seam (x unwrapped
+                 = x + image width)
+    x_ref, y_ref where a grain was at the last pair-list build (rebuild after skin/2)
+    fdx, fdy     the fluid force on a grain (eqs. 1, 2)
+    xi, zeta     a grain's two standard normals of the turbulence (eq. 16)
+"""
+
+from collections import namedtuple
+
+# per grain: position, half-step velocity, spin; inverse mass and inertia (zero for a
+# fixed grain: its motion is data, not code); the flags and forces a frame records
+Grains = namedtuple("Grains", "x y vx vy omega image inv_mass inv_inertia touched fdx fdy "
+                              "x_ref y_ref")
+# the pair list with each pair's history: springs, whether it is in contact, and the
+# forces of the last step (the contact output)
+Pairs = namedtuple("Pairs", "i j e_n e_s active f_n f_s")
+# where one pair list's step keeps its intermediate values: the unit normal and overlap
+# by pair (threaded) or by contact (serial, the contacts' pair indices in `live`); the
+# contact forces (x, y, torque, and threaded the overlap) in one row per pair (threaded)
+# or summed per grain (serial); each grain's pairs (threaded, neighbours.grain_pairs)
+Work = namedtuple("Work", "rows nx ny overlap live forces")
+# the contact law's constants and the geometry it works in; `clip`: the total normal
+# force is clipped at zero (contact.normal_rule = "clip")
+Law = namedtuple("Law", "d kn eta_n dt width skin clip")
+# the tangential spring, dashpot and Coulomb slip (eqs. 9, 10, 12, 13); None with mu = 0
+Friction = namedtuple("Friction", "ks eta_s mu")
+# the carrier flow (bedload.flow.FlowTable) and the drag law
+# 1/2 rho A2 d^2 (C_Dinf |u_r| + 24 nu/d) u_r (eqs. 1, 4) as c_quad |u_r| u_r + c_lin u_r;
+# y_lo, inv_dy place the table's rows; y0 is the flow origin
+Fluid = namedtuple("Fluid", "table y_lo inv_dy c_quad c_lin y0")
+# each grain's draw (xi, zeta), when it renews, its draw counter, and the run's key
+# (bedload.native.rng)
+Turbulence = namedtuple("Turbulence", "xi zeta t_next counter key")
+# the blow-up bounds: deepest overlap (m), squared speed (m2/s2), lowest elevation (m)
+Bounds = namedtuple("Bounds", "overlap speed2 floor")
