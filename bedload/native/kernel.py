@@ -70,8 +70,13 @@ def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, law, cap_n,
     vn = dvx * nx + dvy * ny  # rate of approach, d(xi_n)/dt
     if active:
         e_n = e_n + law.kn * vn * law.dt  # eq. 7
+        t_in = law.dt
     else:
-        e_n = law.kn * overlap  # first detection: the overlap, not a whole step of approach
+        # First detection: the springs hold what the part of the last step in contact
+        # gave them, the overlap for e_n and overlap / approach rate of sliding for e_s,
+        # not a whole step of either (an overlap without approach: no sliding yet)
+        e_n = law.kn * overlap
+        t_in = min(overlap / vn, law.dt) if vn > 0.0 else 0.0
     if cap_n is not None:
         e_n = min(e_n, cap_n)
     if e_n < 0.0:
@@ -82,7 +87,7 @@ def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, law, cap_n,
     f_s = 0.0
     if friction is not None:
         vt = -dvx * ny + dvy * nx + 0.5 * law.d * w_sum  # sliding rate incl. spin
-        e_s = e_s + friction.ks * vt * law.dt  # eq. 9
+        e_s = e_s + friction.ks * vt * t_in  # eq. 9
         if cap_s is not None:
             e_s = max(-cap_s, min(e_s, cap_s))
         limit = friction.mu * e_n

@@ -8,7 +8,11 @@ and every change of velocity is the contact's.
   "paper" and the "clip" normal rule, for a free pair and a grain on a fixed grain,
   with the error falling at first order in dt.
 * Oblique impact: Coulomb slip throughout gives tangential / normal impulse = mu;
-  a near-normal impact sticks and stays below it.
+  a near-normal impact sticks and stays below it. Without damping and slip the
+  tangential spring is an oscillator of omega_t^2 = ks (1 + 1/K^2) / m* for the
+  contact's pi / omega_n, so the contact point's tangential speed leaves at
+  cos(pi omega_t / omega_n) of its arrival; a new contact's tangential spring starts
+  from the part of the step in contact, so that result carries no bias in dt.
 * With no damping and no friction a multi-body collision sequence conserves energy,
   and momentum where no fixed grain takes part.
 """
@@ -137,6 +141,43 @@ def test_near_normal_impact_sticks_below_mu(run_scene, vt_over_vn):
     ratio, _, _, _ = oblique(run_scene, vt_over_vn)
     print(f"\n[near-normal vt/vn={vt_over_vn}] J_t/J_n = {ratio:.4f} (mu = 0.5)")
     assert 0.0 < ratio < 0.8 * 0.5
+
+
+def sticking_pair(run_scene, dt, phase, vn=0.0866, vt=0.05):
+    """Grain 0 strikes a free grain 1 at normal speed vn (along x at the touch) and
+    tangential speed vt, the surfaces touching `phase` into a step; no damping, no slip
+    (mu huge), no caps. Returns the contact point's tangential speed after / before."""
+    gap = vn * dt * (N_FREE + phase)
+    t_hit = gap / vn
+    bodies = [dict(x=0.01, y=0.01 - vt * t_hit, vx=vn, vy=vt), dict(x=0.01 + D + gap, y=0.01)]
+    scene = explicit_scene(bodies, **{
+        "contact.eta_n": 0.0, "contact.eta_s": 0.0, "contact.mu": 1e6,
+        "contact.en_max": math.inf, "contact.es_max": math.inf, "time.dt": dt,
+        "time.duration": t_hit + 3e-5, "output.every": 1e-5})
+    res = run_scene(scene)
+    a, b = frames_of(res, 0).iloc[-1], frames_of(res, 1).iloc[-1]
+    assert a["ncontact"] == 0 and b["vx"] > 0  # they met and parted
+    # n = x at the touch, t = (0, 1): sliding rate (v_0 - v_1) . t + (d/2)(w_0 + w_1)
+    return ((a["vy"] - b["vy"]) + 0.5 * D * (a["omega"] + b["omega"])) / vt, scene
+
+
+def test_sticking_impact_starts_its_tangential_spring_without_bias(run_scene):
+    for dt in (4e-7, 2e-7):
+        errors = []
+        for phase in (np.arange(12) + 0.5) / 12:
+            ratio, scene = sticking_pair(run_scene, dt, phase)
+            k2 = scene.inertia / (scene.mass * (0.5 * D) ** 2)
+            exact = math.cos(math.pi * math.sqrt(scene.contact.ks / scene.contact.kn
+                                                 * (1.0 + 1.0 / k2)))
+            errors.append(ratio - exact)
+        bias, spread = float(np.mean(errors)), float(np.mean(np.abs(errors)))
+        print(f"\n[sticking pair dt={dt:g}] e_t exact {exact:.5f}; error over the contact "
+              f"phases: mean {bias:+.2e}, mean |.| {spread:.2e}")
+        # the error comes from where in a step the contact starts: its mean over the
+        # phases is small against its size (a whole step of sliding counted at the first
+        # detection gave a mean of -0.031 against 0.041 at dt = 4e-7 s)
+        assert abs(bias) < 0.3 * spread
+        assert spread < 0.1 * dt / 2e-7
 
 
 ELASTIC = {"contact.mu": 0.0, "contact.eta_n": 0.0, "contact.eta_s": 0.0,
