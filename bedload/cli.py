@@ -44,16 +44,17 @@ def cmd_run(args):
 def cmd_check(args):
     import pandas as pd
 
-    from .stability import stability, verdict
+    from .stability import describe, stability, verdict
     scene = _scene(args.scene)
     table = stability(scene)
-    with pd.option_context("display.width", 160, "display.float_format", "{:.4g}".format):
+    with pd.option_context("display.width", 200, "display.float_format", "{:.4g}".format):
         print(table.to_string(index=False))
     ok, worst = verdict(scene)
-    limit = f"dt = {scene.time.dt:g} s against dt_crit = {worst['dt_crit']:.3g} s ({worst['kind']})"
+    limit = f"dt = {scene.time.dt:g} s against {describe(worst)}"
     if ok:
         print(f"stable: {limit}")
         return 0
+    sys.stdout.flush()  # the table first, then the verdict, on a terminal or a pipe
     print(f"bedload: unstable: {limit}", file=sys.stderr)
     return 1
 

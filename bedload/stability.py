@@ -16,10 +16,14 @@ import math
 import numpy as np
 import pandas as pd
 
+from .build import initial_bodies
 from .constants import A2
+from .geometry import close_pairs
 from .scene import Scene
 
 LATTICE_MAX = 12  # columns and layers of the lattice the bed mode is computed on
+DENSE_MAX = 400  # loose grains up to which the bodies' highest mode is an exact eigenvalue
+TOUCH_TOLERANCE = 1e-6  # d: bodies this close to touching count as in contact
 
 
 def _leapfrog_limit(omega, zeta):
@@ -72,37 +76,71 @@ def _lattice(columns, layers, d):
     return np.array(xs), np.array(ys), np.array(fixed), columns * d
 
 
-def bed_omega_max(scene: Scene) -> float:
-    """Highest angular frequency of the packed bed: sqrt of the largest eigenvalue of
-    M^-1/2 K M^-1/2 over the translations and spins of the loose grains."""
+def _contact_rows(x, y, fixed, width, d, scene):
+    """The contact stiffness K = sum_p k_p b_p b_p^T over the loose grains' translations
+    and spins (3 per grain, scaled by M^-1/2): for each touching pair (not both fixed) a
+    normal row and a tangential row b_p, as sparse entries. Returns (row, column, value
+    of each entry; k_p and eta_p of each row; number of columns)."""
+    touching = close_pairs(x, y, width, d * (1.0 + TOUCH_TOLERANCE))
+    touching = touching[~(fixed[touching[:, 0]] & fixed[touching[:, 1]])]
+    loose = np.flatnonzero(~fixed)
+    dof = np.full(x.size, -1)
+    dof[loose] = 3 * np.arange(loose.size)
+    i, j = touching[:, 0], touching[:, 1]
+    dx = x[j] - x[i]
+    dx -= width * np.round(dx / width)
+    dist = np.hypot(dx, y[j] - y[i])
+    nx, ny = dx / dist, (y[j] - y[i]) / dist
+    npair, pair = len(i), np.arange(len(i))
+    r_t, r_r = 1.0 / math.sqrt(scene.mass), 1.0 / math.sqrt(scene.inertia)
+    entries = []
+    for grain, sign in ((i, 1.0), (j, -1.0)):  # the normal moves i by n, j by -n
+        own = dof[grain] >= 0
+        q, g = pair[own], dof[grain[own]]
+        entries += [(q, g, sign * nx[own] * r_t), (q, g + 1, sign * ny[own] * r_t),
+                    # the tangential spring: the contact point slides by +-t and r per spin
+                    (q + npair, g, -sign * ny[own] * r_t), (q + npair, g + 1, sign * nx[own] * r_t),
+                    (q + npair, g + 2, np.full(q.size, 0.5 * d * r_r))]
+    row, col, val = (np.concatenate(parts) for parts in zip(*entries)) if entries else \
+        (np.zeros(0, int), np.zeros(0, int), np.zeros(0))
+    friction = scene.friction_on
+    stiff = np.repeat([scene.contact.kn, scene.contact.ks if friction else 0.0], npair)
+    damping = np.repeat([scene.contact.eta_n, scene.contact.eta_s if friction else 0.0], npair)
+    return row, col, val, stiff, damping, 3 * loose.size
+
+
+def highest_mode(x, y, fixed, width, scene):
+    """The highest mode of the grains' contact network as placed: (omega, zeta, exact).
+    omega^2 is the largest eigenvalue of A = M^-1/2 K M^-1/2 and zeta the damping ratio
+    of its eigenvector v, v^T M^-1/2 C M^-1/2 v / (2 omega), with C the dashpots of the
+    same rows. Beyond DENSE_MAX loose grains, the Gershgorin bound of the eigenvalues (a
+    safe upper bound) and the largest damping ratio of one row alone at it."""
+    row, col, val, stiff, damping, ncol = _contact_rows(
+        np.asarray(x, float), np.asarray(y, float), np.asarray(fixed, bool), width,
+        scene.particles.diameter, scene)
+    if not row.size:
+        return 0.0, 0.0, True
+    if ncol <= 3 * DENSE_MAX:
+        b = np.zeros((stiff.size, ncol))
+        b[row, col] = val
+        values, vectors = np.linalg.eigh((b.T * stiff) @ b)
+        omega = math.sqrt(max(values[-1], 0.0))
+        along = b @ vectors[:, -1]
+        return omega, float(damping @ along**2) / (2.0 * max(omega, 1e-300)), True
+    # |A_ij| <= sum_p k_p |b_pi| |b_pj|: the row sums of that bound every eigenvalue
+    norm1 = np.bincount(row, np.abs(val), stiff.size)
+    omega = math.sqrt(np.bincount(col, stiff[row] * np.abs(val) * norm1[row], ncol).max())
+    norm2 = np.bincount(row, val**2, stiff.size)
+    return omega, float((damping * norm2).max()) / (2.0 * omega), False
+
+
+def bed_mode(scene: Scene):
+    """(omega, zeta) of the packed bed's highest mode: on the hexagonal lattice a bed of
+    this width packs into (at most LATTICE_MAX columns and layers), on its fixed row."""
     d = scene.particles.diameter
     cols = min(scene.bed.columns, LATTICE_MAX)
     x, y, fixed, width = _lattice(cols, min(scene.bed.layers, LATTICE_MAX), d)
-    loose = np.flatnonzero(~fixed)
-    dof = {g: 3 * k for k, g in enumerate(loose)}
-    K = np.zeros((3 * loose.size, 3 * loose.size))
-    ks = scene.contact.ks if scene.friction_on else 0.0
-    r = 0.5 * d
-    for i in range(x.size):
-        for j in range(i + 1, x.size):
-            dx = (x[j] - x[i] + 0.5 * width) % width - 0.5 * width
-            dy = y[j] - y[i]
-            if math.hypot(dx, dy) > d * (1 + 1e-9) or (fixed[i] and fixed[j]):
-                continue
-            n = np.array([dx, dy]) / math.hypot(dx, dy)
-            t = np.array([-n[1], n[0]])
-            for stiff, vec_i, vec_j in ((scene.contact.kn, [*n, 0.0], [*-n, 0.0]),
-                                        (ks, [*t, r], [*-t, r])):
-                b = np.zeros(K.shape[0])
-                if not fixed[i]:
-                    b[dof[i]:dof[i] + 3] = vec_i
-                if not fixed[j]:
-                    b[dof[j]:dof[j] + 3] = vec_j
-                K += stiff * np.outer(b, b)
-    inv_sqrt_m = np.tile([1.0 / math.sqrt(scene.mass)] * 2 + [1.0 / math.sqrt(scene.inertia)],
-                         loose.size)
-    A = K * np.outer(inv_sqrt_m, inv_sqrt_m)
-    return math.sqrt(max(np.linalg.eigvalsh(A).max(), 0.0))
+    return highest_mode(x, y, fixed, width, scene)[:2]
 
 
 def drag_relaxation(scene: Scene) -> float:
@@ -115,39 +153,78 @@ def drag_relaxation(scene: Scene) -> float:
     return scene.mass / slope if slope > 0 else math.inf
 
 
+COLUMNS = ("kind", "mode", "m_star", "omega", "dt_crit", "omega_dt", "zeta", "e", "t_contact",
+           "stable", "note")
+
+
 def stability(scene: Scene) -> pd.DataFrame:
-    """One row per contact kind (pair, fixed, bed) and for the drag: m*, omega, dt_crit,
-    omega*dt, zeta, e, contact duration, stable."""
+    """One row per mode the scene can have: the normal and tangential-rotational modes
+    of a free pair and of a grain on a fixed grain, the highest mode of the packed bed
+    (bed scenes) or of the bodies as placed (explicit scenes), and the drag; columns
+    COLUMNS. A mode the scene cannot have is a row with no dt_crit, saying why."""
     c, dt, m = scene.contact, scene.time.dt, scene.mass
     rows = []
 
-    def add(kind, m_star, omega, zeta, e, t_c, dt_crit):
-        rows.append(dict(kind=kind, m_star=m_star, omega=omega, dt_crit=dt_crit,
+    def add(kind, mode, m_star=math.nan, omega=math.nan, zeta=math.nan, e=math.nan,
+            t_c=math.nan, dt_crit=math.nan, note=""):
+        rows.append(dict(kind=kind, mode=mode, m_star=m_star, omega=omega, dt_crit=dt_crit,
                          omega_dt=omega * dt, zeta=zeta, e=e, t_contact=t_c,
-                         stable=dt <= dt_crit))
+                         stable=not dt > dt_crit, note=note))
 
-    kinds = [("pair", 0.5 * m), ("fixed", m)]
-    for kind, m_star in kinds:
+    bodies = initial_bodies(scene)
+    n_loose = int((~bodies.fixed).sum())
+    absent = {"pair": "fewer than two loose grains" if n_loose < 2 else "",
+              "fixed": "no fixed grain" if not bodies.fixed.any() else ""}
+    # m r^2 / I: how much easier the contact point slides when the grains may also spin
+    spin = m * (0.5 * scene.particles.diameter) ** 2 / scene.inertia
+    for kind, m_star in (("pair", 0.5 * m), ("fixed", m)):
+        if absent[kind]:
+            add(kind, "normal", note=f"left out: {absent[kind]}")
+            continue
         omega = math.sqrt(c.kn / m_star)
         zeta = c.eta_n / (2.0 * math.sqrt(m_star * c.kn))
-        add(kind, m_star, omega, zeta, restitution(zeta, c.normal_rule),
+        add(kind, "normal", m_star, omega, zeta, restitution(zeta, c.normal_rule),
             contact_duration(omega, zeta, c.normal_rule), _leapfrog_limit(omega, zeta))
-    if not scene.explicit:
-        omega = bed_omega_max(scene)
-        m_eff = c.kn / omega**2
-        zeta = c.eta_n / (2.0 * math.sqrt(m_eff * c.kn))
-        add("bed", m_eff, omega, zeta, math.nan, math.nan, _leapfrog_limit(omega, zeta))
+        if not (scene.friction_on and c.ks > 0):
+            add(kind, "tangential", note="left out: no tangential spring (mu = 0 or ks = 0)")
+            continue
+        # d(v_t)/dt = -f_s (1 + m r^2/I) / m*: the spring and dashpot of a reduced mass
+        m_t = m_star / (1.0 + spin)
+        omega = math.sqrt(c.ks / m_t)
+        zeta = c.eta_s / (2.0 * math.sqrt(m_t * c.ks))
+        add(kind, "tangential", m_t, omega, zeta, dt_crit=_leapfrog_limit(omega, zeta))
+    if scene.explicit:
+        omega, zeta, exact = highest_mode(bodies.x, bodies.y, bodies.fixed, scene.width, scene)
+        if omega > 0:
+            add("bodies", "network", c.kn / omega**2, omega, zeta,
+                dt_crit=_leapfrog_limit(omega, zeta),
+                note="" if exact else f"Gershgorin bound (over {DENSE_MAX} loose grains)")
+        else:
+            add("bodies", "network", note="left out: no bodies touch at the start")
+    else:
+        omega, zeta = bed_mode(scene)
+        add("bed", "lattice", c.kn / omega**2, omega, zeta, dt_crit=_leapfrog_limit(omega, zeta))
     if scene.fluid_on:
         tau = drag_relaxation(scene)
-        add("drag", m, 1.0 / tau, math.nan, math.nan, tau, 2.0 * tau)
-    return pd.DataFrame(rows)
+        add("drag", "relaxation", m, 1.0 / tau, t_c=tau, dt_crit=2.0 * tau)
+    return pd.DataFrame(rows, columns=COLUMNS)
 
 
 def verdict(scene: Scene):
-    """(stable, limiting row) for the scene's dt."""
-    table = stability(scene)
+    """(stable, limiting row): the row of the smallest dt_crit, None where no mode
+    limits the step."""
+    table = stability(scene).dropna(subset=["dt_crit"])
+    if table.empty:
+        return True, None
     worst = table.loc[table["dt_crit"].idxmin()]
     return bool(worst["stable"]), worst
+
+
+def describe(worst) -> str:
+    """The limit a verdict found, as text: "dt_crit = 3.65e-06 s (bed lattice mode)"."""
+    if worst is None:
+        return "no mode limits the step"
+    return f"dt_crit = {worst['dt_crit']:.3g} s ({worst['kind']} {worst['mode']} mode)"
 
 
 def require_stable(scene: Scene, force: bool = False) -> bool:
@@ -157,7 +234,6 @@ def require_stable(scene: Scene, force: bool = False) -> bool:
 
     ok, worst = verdict(scene)
     if not ok and not force:
-        raise UnstableError(
-            f"time.dt = {scene.time.dt:g} s is past the critical step {worst['dt_crit']:.3g} s "
-            f"of the {worst['kind']} mode; use a smaller time.dt or --force")
+        raise UnstableError(f"time.dt = {scene.time.dt:g} s is past {describe(worst)}; use a "
+                            f"smaller time.dt or --force")
     return not ok

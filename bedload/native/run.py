@@ -22,7 +22,7 @@ from ..constants import (A2, ENERGY_SLACK, NEZU_U, OVERLAP_LIMIT, SKIN, SPEED_FA
 from ..flow import FlowTable, log_law
 from ..results import FLUSH_FRAMES, ResultWriter, energy_columns, open_result, packing_record
 from ..scene import Scene
-from ..stability import require_stable, verdict
+from ..stability import describe, require_stable, verdict
 from . import kernel
 from .neighbours import build_pairs, empty_pairs
 from .structures import Bounds, Friction, Fluid, Grains, Law, Pairs, Turbulence
@@ -214,10 +214,9 @@ def _blow_up_message(scene, t, status, culprit, value):
     unit = {kernel.OVERLAP: " m", kernel.SPEED: " m/s", kernel.LEFT: " m",
             kernel.ENERGY: " J"}.get(status, "")
     who = f"particle {culprit}" if culprit >= 0 else "the system"
-    cause = (f"time.dt = {scene.time.dt:g} s is past dt_crit = {worst['dt_crit']:.3g} s "
-             f"({worst['kind']}); reduce time.dt" if not ok else
-             f"time.dt = {scene.time.dt:g} s is within dt_crit = {worst['dt_crit']:.3g} s "
-             f"({worst['kind']}); check the forcing (fluid.shields) and the contact constants")
+    cause = (f"time.dt = {scene.time.dt:g} s is past {describe(worst)}; reduce time.dt"
+             if not ok else f"time.dt = {scene.time.dt:g} s is within {describe(worst)}; check "
+             f"the forcing (fluid.shields) and the contact constants")
     return (f"blow-up at t = {t:.6g} s: {who} shows {what} ({value:.3g}{unit}); "
             f"{cause}")
 

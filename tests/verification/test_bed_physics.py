@@ -23,7 +23,7 @@ import pytest
 import bedload
 from bedload.errors import BlowUpError, UnstableError
 from bedload.native import kernel
-from bedload.stability import verdict
+from bedload.stability import describe, stability, verdict
 from helpers import D, G, explicit_scene, paper_scene
 
 A3 = math.pi / 6.0
@@ -165,6 +165,42 @@ def test_check_and_run_near_the_limit(run_scene):
         f"{p['vmax_final']:.2e} m/s" for dt, (ok, p) in results.items()))
     assert results[3e-6][0] and results[3e-6][1]["at_rest"]
     assert not results[4e-6][0] and not results[4e-6][1]["at_rest"]
+
+
+def stack(loose: int, dt=None):
+    """`loose` grains stacked on a fixed grain, touching, under gravity in air: ks = kn,
+    sphere inertia (the fastest tangential-rotational mode against the normal one), no
+    slip (mu huge) or caps. The lowest grain spins slowly at the start, which sets the
+    tangential modes going."""
+    bodies = [dict(x=0.02, y=0.5 * D, fixed=True)] + [
+        dict(x=0.02, y=(k + 1.5) * D, omega=0.01 if k == 0 else 0.0) for k in range(loose)]
+    scene = explicit_scene(bodies, **{
+        "run.gravity": G, "particles.inertia": "sphere", "contact.ks": 9.45e6,
+        "contact.mu": 1e6, "contact.en_max": math.inf, "contact.es_max": math.inf,
+        "time.duration": 2e-3, "output.every": 1e-4})
+    return scene if dt is None else scene.replace(**{"time.dt": dt})
+
+
+@pytest.mark.parametrize("loose, limiting", [(1, ("fixed", "tangential")),
+                                             (2, ("bodies", "network"))])
+def test_check_counts_the_tangential_modes(run_scene, loose, limiting):
+    """With ks = kn and sphere inertia the tangential-rotational mode is faster than the
+    normal one, omega_t^2 = ks (1 + m r^2/I) / m*; on a stack the coupled network is
+    faster still. check's limit is where a run turns unstable: 0.95 of it runs bounded,
+    1.05 of it blows up."""
+    table = stability(stack(loose))
+    ok, worst = verdict(stack(loose))
+    # one contact: its network mode is its tangential mode
+    row = table[(table["kind"] == limiting[0]) & (table["mode"] == limiting[1])]
+    assert float(row["dt_crit"].iloc[0]) == pytest.approx(worst["dt_crit"], rel=1e-9)
+    normal = table[(table["mode"] == "normal")]["dt_crit"].min()
+    assert worst["dt_crit"] < 0.8 * normal  # the normal rows alone would be unsafe here
+    below = run_scene(stack(loose, 0.95 * worst["dt_crit"]))
+    assert below.meta["status"] == "finished" and below.energy["vmax"].max() < 1e-3
+    with pytest.raises(BlowUpError):
+        run_scene(stack(loose, 1.05 * worst["dt_crit"]), force=True)
+    print(f"\n[stack of {loose}] {describe(worst)}; normal modes alone {normal:.3g} s; "
+          f"vmax at 0.95 of it {below.energy['vmax'].max():.2e} m/s")
 
 
 # -- specialisation -------------------------------------------------------------------

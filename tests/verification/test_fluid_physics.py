@@ -80,7 +80,7 @@ def test_free_grain_is_carried_to_the_mean_flow(run_scene, exposure):
         **{"fluid.enabled": True, "fluid.exposure": exposure, "fluid.origin": ORIGIN,
            "fluid.shear_velocity": U_STAR,
            "fluid.depth": DEPTH, "fluid.viscosity": 1.0e-3,  # m / b = 4.4 ms relaxation
-           "contact.kn": 1.0e3, "domain.width": 0.1,
+           "contact.kn": 1.0e3, "contact.ks": 1.0e3, "domain.width": 0.1,
            "time.dt": 1e-5, "time.duration": 0.12, "output.every": 1e-2})
     assert scene.run.gravity == 0.0
     res = run_scene(scene)

@@ -83,8 +83,8 @@ def test_collision_across_seam_equals_interior(run_scene, make):
 
 def test_unwrapped_x_is_continuous_across_the_seam(run_scene):
     scene = explicit_scene([dict(x=W - 0.002, y=0.01, vx=-0.5), dict(x=0.002, y=0.03, vx=0.5)],
-                           **{"domain.width": W, "contact.kn": 1.0e3, "time.dt": 1e-5,
-                              "time.duration": 0.25, "output.every": 1e-3})
+                           **{"domain.width": W, "contact.kn": 1.0e3, "contact.ks": 1.0e3,
+                              "time.dt": 1e-5, "time.duration": 0.25, "output.every": 1e-3})
     f = run_scene(scene).frames
     for pid, v in ((0, -0.5), (1, 0.5)):
         g = f[f["id"] == pid]

@@ -45,7 +45,7 @@ def turbulent_scene(heights, dt, duration, renewal):
         **{"particles.density": DENSITY, "fluid.enabled": True, "turbulence.enabled": True,
            "turbulence.renewal_time": renewal, "fluid.depth": DEPTH, "fluid.origin": 0.0,
            "fluid.shear_velocity": U_STAR,
-           "contact.kn": 1.0e3, "domain.width": 2 * D * PER_ROW,
+           "contact.kn": 1.0e3, "contact.ks": 1.0e3, "domain.width": 2 * D * PER_ROW,
            "time.dt": dt, "time.duration": duration, "output.every": dt, "run.seed": 11})
 
 
