@@ -25,14 +25,14 @@ def test_check_flags_the_papers_time_step():
     assert ok.returncode == 0 and "stable: dt = 1e-06" in ok.stdout
     bad = bedload("check", "paper_table1_dt.toml")
     assert bad.returncode == 1
-    assert "unstable: dt = 2e-05 s against dt_crit = 3.65e-06 s (bed)" in bad.stderr
+    assert "unstable: dt = 2e-05 s against dt_crit = 3.65e-06 s (bed lattice mode)" in bad.stderr
     for kind in ("pair", "fixed", "bed", "drag"):
         assert kind in bad.stdout
 
 
 def test_run_refuses_unstable_scene_without_force(tmp_path):
     proc = bedload("run", "paper_table1_dt.toml", "--out", str(tmp_path / "r"))
-    assert "past the critical step" in one_line_error(proc) and proc.returncode == 1
+    assert "is past dt_crit" in one_line_error(proc) and proc.returncode == 1
     assert not (tmp_path / "r").exists()
 
 
