@@ -35,7 +35,13 @@ SPEED_FACTOR = 10.0  # speeds and U(h) + TURBULENT_SIGMAS s_u
 TURBULENT_SIGMAS = 5.0  # 1: a grain is carried at most this many s_u past the mean flow
 ENERGY_SLACK = 0.05  # 1: where nothing feeds energy in, the mechanical energy may not rise
 #                      above its start by more than this fraction of its scale
-REST_SPEED = 1e-3  # m/s: a packed bed is at rest when no loose grain moves faster
+SETTLED_SPEED = 1e-3  # m/s: a bed has settled (no rearrangement) when no loose grain has
+SETTLED_TIME = 0.01  # s    moved faster for this long (EnergyGuard in native/run.py)
+SETTLED_SLACK = 1.0  # 1: a settled bed may gain at most this fraction of the kinetic and
+#                       spring energy it held when it settled
+REST_SPEED = 1e-4  # m/s: a packed bed is at rest when no loose grain moves faster: the
+#                    paper bed packed 0.3 s at dt = 1e-6 s ends at 4e-7 to 8e-6 m/s (seeds
+#                    1-3), one packed at 1.0x its critical step still vibrates at 2e-4 m/s
 
 # -- scene validation ---------------------------------------------------------------------
 MAX_JITTER = 0.25  # d: largest initial displacement; keeps the lattice rows apart

@@ -47,7 +47,7 @@ THREADED = False
 ZERO, ONE = np.uint64(0), np.uint64(1)
 STATUS = {NAN: "a non-finite position or velocity", OVERLAP: "an overlap beyond the bound",
           SPEED: "a speed beyond the bound", LEFT: "a grain below the fixed bed",
-          ENERGY: "kinetic energy growing without a source"}
+          ENERGY: "mechanical energy growing without a source"}
 
 
 @njit(cache=True)

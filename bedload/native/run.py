@@ -17,8 +17,9 @@ import numpy as np
 from .._version import __version__
 from ..build import initial_bodies, surface_origin
 from ..errors import BedloadError, BlowUpError, InterruptedRun, RunDirError
-from ..constants import (A2, ENERGY_SLACK, NEZU_U, OVERLAP_LIMIT, SKIN, SPEED_FACTOR,
-                         SPEED_FLOOR, TURBULENT_SIGMAS)
+from ..constants import (A2, ENERGY_SLACK, NEZU_U, OVERLAP_LIMIT, SETTLED_SLACK,
+                         SETTLED_SPEED, SETTLED_TIME, SKIN, SPEED_FACTOR, SPEED_FLOOR,
+                         TURBULENT_SIGMAS)
 from ..flow import FlowTable, log_law
 from ..results import FLUSH_FRAMES, ResultWriter, energy_columns, open_result, packing_record
 from ..scene import Scene
@@ -198,14 +199,63 @@ class NativeModel:
         return (self.kinetic_energy() + self.scene.weight * self.grains.y[~self.fixed].sum()
                 + self.spring_energy())
 
-    def energy_budget(self):
-        """(start energy, scale): the scale is the kinetic and spring energy now plus the
-        potential the grains could release by falling to the floor."""
+
+class EnergyGuard:
+    """Where nothing feeds energy in (packing, still water, no fluid), the mechanical
+    energy (kinetic + gravitational + springs) can only fall: dashpots, slip and drag
+    dissipate. A leapfrog past its limit gains energy before any other bound is reached.
+
+    While grains move, the energy may not rise above its start by more than ENERGY_SLACK
+    of a scale that covers the kinetic and spring energy at the start and the potential
+    the grains could release falling to the floor (the energy of the half-step
+    velocities is only that accurate while grains collide). Once the bed has settled (no
+    loose grain faster than SETTLED_SPEED for SETTLED_TIME), the reference is the lowest
+    energy since and the slack SETTLED_SLACK of the kinetic and spring energy then (the
+    energy of a vibrating bed, measured at staggered times, swings by a fraction of it):
+    a settled bed that gains energy is caught long before its grains move fast. A grain
+    faster than SETTLED_SPEED again (a rearrangement) unsettles it."""
+
+    FIELDS = ("reference", "scale", "quiet_since", "settled", "settled_reference",
+              "settled_scale")
+
+    def __init__(self, model: NativeModel, t: float, state=None):
+        self.model = model
+        if state is not None:
+            for name, value in zip(self.FIELDS, state):
+                setattr(self, name, float(value))
+            self.settled = bool(self.settled)
+            return
+        floor = model.bounds.floor
         drop = 0.0
-        if np.isfinite(self.bounds.floor):
-            drop = self.scene.weight * (self.grains.y[~self.fixed] - self.bounds.floor).clip(0).sum()
-        scale = self.kinetic_energy() + self.spring_energy() + drop + 1e-12
-        return self.mechanical_energy(), scale
+        if np.isfinite(floor):
+            drop = model.scene.weight * (model.grains.y[~model.fixed] - floor).clip(0).sum()
+        self.reference = model.mechanical_energy()
+        self.scale = model.kinetic_energy() + model.spring_energy() + drop + 1e-12
+        self.quiet_since, self.settled = np.nan, False
+        self.settled_reference = self.settled_scale = np.nan
+        self.gain(t)
+
+    def gain(self, t: float) -> float:
+        """The energy gained beyond the slack at time t (J); 0.0 where within it."""
+        m = self.model
+        energy = m.mechanical_energy()
+        if float(m.energy_columns(t)["vmax"][0]) >= SETTLED_SPEED:
+            self.quiet_since, self.settled = np.nan, False
+        elif np.isnan(self.quiet_since):
+            self.quiet_since = t
+        elif not self.settled and t - self.quiet_since >= SETTLED_TIME:
+            self.settled = True
+            self.settled_reference = energy
+            self.settled_scale = m.kinetic_energy() + m.spring_energy() + 1e-30
+        if self.settled:
+            self.settled_reference = min(self.settled_reference, energy)
+            gained, slack = energy - self.settled_reference, SETTLED_SLACK * self.settled_scale
+        else:
+            gained, slack = energy - self.reference, ENERGY_SLACK * self.scale
+        return gained if gained > slack else 0.0
+
+    def state(self) -> np.ndarray:
+        return np.array([float(getattr(self, name)) for name in self.FIELDS])
 
 
 def _blow_up_message(scene, t, status, culprit, value):
@@ -269,7 +319,7 @@ class _Driver:
         self.every = max(1, round(scene.output.every / scene.time.dt))
         self.stages = stages_of(scene)
         self.position = (0, 0)  # (stage index, steps done in it)
-        self.budget = None
+        self.guard = None
         self.wall_before = 0.0
         if writer.resumed is not None:
             self._restore(writer.resumed)
@@ -280,7 +330,8 @@ class _Driver:
     def _restore(self, saved):
         extra = self.model.restore(saved)
         self.position = (int(extra["stage"]), int(extra["done"]))
-        self.budget = None if np.isnan(extra["budget"]).any() else tuple(extra["budget"])
+        guard = extra["energy_guard"]
+        self.guard = None if np.isnan(guard[0]) else EnergyGuard(self.model, 0.0, guard)
         self.wall_before = float(extra["wall"])
 
     def record(self, t):
@@ -297,9 +348,10 @@ class _Driver:
     def checkpoint(self):
         """Flush the chunks, then save the state they end at (a resume starts there)."""
         self.writer.flush()
-        budget = np.array(self.budget if self.budget is not None else (np.nan, np.nan))
+        guard = self.guard.state() if self.guard is not None else \
+            np.full(len(EnergyGuard.FIELDS), np.nan)
         self.writer.checkpoint(self.model.state(), stage=self.position[0],
-                               done=self.position[1], budget=budget, wall=self.wall())
+                               done=self.position[1], energy_guard=guard, wall=self.wall())
         self.frames_buffered, self.last_flush = 0, wallclock.perf_counter()
 
     def wall(self):
@@ -322,9 +374,7 @@ class _Driver:
             turb = None if still else model.turb
             if index != first_stage or writer.resumed is None:
                 done = 0
-                self.budget = None
-                if still or not scene.fluid_on or scene.fluid.shields == 0.0:
-                    self.budget = model.energy_budget()  # no flow source: energy can only fall
+                self.guard = EnergyGuard(model, t_start) if still or not scene.flow_on else None
             stage_clock, stage_from = wallclock.perf_counter(), done
             while done < n_total:
                 status, ran, culprit, value = model.advance(
@@ -334,9 +384,9 @@ class _Driver:
                 if self.bar is not None:
                     self.bar.update(ran)
                 t = t_start + done * dt
-                if status == kernel.OK and self.budget is not None:
-                    gain = model.mechanical_energy() - self.budget[0]
-                    if gain > ENERGY_SLACK * self.budget[1]:
+                if status == kernel.OK and self.guard is not None:
+                    gain = self.guard.gain(t)
+                    if gain > 0.0:
                         status, culprit, value = kernel.ENERGY, -1, gain
                 self.record(t)
                 if status != kernel.OK:

@@ -142,3 +142,18 @@ def test_shear_velocity_scene_saves_without_shields(tmp_path):
     assert bedload.load_scene(scene.save(tmp_path / "s.toml")) == scene
     with pytest.raises(SceneError, match="both set the flow"):
         scene.replace(**{"fluid.shields": 1.0})
+
+
+@pytest.mark.parametrize("fluid, gravity, flow", [
+    ({"shields": 0.0}, 9.81, False),  # still water
+    ({"shields": 0.5}, 9.81, True),
+    ({"shear_velocity": 0.02}, 9.81, True),  # u* given: a flow whatever the default tau*
+    ({"shear_velocity": 0.02}, 0.0, True),
+    ({"enabled": False}, 9.81, False),
+])
+def test_a_flow_exists_where_u_star_is_positive(fluid, gravity, flow):
+    """The energy guard of the native model is on exactly where no flow feeds energy in."""
+    data = {"fluid": fluid, "run": {"gravity": gravity}}
+    if fluid.get("enabled") is False:
+        data["turbulence"] = {"enabled": False}
+    assert Scene.from_dict(data).flow_on == flow

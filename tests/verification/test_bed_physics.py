@@ -150,21 +150,28 @@ def test_unstable_dt_is_checked_unstable_and_blows_up(run_scene, dt):
     assert ke.iloc[-1] > released.iloc[-1]
 
 
-def test_check_and_run_near_the_limit(run_scene):
-    """3e-6 s (inside the bed limit of ~3.65e-6 s) packs to rest; 4e-6 s (outside)
-    keeps creeping: the bed does not come to rest in the same 0.3 s."""
-    results = {}
-    for dt in (3e-6, 4e-6):
-        scene = paper_scene(**{"time.dt": dt, "time.packing": 0.3, "time.duration": 0.0,
-                               "output.every": 1e-2})
-        ok, _ = verdict(scene)
+@pytest.mark.parametrize("fraction", [0.9, 1.04, 1.15])
+def test_packing_near_the_limit_is_diagnosed(run_scene, fraction):
+    """The paper bed packed for 0.3 s at a fraction of check's limit: inside it the bed
+    comes to rest; just past it the bed would keep vibrating on energy the integrator
+    feeds it, which the energy guard catches once the bed has settled (or else the
+    packing record says "not at rest" with the residual speed); further past it blows up."""
+    limit = verdict(paper_scene())[1]["dt_crit"]
+    scene = paper_scene(**{"time.dt": fraction * limit, "time.packing": 0.3,
+                           "time.duration": 0.0, "output.every": 1e-3})
+    ok, _ = verdict(scene)
+    assert ok == (fraction < 1.0)
+    try:
         res = run_scene(scene, force=not ok)
-        results[dt] = (ok, res.meta["packing"])
-    print("\n[near limit] " + "; ".join(
-        f"dt={dt:g}: check {'stable' if ok else 'unstable'}, vmax after packing "
-        f"{p['vmax_final']:.2e} m/s" for dt, (ok, p) in results.items()))
-    assert results[3e-6][0] and results[3e-6][1]["at_rest"]
-    assert not results[4e-6][0] and not results[4e-6][1]["at_rest"]
+        outcome = res.meta["packing"]
+    except BlowUpError as exc:
+        outcome = str(exc)
+    print(f"\n[packing at {fraction} x dt_crit = {fraction * limit:.3g} s] {outcome}")
+    if fraction < 1.0:
+        assert outcome["at_rest"] and outcome["vmax_final"] < 1e-5
+    else:
+        assert isinstance(outcome, str) and "energy growing without a source" in outcome \
+            or not outcome["at_rest"] and outcome["vmax_final"] > 1e-4
 
 
 def stack(loose: int, dt=None):
