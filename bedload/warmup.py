@@ -18,6 +18,7 @@ _NO_FLUID = {"fluid.enabled": False, "turbulence.enabled": False}
 SPECIALISATIONS = {
     "paper (packing in still water, then sheared with turbulence)": {},
     "sheared without turbulence": {"turbulence.enabled": False},
+    "paper, counting contact starts": {"output.collisions": True},
     "dry packing": _NO_FLUID,
     "dry packing without caps": {**_NO_FLUID, "contact.en_max": math.inf,
                                  "contact.es_max": math.inf},

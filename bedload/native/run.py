@@ -71,6 +71,8 @@ class NativeModel:
         if scene.turbulence_on:
             self.turb = Turbulence(xi=np.zeros(n), zeta=np.zeros(n), t_next=np.full(n, -np.inf),
                                    counter=np.zeros(n, np.int64), key=seed_key(scene.run.seed))
+        # contact starts per grain since the last frame, counted where a scene asks
+        self.starts = np.zeros(n, np.int64) if scene.output.collisions else None
         self.bounds = self._bounds()
         self.threads = threads
         self._advance = kernel.advance
@@ -106,7 +108,7 @@ class NativeModel:
     def advance(self, n_steps, t0, fluid, turb):
         status, done, culprit, value, self.pairs, rebuilds = self._advance(
             n_steps, t0, self.grains, self.pairs, self.law, self.friction, self.cap_n,
-            self.cap_s, self.weight, fluid, turb, self.bounds)
+            self.cap_s, self.weight, fluid, turb, self.starts, self.bounds)
         self.steps += done
         self.rebuilds += rebuilds
         return status, done, culprit, value
@@ -120,6 +122,8 @@ class NativeModel:
                    y_origin=np.nan if self.y_origin is None else self.y_origin)
         if self.turb is not None:  # the arrays; the key follows from the seed
             out.update({f"turb_{k}": a for k, a in self.turb._asdict().items() if k != "key"})
+        if self.starts is not None:
+            out["starts"] = self.starts
         return out
 
     def restore(self, saved: dict) -> dict:
@@ -136,6 +140,8 @@ class NativeModel:
             for k, a in self.turb._asdict().items():
                 if k != "key":
                     a[:] = saved.pop(f"turb_{k}")
+        if self.starts is not None:
+            self.starts[:] = saved.pop("starts")
         return saved
 
     # -- what a frame holds ------------------------------------------------------------
@@ -154,6 +160,9 @@ class NativeModel:
                     fixed=self.fixed.copy(), ncontact=ncontact, touched=g.touched.copy())
         if self.scene.fluid_on:
             cols.update(fdx=g.fdx.copy(), fdy=g.fdy.copy())
+        if self.starts is not None:
+            cols["collisions"] = self.starts.copy()
+            self.starts[:] = 0
         g.touched[:] = 0
         return cols
 

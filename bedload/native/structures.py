@@ -14,6 +14,7 @@ Legend of the short names left (paper notation where the paper has one):
     x_ref, y_ref where a grain was at the last pair-list build (rebuild after skin/2)
     fdx, fdy     the fluid force on a grain (eqs. 1, 2)
     xi, zeta     a grain's two standard normals of the turbulence (eq. 16)
+    starts       contacts a grain began since the last frame (output.collisions; else None)
 """
 
 from collections import namedtuple
@@ -28,8 +29,9 @@ Pairs = namedtuple("Pairs", "i j e_n e_s active f_n f_s")
 # where one pair list's step keeps its intermediate values: the unit normal and overlap
 # by pair (threaded) or by contact (serial, the contacts' pair indices in `live`); the
 # contact forces (x, y, torque, and threaded the overlap) in one row per pair (threaded)
-# or summed per grain (serial); each grain's pairs (threaded, neighbours.grain_pairs)
-Work = namedtuple("Work", "rows nx ny overlap live forces")
+# or summed per grain (serial); each grain's pairs (threaded, neighbours.grain_pairs);
+# which pairs began a contact this step (threaded, where contact starts are counted)
+Work = namedtuple("Work", "rows nx ny overlap live forces fresh")
 # the contact law's constants and the geometry it works in; `clip`: the total normal
 # force is clipped at zero (contact.normal_rule = "clip")
 Law = namedtuple("Law", "d kn eta_n dt width skin clip")
