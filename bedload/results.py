@@ -1,4 +1,4 @@
-"""The one result format every engine produces (DESIGN.md 3, 6).
+"""The one result format every engine produces.
 
 A run directory holds
 
@@ -12,6 +12,18 @@ Every file is written to a temporary name and renamed, so a killed run leaves on
 whole chunks; a half-written temporary file is never read. Chunks store y as the
 engine computed it; `y_origin` in meta.json (known once packing ends) turns it into
 flow coordinates when the result is read.
+
+Columns (SI units; y from the flow origin once read):
+    frames    FRAME_COLUMNS; with a fluid FLUID_COLUMNS, the fluid force on each grain;
+              native with output.collisions, `collisions`: the contacts the grain began
+              since the previous frame
+    contacts  CONTACT_COLUMNS: the pair (i < j), fn and fs in the pair's frame, n from i
+              to j and t = (-n_y, n_x), so that the force j exerts on i is
+              (fx, fy) = -fn n - fs t and both grains get the torque -(d/2) fs; fn > 0
+              pushes the grains apart, fs > 0 opposes a positive sliding rate
+              (v_i - v_j).t + (d/2)(omega_i + omega_j). SPRING_COLUMNS: the native
+              model's springs e_n, e_s (eqs. 7, 9), where the caps bind; NaN for the
+              engines, whose springs have no caps.
 """
 
 from __future__ import annotations
@@ -30,7 +42,9 @@ from .scene import Scene, load_scene
 
 FRAME_COLUMNS = ("t", "id", "x", "x_unwrapped", "y", "vx", "vy", "omega", "fixed",
                  "ncontact", "touched")
+FLUID_COLUMNS = ("fdx", "fdy")
 CONTACT_COLUMNS = ("t", "i", "j", "fn", "fs", "fx", "fy", "overlap")
+SPRING_COLUMNS = ("e_n", "e_s")
 STREAMS = ("frames", "contacts", "energy")
 FLUSH_FRAMES = 200  # frames per chunk at most (every engine)
 LOCK = ".lock"

@@ -284,8 +284,10 @@ class Reader:
         dy = frame["y"][j] - frame["y"][i]
         dist = np.hypot(dx, dy)
         nx, ny = dx / dist, dy / dist
+        nan = np.full(i.size, np.nan)  # the engines' springs have no caps to report
         return dict(t=np.full(i.size, t), i=i, j=j, fn=-(fx * nx + fy * ny),
-                    fs=fx * ny - fy * nx, fx=fx, fy=fy, overlap=self.plan.d - dist)
+                    fs=fx * ny - fy * nx, fx=fx, fy=fy, overlap=self.plan.d - dist,
+                    e_n=nan, e_s=nan)
 
     def energy(self, frame: dict, t: float) -> dict:
         return energy_columns(t, frame["vx"], frame["vy"], frame["omega"], frame["fixed"],

@@ -146,13 +146,14 @@ class NativeModel:
 
     # -- what a frame holds ------------------------------------------------------------
     def live_contacts(self):
+        """(i, j, f_n, f_s, e_n, e_s) of the pairs in contact."""
         p = self.pairs
         live = (p.active == 1) & (p.e_n > 0)
-        return p.i[live], p.j[live], p.f_n[live], p.f_s[live]
+        return p.i[live], p.j[live], p.f_n[live], p.f_s[live], p.e_n[live], p.e_s[live]
 
     def frame_columns(self, t):
         g, n = self.grains, self.n
-        i, j, _, _ = self.live_contacts()
+        i, j = self.live_contacts()[:2]
         ncontact = np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
         cols = dict(t=np.full(n, t), id=np.arange(n), x=g.x.copy(),
                     x_unwrapped=g.x + g.image * self.width, y=g.y.copy(),
@@ -177,11 +178,13 @@ class NativeModel:
 
     def contact_columns(self, t):
         """The contacts now. fn, fs in the pair's frame (n from i to j, t = (-n_y, n_x)):
-        the force on i is -fn n - fs t, the torque on both -(d/2) fs (docs/model.md)."""
-        i, j, fn, fs = self.live_contacts()
+        the force on i is -fn n - fs t, the torque on both -(d/2) fs (docs/model.md);
+        e_n, e_s the springs (eqs. 7, 9), where the caps bind."""
+        i, j, fn, fs, e_n, e_s = self.live_contacts()
         nx, ny, dist = self._normals(i, j)
         return dict(t=np.full(i.size, t), i=i, j=j, fn=fn, fs=fs,
-                    fx=-fn * nx + fs * ny, fy=-fn * ny - fs * nx, overlap=self.d - dist)
+                    fx=-fn * nx + fs * ny, fy=-fn * ny - fs * nx, overlap=self.d - dist,
+                    e_n=e_n, e_s=e_s)
 
     def energy_columns(self, t):
         g = self.grains

@@ -5,7 +5,7 @@ import pytest
 
 import bedload
 from bedload.errors import RunDirError
-from bedload.results import CONTACT_COLUMNS, FRAME_COLUMNS, ResultWriter
+from bedload.results import CONTACT_COLUMNS, FRAME_COLUMNS, SPRING_COLUMNS, ResultWriter
 from helpers import shipped
 
 
@@ -18,7 +18,7 @@ def collision(tmp_path_factory):
 
 def test_columns_and_meta(collision):
     assert tuple(collision.frames.columns) == FRAME_COLUMNS  # no fluid: no drag columns
-    assert tuple(collision.contacts.columns) == CONTACT_COLUMNS
+    assert tuple(collision.contacts.columns) == CONTACT_COLUMNS + SPRING_COLUMNS
     meta = collision.meta
     for key in ("engine", "engine_version", "steps", "dt", "wall_time_s", "scene_hash"):
         assert key in meta
