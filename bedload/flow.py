@@ -19,12 +19,24 @@ from .scene import Scene
 U_E, SU_PHI, SV_PHI, GAMMA, ROOT_1MG2, RENEWAL = range(6)
 
 
+def _portable(ufunc):
+    """numpy's `ufunc` (log, exp, a sine) evaluated in long double, then rounded to
+    double. numpy's float64 transcendentals are its own SIMD routines on some
+    processors and the C library's on others, so the last bit of a flow table, and
+    every chaotic run on it, would depend on the processor; the long double ones are
+    the C library's everywhere."""
+    return lambda x: ufunc(np.asarray(x, dtype=np.longdouble)).astype(float)
+
+
+_log, _exp, _asin, _sin, _cos = (_portable(f) for f in (np.log, np.exp, np.arcsin, np.sin,
+                                                        np.cos))
+
+
 def log_law(y, u_star, ks):
     """Mean velocity U(y) = (u*/kappa) ln(30 y / k_s), zero below y = k_s/30 (sec. 4.5)."""
     y = np.asarray(y, dtype=float)
     z0 = ks / KS_OVER_Z0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u = u_star / KAPPA * np.log(np.maximum(y, z0) / z0)
+    u = u_star / KAPPA * _log(np.maximum(y, z0) / z0)
     return np.where(y > z0, u, 0.0)
 
 
@@ -32,15 +44,15 @@ def intensities(y, u_star, depth, z0):
     """Nezu's s_u, s_v (eq. 17) and the correlation gamma (eq. 18, DESIGN.md 4.6)
     at y clamped to [k_s/30, h]."""
     y = np.clip(np.asarray(y, dtype=float), z0, depth)
-    decay = np.exp(-y / depth)
-    gamma = NEZU_GAMMA * (1.0 - y / depth) * np.exp(2.0 * y / depth)
+    decay = _exp(-y / depth)
+    gamma = NEZU_GAMMA * (1.0 - y / depth) * _exp(2.0 * y / depth)
     return NEZU_U * u_star * decay, NEZU_V * u_star * decay, gamma
 
 
 def exposed_fraction(yc, r, z0):
     """Fraction of a frontal disk of radius r centred at yc that lies above z0."""
     a = np.clip((np.asarray(yc, dtype=float) - z0) / r, -1.0, 1.0)
-    return (0.5 * math.pi + np.arcsin(a) + a * np.sqrt(1.0 - a * a)) / math.pi
+    return (0.5 * math.pi + _asin(a) + a * np.sqrt(1.0 - a * a)) / math.pi
 
 
 def disk_average(profile, yc, r, n=2001):
@@ -49,8 +61,8 @@ def disk_average(profile, yc, r, n=2001):
     makes the weight smooth (cos^2 t); the kink of U at k_s/30 limits the midpoint rule
     to about 1e-6 relative error at n = 2001."""
     t = (np.arange(n) + 0.5) / n * math.pi - 0.5 * math.pi
-    w = np.cos(t) ** 2
-    z = np.asarray(yc, dtype=float)[..., None] + r * np.sin(t)
+    w = _cos(t) ** 2
+    z = np.asarray(yc, dtype=float)[..., None] + r * _sin(t)
     return (profile(z) * w).sum(axis=-1) / w.sum()
 
 
