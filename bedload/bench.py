@@ -107,7 +107,7 @@ def _state_bytes(scene: Scene, threads: int) -> float:
 def _measure(code, name, scene, tmp, threads=1):
     """One timed run of `scene` with `code` (native, yade, liggghts). For the native
     model the sheared stage's wall time; for an engine its whole run, start-up
-    included (0.3-0.5 s, ENGINES.md), so engine cases use enough steps to dwarf it."""
+    included (0.3-0.5 s), so engine cases use enough steps to dwarf it."""
     steps = round(scene.time.duration / scene.time.dt)
     if code == "native":
         run(scene.replace(**{"time.duration": 10 * scene.time.dt}), out=tmp / "warm",

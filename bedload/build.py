@@ -2,7 +2,7 @@
 
 Bed scenes: a fixed row of `columns` grains resting on y = 0 (centres at d/2), then
 `layers` loose rows, staggered by d/2, the top one holding columns - 1 grains
-(DESIGN.md 4.8). Rows are spaced d (1 + 2 jitter) + a small gap apart so that the
+(docs/model.md, "Bed and packing"). Rows are spaced d (1 + 2 jitter) + a small gap apart so that the
 random displacement of up to `jitter` d never creates an overlap (an incremental
 spring would forgive it). Grains of a full row touch their neighbours, so they are
 displaced vertically only; a row with room to spare is displaced in x as well.
@@ -69,7 +69,7 @@ def _bed(scene: Scene) -> Bodies:
 
 
 def surface_origin(y: np.ndarray, fixed: np.ndarray, scene: Scene) -> float:
-    """Flow origin of a bed scene (DESIGN.md 4.5): the mean centre elevation of the
+    """Flow origin of a bed scene (docs/model.md, "Fluid"): the mean centre elevation of the
     surface layer after packing, plus `origin_offset` d. The surface layer is taken as
     the columns - 1 highest loose grains, the number the top layer was built with."""
     loose = np.sort(y[~fixed])

@@ -1,6 +1,6 @@
 """The carrier flow: rough-wall log law, exposure over the frontal disk, Nezu turbulence.
 
-All elevations here are flow coordinates: y = 0 at the flow origin (DESIGN.md 4.5).
+All elevations here are flow coordinates: y = 0 at the flow origin (docs/model.md, "Fluid").
 The flow is steady, so everything a grain needs from it depends on its centre
 elevation alone and is tabulated once per run (`flow_table`); the kernel only
 interpolates. The same formulas serve the engines' generated inputs.
@@ -41,7 +41,8 @@ def log_law(y, u_star, ks):
 
 
 def intensities(y, u_star, depth, z0):
-    """Nezu's s_u, s_v (eq. 17) and the correlation gamma (eq. 18, DESIGN.md 4.6)
+    """Nezu's s_u, s_v (eq. 17) and the correlation gamma (eq. 18 with the sign that gives a positive
+    Reynolds stress, docs/model.md)
     at y clamped to [k_s/30, h]."""
     y = np.clip(np.asarray(y, dtype=float), z0, depth)
     decay = _exp(-y / depth)
@@ -57,7 +58,7 @@ def exposed_fraction(yc, r, z0):
 
 def disk_average(profile, yc, r, n=2001):
     """Average of profile(z) over a disk of radius r centred at yc, weighted by the chord
-    2 sqrt(r^2 - (z - yc)^2): U_e of DESIGN.md 4.5. Substituting z = yc + r sin(t)
+    2 sqrt(r^2 - (z - yc)^2): U_e, the flow over the exposed frontal disk. Substituting z = yc + r sin(t)
     makes the weight smooth (cos^2 t); the kink of U at k_s/30 limits the midpoint rule
     to about 1e-6 relative error at n = 2001."""
     t = (np.arange(n) + 0.5) / n * math.pi - 0.5 * math.pi
@@ -67,7 +68,7 @@ def disk_average(profile, yc, r, n=2001):
 
 
 def renewal_eddy(y, u_star, depth, ks):
-    """Eddy lifetime kappa y / s_u(y) with y clamped to [k_s, h] (DESIGN.md 4.6)."""
+    """Eddy lifetime kappa y / s_u(y) with y clamped to [k_s, h] (docs/model.md, "Fluid")."""
     y = np.clip(np.asarray(y, dtype=float), ks, depth)
     su, _, _ = intensities(y, u_star, depth, ks / KS_OVER_Z0)
     with np.errstate(divide="ignore"):

@@ -1,4 +1,4 @@
-"""The Scene: one frozen, validated description of a run (DESIGN.md section 3).
+"""The Scene: one frozen, validated description of a run (keys: docs/scene.md).
 
 Defaults live in the dataclass fields below and nowhere else; `load_scene` fills
 them, rejects unknown keys (suggesting the nearest valid one), wrong types and
@@ -305,7 +305,7 @@ class Scene:
         """Short hash of the resolved scene: names what made a result or a generated file."""
         return hashlib.sha256(self.to_toml().encode()).hexdigest()[:16]
 
-    # -- derived quantities (DESIGN.md 4.1, 4.5) ----------------------------------------
+    # -- derived quantities (docs/model.md) ----------------------------------------------
     @property
     def explicit(self) -> bool:
         return bool(self.body)

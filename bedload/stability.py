@@ -1,4 +1,5 @@
-"""Critical time steps, damping ratios, restitution and contact duration (DESIGN.md 4.3).
+"""Critical time steps, damping ratios, restitution and contact duration (docs/model.md,
+"Time step and stability").
 
 For a linear spring-dashpot of reduced mass m*, omega_0 = sqrt(kn/m*),
 zeta = eta_n / (2 sqrt(m* kn)), and the leapfrog scheme is stable for

@@ -1,5 +1,5 @@
 """What YADE and LIGGGHTS share: the numbers a scene renders to, the templates, the
-subprocess runner and the reader of their output (DESIGN.md 5).
+subprocess runner and the reader of their output (docs/engines.md).
 
 Both engines write LAMMPS-style dump files (one for frames, one for contacts) with
 the same column names, so one reader turns either into the Result format of
@@ -38,7 +38,7 @@ LOG_TAIL = 20  # lines of the engine's log quoted in an error
 HEADROOM = 10.0  # d above the highest start position (plus the water depth) kept free
 # default time limit: a start-up allowance plus, per step, a fixed cost (LIGGGHTS parses
 # its atom-style formulas every step, YADE runs Python every step) and a cost per
-# particle, each about ten times the slowest measured (ENGINES.md, docs/engines.md)
+# particle, each about ten times the slowest measured (docs/engines.md)
 TIMEOUT_BASE = 120.0  # s
 TIMEOUT_PER_STEP = 3e-3  # s
 TIMEOUT_PER_UPDATE = 2e-5  # s per particle-step
@@ -63,7 +63,7 @@ class Plan:
     every: int  # steps between saved frames
     drag_quad: float  # 1/2 rho A2 d^2 C_Dinf: the quadratic drag coefficient (eqs. 1, 4)
     drag_lin: float  # 1/2 rho A2 d^2 24 nu / d: the Stokes part (eq. 4)
-    flow: FlowTable | None  # the sheared flow felt by a grain (DESIGN.md 4.5, 4.6)
+    flow: FlowTable | None  # the sheared flow felt by a grain (bedload.flow)
     y_origin: float | None  # fixed flow origin of explicit scenes; None: after packing
     blocks: dict  # which blocks of the templates the scene needs, by name
 

@@ -6,7 +6,7 @@ forces from positions at t and velocities at t - dt/2, then v += a dt, x += v dt
 The arguments are the named structures of bedload.native.structures. Every optional
 block is an argument that is either its structure (or value) or None. Numba compiles one specialisation per combination of types and prunes the
 `is None` branches at compile time, so a block a scene switches off is not in the
-machine code that runs it (DESIGN.md 3): no drag in a packing-only scene, no
+machine code that runs it: no drag in a packing-only scene, no
 tangential spring without friction, no cap test without caps, no weight without
 gravity. A fixed grain is data, not code: its inverse mass and inertia are zero.
 

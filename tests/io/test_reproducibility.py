@@ -1,4 +1,4 @@
-"""Seeded turbulence (DESIGN.md 4.6): the same scene and seed give bit-identical
+"""Seeded turbulence (docs/model.md, "Fluid"): the same scene and seed give bit-identical
 frames; another seed gives other frames."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""The paper's bed (Table 1 constants, 5 x 14 loose grains on a fixed row), DESIGN.md 4.3,
-4.5, 4.8, 7.
+"""The paper's bed (Table 1 constants, 5 x 14 loose grains on a fixed row); docs/model.md,
+"Bed and packing", "Time step and stability", "Blow-up detection".
 
 * Force balance: once packed in still water, the fixed row carries the submerged
   weight of every loose grain.
@@ -7,7 +7,8 @@
   default exposure "area"; with "centre" every surface centre lies below k_s/30 and
   nothing moves.
 * Stability: `verdict` (what `bedload check` prints) agrees with what the native run
-  does across dt, and a run refuses an unstable dt unless forced.
+  does across dt, tangential and network modes included, and a run refuses an
+  unstable dt unless forced; just past the limit a settled bed gaining energy is caught.
 * Specialisation: a scene that switches a block off runs a kernel compiled without it.
 """
 

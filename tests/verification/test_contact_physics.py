@@ -1,4 +1,4 @@
-"""Contact law against analytic solutions (DESIGN.md 4.2, 7).
+"""Contact law against analytic solutions (eqs. 5-13; docs/model.md, "Contacts").
 
 Gravity, fluid and turbulence are off, so between contacts the grains fly straight
 and every change of velocity is the contact's.

@@ -1,4 +1,4 @@
-"""Fluid forces against analytic solutions (DESIGN.md 4.4, 4.5, 7).
+"""Fluid forces against analytic solutions (eqs. 1, 2, 4; docs/model.md, "Fluid").
 
 * Settling in still water: the grain reaches the terminal speed of the drag law,
   W = 1/2 rho A2 d^2 (C_Dinf w + 24 nu / d) w, along the closed-form transient of

@@ -1,4 +1,4 @@
-"""Periodic streamwise boundary (DESIGN.md 4.7, 7): a collision across the seam is the
+"""Periodic streamwise boundary (docs/model.md, "Units, coordinates, time"): a collision across the seam is the
 same collision in the interior, shifted in x, to round-off. The contact history (the
 incremental springs) survives a grain wrapping round mid-contact."""
 

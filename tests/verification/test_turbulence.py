@@ -1,4 +1,4 @@
-"""Monte-Carlo turbulence against Nezu's statistics (eqs. 14-18, DESIGN.md 4.6, 7).
+"""Monte-Carlo turbulence against Nezu's statistics (eqs. 14-18; docs/model.md, "Fluid").
 
 Tested through the kernel's own code path: very heavy grains (they barely move)
 without gravity sit at fixed elevations in a flow with turbulence on; each frame's
