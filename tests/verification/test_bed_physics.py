@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 import bedload
+from bedload.analysis.loads import load_on_fixed_row
 from bedload.errors import BlowUpError, UnstableError
 from bedload.native import kernel
 from bedload.stability import verdict
@@ -28,16 +29,6 @@ from helpers import D, G, explicit_scene, paper_scene
 
 A3 = math.pi / 6.0
 STILL = {"fluid.shields": 0.0, "turbulence.enabled": False}
-
-
-def load_on_fixed_row(contacts, fixed_ids):
-    """Downward force on the fixed grains per saved frame. (fx, fy) is the force that
-    j exerts on i: on a fixed i it is (fx, fy), on a fixed j it is -(fx, fy)."""
-    i_fixed = contacts["i"].isin(fixed_ids).to_numpy()
-    j_fixed = contacts["j"].isin(fixed_ids).to_numpy()
-    assert not np.any(i_fixed & j_fixed), "fixed-fixed pairs carry no motion"
-    down = np.where(i_fixed, -contacts["fy"], np.where(j_fixed, contacts["fy"], 0.0))
-    return contacts.assign(down=down).groupby("t")["down"].sum()
 
 
 def test_packed_bed_rests_on_fixed_row_with_its_submerged_weight(run_scene):
@@ -50,7 +41,9 @@ def test_packed_bed_rests_on_fixed_row_with_its_submerged_weight(run_scene):
     weight = (sigma - rho) * A3 * D**3 * G * scene.n_loose  # all 69 loose grains
     fixed_ids = set(res.frames.loc[res.frames["fixed"], "id"].unique())
     assert len(fixed_ids) == 5 and scene.n_loose == 69
-    load = load_on_fixed_row(res.contacts, fixed_ids)
+    c = res.contacts
+    assert not (c["i"].isin(fixed_ids) & c["j"].isin(fixed_ids)).any()
+    load = load_on_fixed_row(res)
     ratio = load[load.index >= 0] / weight
     # the packed bed keeps a standing vibration of ~3e-6 m/s whose contact forces
     # swing the instantaneous load by ~1 %; its time average is the weight

@@ -17,16 +17,11 @@ import pytest
 
 from helpers import D, G, disk_mean, explicit_scene, frames_of, log_law, paper_scene
 
+from bedload.closed_forms import drag_coefficients, settling_velocity, terminal_velocity
 from bedload.flow import U_E, FlowTable
 
 A2, A3 = math.pi / 4.0, math.pi / 6.0
 RHO, SIGMA, CM = 1000.0, 2650.0, 0.5
-
-
-def drag_coefficients(nu, cd_inf=0.4, d=D, rho=RHO):
-    """F = (a |u| + b) u: a = 1/2 rho A2 d^2 C_Dinf, b = 1/2 rho A2 d^2 24 nu / d."""
-    area = 0.5 * rho * A2 * d * d
-    return area * cd_inf, area * 24.0 * nu / d
 
 
 @pytest.mark.parametrize("nu", [1.0e-6, 1.0e-4], ids=["water", "viscous"])
@@ -37,20 +32,18 @@ def test_settling_velocity_in_still_water(run_scene, nu):
         **{"fluid.enabled": True, "fluid.shields": 0.0, "fluid.viscosity": nu,
            "run.gravity": G, "contact.kn": 1.0e3,  # one grain: no contact ever
            "time.dt": dt, "time.duration": 1.0, "output.every": 1e-2})
-    a, b = drag_coefficients(nu)
+    a, b = drag_coefficients(scene)
+    area = 0.5 * RHO * A2 * D * D
+    assert (a, b) == pytest.approx((area * 0.4, area * 24.0 * nu / D), rel=1e-12)
     weight = (SIGMA - RHO) * A3 * D**3 * G
     mass = (SIGMA + CM * RHO) * A3 * D**3
     assert scene.mass == pytest.approx(mass, rel=1e-12)
-    # roots of a w^2 + b w - W = 0
-    disc = math.sqrt(b * b + 4.0 * a * weight)
-    w_plus, w_minus = (-b + disc) / (2.0 * a), (-b - disc) / (2.0 * a)
+    w_plus = terminal_velocity(a, b, weight)
+    assert a * w_plus**2 + b * w_plus == pytest.approx(weight, rel=1e-12)
     f = frames_of(run_scene(scene), 0)
     v = -f["vy"].to_numpy()  # downward speed
-    # closed form with v(0) = 0: (v - w+) / (v - w-) = (w+ / w-) exp(-a (w+ - w-) t / m);
     # a frame holds the velocity of the half step before it
-    t = f["t"].to_numpy() - 0.5 * dt
-    R = (w_plus / w_minus) * np.exp(-a * (w_plus - w_minus) * t / mass)
-    v_exact = (w_plus - w_minus * R) / (1.0 - R)
+    v_exact = settling_velocity(f["t"].to_numpy() - 0.5 * dt, mass, a, b, weight)
     transient = float(np.abs(v[1:] - v_exact[1:]).max() / w_plus)
     final = abs(v[-1] / w_plus - 1.0)
     print(f"\n[settling nu={nu:g}] terminal w = {w_plus:.6f} m/s, simulated {v[-1]:.6f} m/s "
