@@ -102,6 +102,20 @@ def cmd_demo(args):
     return 0
 
 
+def cmd_report(args):
+    from .report.build import build_report
+    print(build_report(args.dirs, args.out))
+    return 0
+
+
+def cmd_validate(args):
+    from .report.campaign import validate
+    out = args.out or ("runs/validation-quick" if args.quick else "runs/validation")
+    print(validate(out, campaign=args.campaign, quick=args.quick, only=args.only,
+                   progress=lambda line: print(line, file=sys.stderr)))
+    return 0
+
+
 def parser():
     p = argparse.ArgumentParser(prog="bedload", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -155,6 +169,23 @@ def parser():
     d.add_argument("--duration", type=float, default=1.0, help="s of sheared flow")
     d.add_argument("--overwrite", action="store_true", default=True, help=argparse.SUPPRESS)
     d.set_defaults(func=cmd_demo)
+
+    # -- the validation report (bedload.report) -----------------------------------------
+    rp = sub.add_parser("report", help="the validation report: one self-contained HTML page "
+                                       "of what runs, analyses, cross-checks and bench wrote")
+    rp.add_argument("dirs", nargs="*", default=["."], metavar="DIRS",
+                    help="directories searched for inputs (default: here), or bench JSON files")
+    rp.add_argument("--out", default="report.html", help="the HTML file to write")
+    rp.set_defaults(func=cmd_report)
+    v = sub.add_parser("validate", help="run the validation campaign, then write its report")
+    v.add_argument("--quick", action="store_true", help="the short campaign (its [quick] tables)")
+    v.add_argument("--campaign", metavar="FILE", help="campaign file (default: the shipped "
+                                                      "validation/campaign.toml)")
+    v.add_argument("--out", help="output directory (default runs/validation, or "
+                                 "runs/validation-quick with --quick)")
+    v.add_argument("--only", action="append", metavar="STAGE",
+                   help="run only this stage (repeatable), keeping the others' outputs")
+    v.set_defaults(func=cmd_validate)
     return p
 
 

@@ -49,13 +49,14 @@ def terminal_velocity(a: float, b: float, weight: float) -> float:
     return (-b + math.sqrt(b * b + 4.0 * a * weight)) / (2.0 * a)
 
 
-def settling_velocity(t, mass: float, a: float, b: float, weight: float):
-    """Downward speed at time t of a grain released from rest in still water:
+def settling_velocity(t, mass: float, a: float, b: float, weight: float, v0=0.0):
+    """Downward speed at time t of a grain in still water that falls at v0 at t = 0:
     m dv/dt = W - a v^2 - b v. With the roots w+ > 0 > w- of a w^2 + b w - W,
-    (v - w+) / (v - w-) = (w+ / w-) exp(-a (w+ - w-) t / m)."""
+    (v - w+) / (v - w-) = ((v0 - w+) / (v0 - w-)) exp(-a (w+ - w-) t / m)."""
     disc = math.sqrt(b * b + 4.0 * a * weight)
     w_plus, w_minus = (-b + disc) / (2.0 * a), (-b - disc) / (2.0 * a)
-    r = (w_plus / w_minus) * np.exp(-a * (w_plus - w_minus) * np.asarray(t, dtype=float) / mass)
+    c = (np.asarray(v0, dtype=float) - w_plus) / (np.asarray(v0, dtype=float) - w_minus)
+    r = c * np.exp(-a * (w_plus - w_minus) * np.asarray(t, dtype=float) / mass)
     return (w_plus - w_minus * r) / (1.0 - r)
 
 

@@ -37,3 +37,8 @@ class InterruptedRun(BedloadError):
     """Ctrl-C: the run wrote a checkpoint and can be resumed."""
 
     exit_code = 130
+
+
+class ReportError(BedloadError):
+    """The report or its campaign cannot be built: no inputs, a bad campaign file, an
+    output it cannot write."""

@@ -1,0 +1,66 @@
+"""How the report groups runs: by the paper case (tau*) of their scene, by the variant
+(the scene keys that differ from that paper case), by code, over seeds."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..scene import Scene
+
+# keys that say how long, how often and with which seed a case ran, not which case
+NOT_A_VARIANT = ("time.", "output.", "run.seed")
+
+
+def flat(scene: Scene) -> dict:
+    """The scene's keys as {"section.key": value} (explicit bodies left out)."""
+    return {f"{section}.{key}": value for section, table in scene.to_dict().items()
+            if section != "body" for key, value in table.items()}
+
+
+def case_of(scene: Scene) -> str:
+    if scene.explicit:
+        return f"explicit, {len(scene.body)} bodies"
+    return f"tau* = {scene.fluid.shields:g}"
+
+
+def variant_of(scene: Scene) -> str:
+    """The keys in which a bed scene differs from the paper's case at its tau* (the
+    defaults of Table 1), e.g. 'fluid.origin_offset = 0.5'; '' for the paper's case."""
+    if scene.explicit:
+        return ""
+    paper = flat(Scene().replace(**{"fluid.shields": scene.fluid.shields}))
+    ours = flat(scene)
+    return ", ".join(f"{k} = {ours[k]}" for k in sorted(ours)
+                     if not k.startswith(NOT_A_VARIANT) and ours[k] != paper[k])
+
+
+def shown(path: Path, roots) -> str:
+    """A path as the reader gave it: relative to the root it was found under."""
+    path = Path(path)
+    for root in roots:
+        try:
+            rel = path.resolve().relative_to(Path(root).resolve())
+        except ValueError:
+            continue
+        return str(Path(root) / rel)
+    return str(path)
+
+
+def seed_mean(values, errors):
+    """Mean over independent seeds and its error, sqrt(sum err^2) / n."""
+    values = np.asarray(values, dtype=float)
+    errors = np.asarray(errors, dtype=float)
+    if values.size == 0:
+        return math.nan, math.nan
+    return float(values.mean()), float(math.sqrt(np.nansum(errors**2)) / values.size)
+
+
+def groups(runs, key):
+    """{key(run): [runs]} in first-seen order."""
+    out = {}
+    for run in runs:
+        out.setdefault(key(run), []).append(run)
+    return out

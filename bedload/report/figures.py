@@ -1,0 +1,76 @@
+"""Figures of the report: matplotlib, drawn off-screen and embedded as base64 PNG, with
+one colour and marker per code throughout the page."""
+
+from __future__ import annotations
+
+import base64
+import io
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import LogFormatter, NullFormatter  # noqa: E402
+
+from .page import Figure  # noqa: E402
+
+DPI = 90
+CODES = ("native", "yade", "liggghts")
+STYLE = {"native": dict(color="tab:blue", marker="o"),
+         "yade": dict(color="tab:orange", marker="s"),
+         "liggghts": dict(color="tab:green", marker="^")}
+
+
+def ordered(codes) -> list:
+    """The distinct codes of `codes`: native, YADE, LIGGGHTS first, then any other."""
+    present = set(codes)
+    return [c for c in CODES if c in present] + sorted(present - set(CODES))
+
+
+def style(code: str) -> dict:
+    return STYLE.get(code, dict(color="tab:gray", marker="x"))
+
+
+def embed(fig, caption: str) -> Figure:
+    """The figure as an embedded PNG block; closes it."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=DPI, bbox_inches="tight")
+    plt.close(fig)
+    return from_png(buffer.getvalue(), caption)
+
+
+def draw(function, *args, caption: str, **kwargs) -> Figure:
+    """A figure function of bedload.analysis.figures (which saves to the path or file
+    object after its arguments) as an embedded PNG block."""
+    buffer = io.BytesIO()
+    function(*args, buffer, **kwargs)
+    return from_png(buffer.getvalue(), caption)
+
+
+def from_png(png: bytes, caption: str) -> Figure:
+    """PNG bytes as an embedded block."""
+    # width and height from the PNG header (the IHDR chunk), so the page reserves the space
+    return Figure(png=base64.b64encode(png).decode("ascii"), caption=caption,
+                  width=int.from_bytes(png[16:20], "big"),
+                  height=int.from_bytes(png[20:24], "big"))
+
+
+def panels(count: int, width: float = 3.2, height: float = 4.0, **kwargs):
+    """A row of `count` panels (at least one)."""
+    fig, axes = plt.subplots(1, max(count, 1), figsize=(width * max(count, 1), height),
+                             squeeze=False, **kwargs)
+    return fig, list(axes[0])
+
+
+def at_least_a_decade(ax):
+    """Widen both log axes to a decade at least around their data, so that the ticks
+    are labelled decades and not crowded minor ticks. Call it last: a later loglog
+    resets the labels."""
+    for get, set_ in ((ax.get_xlim, ax.set_xlim), (ax.get_ylim, ax.set_ylim)):
+        lo, hi = get()
+        if lo > 0 and hi / lo < 10.0:
+            centre = (lo * hi) ** 0.5
+            set_(centre / 10**0.5, centre * 10**0.5)
+    for axis in (ax.xaxis, ax.yaxis):  # plain labels: mathtext costs a tenth of a second
+        axis.set_major_formatter(LogFormatter(labelOnlyBase=True))
+        axis.set_minor_formatter(NullFormatter())

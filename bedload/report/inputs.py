@@ -1,0 +1,234 @@
+"""What the report reads: the directories given to `bedload report`, searched for the
+outputs of `bedload run`, `analyze`, `sweep`, `crosscheck`, `bench --json` and of the
+campaign's own stages. The file names, keys and columns are the input contract of
+docs/report.md; a file that breaks it is named in the report, not fatal.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from ..bench import COLUMNS as BENCH_COLUMNS
+from ..errors import BedloadError, ReportError
+from ..results import STREAMS, open_result
+from ..scene import Scene, load_scene
+
+# -- the contract ---------------------------------------------------------------------
+TRANSPORT = "transport.json"
+TRANSPORT_KEYS = ("q_star", "q_star_err", "q_star_crossings", "q_star_crossings_err",
+                  "t_from", "t_to", "block_s")
+# analysis tables: the columns every row must have (the quantity columns are optional,
+# each with its `_err`; a figure whose columns are absent says so)
+ANALYSIS_TABLES = {
+    "profiles": ("profiles.csv", ("y_over_d",)),
+    "modes": ("modes.csv", ("mode", "definition", "thickness_over_d")),
+    "collisions": ("collisions.csv", ("y_over_d",)),
+    "claims": ("claims.csv", ("id", "case", "quantity", "measured", "holds")),
+}
+CROSSCHECK = "summary.json"
+COMPARISON_KEYS = ("suite", "name", "quantity", "values", "pass")
+STIFFNESS_MAP = "stiffness_map.csv"  # crosscheck suite 5, beside its summary.json
+STIFFNESS_COLUMNS = ("code", "kn", "dt", "dt_crit", "predicted", "outcome")
+BENCH = "bench.json"
+WORK_PRECISION = "work_precision.csv"
+WORK_PRECISION_COLUMNS = ("case", "quantity", "code", "dt", "wall_s", "error", "tolerance",
+                          "status")
+EXTREMES = "extremes.csv"
+EXTREMES_COLUMNS = ("case", "code", "dt", "dt_crit", "predicted", "outcome", "detail")
+CAMPAIGN = "campaign.json"
+SCENES = "scenes"  # a campaign's resolved scenes, NAME.toml
+
+
+@dataclass
+class Analysis:
+    """What `bedload analyze` wrote for one run."""
+
+    dir: Path
+    transport: dict | None = None
+    profiles: pd.DataFrame | None = None
+    modes: pd.DataFrame | None = None
+    collisions: pd.DataFrame | None = None
+    claims: pd.DataFrame | None = None
+
+
+@dataclass
+class Run:
+    dir: Path
+    meta: dict
+    scene: Scene
+    analysis: Analysis | None = None
+
+    @property
+    def code(self) -> str:
+        return self.meta.get("engine", "?")
+
+    def result(self):
+        return open_result(self.dir)
+
+
+@dataclass
+class Inputs:
+    roots: list
+    runs: list = field(default_factory=list)
+    crosschecks: list = field(default_factory=list)  # (dir, summary dict)
+    bench: list = field(default_factory=list)  # records of bedload bench --json
+    work_precision: pd.DataFrame | None = None
+    stiffness: pd.DataFrame | None = None
+    extremes: pd.DataFrame | None = None
+    scenes: dict = field(default_factory=dict)  # name -> Scene, from campaigns' scenes/
+    campaigns: list = field(default_factory=list)  # (dir, campaign.json dict)
+    problems: list = field(default_factory=list)  # inputs that break the contract
+
+    @property
+    def empty(self) -> bool:
+        return not (self.runs or self.crosschecks or self.bench or self.campaigns
+                    or self.work_precision is not None or self.extremes is not None)
+
+
+def collect(paths) -> Inputs:
+    """Search every path (directory, or a bench JSON file) for report inputs."""
+    roots = [Path(p) for p in paths]
+    for root in roots:
+        if not root.exists():
+            raise ReportError(f"no such file or directory: {root}")
+    found = Inputs(roots=roots)
+    analyses = []
+    for root in roots:
+        if root.is_file():
+            _read_file(root, found)
+            continue
+        for here, dirs, files in os.walk(root):
+            here = Path(here)
+            dirs[:] = sorted(d for d in dirs if not d.startswith(".")
+                             and not ("meta.json" in files and d in STREAMS))
+            _read_dir(here, set(files), found, analyses)
+    _link(analyses, found)
+    found.runs.sort(key=lambda r: (r.scene.explicit, r.scene.fluid.shields, str(r.dir)))
+    return found
+
+
+def _read_file(path: Path, found: Inputs):
+    if path.suffix == ".json":
+        _read_bench(path, found)
+    elif path.name == WORK_PRECISION:
+        found.work_precision = _concat(found.work_precision,
+                                       _csv(path, WORK_PRECISION_COLUMNS, found))
+    else:
+        found.problems.append(f"{path}: not a report input (docs/report.md lists them)")
+
+
+def _read_dir(here: Path, files: set, found: Inputs, analyses: list):
+    if "meta.json" in files and "scene.toml" in files:
+        try:
+            found.runs.append(Run(here, json.loads((here / "meta.json").read_text()),
+                                  load_scene(here / "scene.toml")))
+        except (ValueError, BedloadError) as exc:
+            found.problems.append(f"{here}: run directory unreadable: {exc}")
+    if TRANSPORT in files or any(name in files for name, _ in ANALYSIS_TABLES.values()):
+        analyses.append(_read_analysis(here, files, found))
+    if CROSSCHECK in files:
+        summary = _json(here / CROSSCHECK, found)
+        # a summary.json without comparisons is someone else's (`bedload demo` writes one)
+        if isinstance(summary, dict) and "comparisons" in summary:
+            bad = [c for c in summary["comparisons"] if not isinstance(c, dict)
+                   or any(k not in c for k in COMPARISON_KEYS)]
+            if bad:
+                found.problems.append(f"{here / CROSSCHECK}: {len(bad)} comparisons lack "
+                                      f"one of {', '.join(COMPARISON_KEYS)}")
+            summary["comparisons"] = [c for c in summary["comparisons"] if c not in bad]
+            found.crosschecks.append((here, summary))
+        if STIFFNESS_MAP in files:
+            found.stiffness = _concat(found.stiffness,
+                                      _csv(here / STIFFNESS_MAP, STIFFNESS_COLUMNS, found))
+    if BENCH in files:
+        _read_bench(here / BENCH, found)
+    if WORK_PRECISION in files:
+        found.work_precision = _concat(found.work_precision,
+                                       _csv(here / WORK_PRECISION, WORK_PRECISION_COLUMNS, found))
+    if EXTREMES in files:
+        found.extremes = _concat(found.extremes, _csv(here / EXTREMES, EXTREMES_COLUMNS, found))
+    if CAMPAIGN in files:
+        record = _json(here / CAMPAIGN, found)
+        if isinstance(record, dict):
+            found.campaigns.append((here, record))
+            for toml in sorted((here / SCENES).glob("*.toml")):
+                try:
+                    found.scenes[toml.stem] = load_scene(toml)
+                except BedloadError as exc:
+                    found.problems.append(f"{toml}: {exc}")
+
+
+def _read_analysis(here: Path, files: set, found: Inputs) -> Analysis:
+    a = Analysis(here)
+    if TRANSPORT in files:
+        record = _json(here / TRANSPORT, found)
+        if isinstance(record, dict) and _has(record, TRANSPORT_KEYS, here / TRANSPORT, found):
+            a.transport = record
+    for attr, (name, columns) in ANALYSIS_TABLES.items():
+        if name in files:
+            setattr(a, attr, _csv(here / name, columns, found))
+    return a
+
+
+def _link(analyses: list, found: Inputs):
+    """Each analysis to its run: the run directory itself, its parent (RUN/analysis/), or
+    the run named by transport.json's `run` (relative to the analysis directory)."""
+    by_dir = {r.dir.resolve(): r for r in found.runs}
+    for a in analyses:
+        named = (a.transport or {}).get("run")
+        candidates = [a.dir, a.dir.parent] + ([a.dir / named] if named else [])
+        run = next((by_dir[c.resolve()] for c in candidates if c.resolve() in by_dir), None)
+        if run is None:
+            found.problems.append(f"{a.dir}: analysis outputs without their run directory "
+                                  f"(give the run directory too, or `run` in {TRANSPORT})")
+        elif run.analysis is None or a.dir == run.dir:
+            run.analysis = a
+
+
+def _read_bench(path: Path, found: Inputs):
+    records = _json(path, found)
+    if not isinstance(records, list) or not all(
+            isinstance(r, dict) and set(BENCH_COLUMNS) <= set(r) for r in records):
+        found.problems.append(f"{path}: not the output of `bedload bench --json` (a list of "
+                              f"records with {', '.join(BENCH_COLUMNS)})")
+        return
+    found.bench += [dict(r, source=str(path)) for r in records]
+
+
+def _json(path: Path, found: Inputs):
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        found.problems.append(f"{path}: unreadable JSON: {exc}")
+        return None
+
+
+def _has(record: dict, keys, path: Path, found: Inputs) -> bool:
+    lacking = [k for k in keys if k not in record]
+    if lacking:
+        found.problems.append(f"{path}: lacks {', '.join(lacking)}")
+    return not lacking
+
+
+def _csv(path: Path, columns, found: Inputs) -> pd.DataFrame | None:
+    try:
+        table = pd.read_csv(path)
+    except (OSError, ValueError) as exc:
+        found.problems.append(f"{path}: unreadable CSV: {exc}")
+        return None
+    lacking = [c for c in columns if c not in table.columns]
+    if lacking:
+        found.problems.append(f"{path}: lacks the columns {', '.join(lacking)}")
+        return None
+    return table.assign(source=str(path))
+
+
+def _concat(old, new):
+    if new is None:
+        return old
+    return new if old is None else pd.concat([old, new], ignore_index=True)

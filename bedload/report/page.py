@@ -1,0 +1,106 @@
+"""The report as data: sections of blocks (text, tables, embedded figures, and the
+message of an input that is missing), which the templates in templates/report/ render.
+Numbers are formatted here, once, so every table writes them alike."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass
+class Cell:
+    text: str
+    css: str = ""  # "pass", "fail", "warn" colour the cell
+    href: str = ""
+
+
+@dataclass
+class Text:
+    text: str
+    kind: str = "text"
+
+
+@dataclass
+class Table:
+    columns: list
+    rows: list  # lists of str or Cell
+    caption: str = ""
+    kind: str = "table"
+
+
+@dataclass
+class Figure:
+    png: str  # base64 PNG
+    caption: str
+    width: int  # pixels
+    height: int
+    kind: str = "figure"
+
+
+@dataclass
+class Missing:
+    """An input the section needs and does not have, with the command that makes it."""
+
+    what: str
+    command: str
+    kind: str = "missing"
+
+
+@dataclass
+class Section:
+    anchor: str
+    title: str
+    summary: str  # what the section shows and where it reads it from
+    blocks: list = field(default_factory=list)
+
+    def add(self, *blocks):
+        self.blocks.extend(b for b in blocks if b is not None)
+        return self
+
+    @property
+    def has_data(self) -> bool:
+        return any(b.kind in ("table", "figure") for b in self.blocks)
+
+
+@dataclass
+class Check:
+    """One row of the dashboard: a verification test, its reference and tolerance, the
+    error of each code, and whether every code is within the tolerance."""
+
+    quantity: str
+    reference: str
+    tolerance: str
+    errors: dict  # code -> text
+    passed: bool | None  # None: not decided (a code failed to run)
+    anchor: str
+
+
+def num(x, digits: int = 4) -> str:
+    """A number with `digits` significant digits; blank for None, 'nan' kept."""
+    if x is None:
+        return ""
+    if isinstance(x, str):
+        return x
+    x = float(x)
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return f"{x:.{digits}g}"
+
+
+def pm(value, err, digits: int = 3) -> str:
+    """value ± err, both to the precision the error allows."""
+    if err is None or not math.isfinite(float(err)) or float(err) <= 0:
+        return num(value, digits + 1)
+    decimals = max(0, digits - 1 - int(math.floor(math.log10(float(err)))))
+    if abs(float(value)) >= 1e4 or (abs(float(value)) < 1e-3 and float(value) != 0):
+        return f"{float(value):.{digits}g} ± {float(err):.2g}"
+    return f"{float(value):.{min(decimals, 8)}f} ± {float(err):.{min(decimals, 8)}f}"
+
+
+def verdict(passed: bool | None) -> Cell:
+    if passed is None:
+        return Cell("not decided", "warn")
+    return Cell("pass", "pass") if passed else Cell("fail", "fail")

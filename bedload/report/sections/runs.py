@@ -1,0 +1,88 @@
+"""Section 1, what was run: the scenes with their hash and key parameters, the runs with
+their code, version and wall time, the campaign's stages, the machine and the commit."""
+
+from __future__ import annotations
+
+from ..cases import case_of, groups, shown, variant_of
+from ..page import Cell, Missing, Section, Table, Text, num
+from ..provenance import machine, source
+
+ANCHOR = "runs"
+KEY_PARAMETERS = (("tau*", lambda s: s.fluid.shields if s.fluid_on else "-"),
+                  ("dt (s)", lambda s: s.time.dt), ("kn (N/m)", lambda s: s.contact.kn),
+                  ("normal rule", lambda s: s.contact.normal_rule),
+                  ("inertia", lambda s: s.particles.inertia),
+                  ("packing (s)", lambda s: s.time.packing if not s.explicit else "-"),
+                  ("duration (s)", lambda s: s.time.duration),
+                  ("grains", lambda s: s.n_particles), ("seed", lambda s: s.run.seed))
+
+
+def build(inputs) -> Section:
+    section = Section(ANCHOR, "What was run",
+                      "The scenes (scene.toml of every run directory and the campaign's "
+                      "scenes/), the runs (meta.json), the campaign's stages "
+                      "(campaign.json), the machine and the commit.")
+    scene_rows = _scenes(inputs)
+    if scene_rows:
+        section.add(Table(["scene", "hash", "case", "variant", *[k for k, _ in KEY_PARAMETERS],
+                           "run by"], scene_rows, "Scenes"))
+    if inputs.runs:
+        section.add(Table(["run directory", "code", "version", "status", "steps", "wall (s)",
+                           "ns per particle-step"],
+                          [[shown(r.dir, inputs.roots), r.code, r.meta.get("engine_version") or "",
+                            _status(r.meta), r.meta.get("steps", ""),
+                            num(r.meta.get("wall_time_s"), 3),
+                            num(r.meta.get("ns_per_particle_step"), 3)] for r in inputs.runs],
+                          "Runs"))
+    else:
+        section.add(Missing("run directories (meta.json and scene.toml)",
+                            "bedload run SCENE --out DIR  (or bedload validate)"))
+    for where, record in inputs.campaigns:
+        section.add(*_campaign(where, record, inputs.roots))
+    if not inputs.campaigns:
+        section.add(Missing("a campaign record (campaign.json: stages, machine, commit)",
+                            "bedload validate [--quick]"))
+    section.add(_provenance("this report was built", machine(), source()))
+    return section
+
+
+def _scenes(inputs) -> list:
+    rows = []
+    for scene_hash, runs in groups(inputs.runs, lambda r: r.scene.hash).items():
+        scene = runs[0].scene
+        rows.append([runs[0].dir.name, scene_hash, case_of(scene), variant_of(scene) or "Table 1",
+                     *[num(f(scene)) for _, f in KEY_PARAMETERS],
+                     ", ".join(sorted({r.code for r in runs}))])
+    run_hashes = {r.scene.hash for r in inputs.runs}
+    for name, scene in sorted(inputs.scenes.items()):
+        if scene.hash not in run_hashes:
+            rows.append([name, scene.hash, case_of(scene), variant_of(scene) or "Table 1",
+                         *[num(f(scene)) for _, f in KEY_PARAMETERS], "(checked, not run)"])
+    return rows
+
+
+def _status(meta: dict) -> Cell:
+    status = meta.get("status", "?")
+    css = {"finished": "pass", "blown-up": "fail", "failed": "fail"}.get(status, "warn")
+    return Cell(status + (" (forced past dt_crit)" if meta.get("forced") else ""), css)
+
+
+def _campaign(where, record, roots) -> list:
+    rows = [[s.get("name", "?"), Cell(s.get("status", "?"), {"done": "pass", "failed": "fail"}
+                                      .get(s.get("status"), "warn")),
+             num(s.get("wall_s"), 3), s.get("command", ""), s.get("reason", "")]
+            for s in record.get("stages", [])]
+    rows.append(["all", "", num(record.get("wall_s"), 3), "", ""])
+    caption = (f"Campaign {shown(where, roots)} ({'quick' if record.get('quick') else 'full'}"
+               f", {record.get('campaign', '?')}, started {record.get('started', '?')})")
+    return [Table(["stage", "status", "wall (s)", "command", "note"], rows, caption),
+            _provenance("the campaign ran", record.get("machine", {}), record.get("source", {}))]
+
+
+def _provenance(what: str, host: dict, src: dict) -> Text:
+    commit = src.get("commit")
+    code = (f"commit {commit}{' with local changes' if src.get('dirty') else ''}"
+            if commit else f"bedload {src.get('version', '?')} (no git checkout)")
+    return Text(f"Where {what}: {host.get('cpu')}, {host.get('cores')} cores, "
+                f"{host.get('memory_gb')} GB, {host.get('system')}; Python {host.get('python')},"
+                f" numpy {host.get('numpy')}, numba {host.get('numba')}; {code}.")

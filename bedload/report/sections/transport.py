@@ -1,0 +1,142 @@
+"""Section 8, the transport rate (the paper's Fig. 8): q* of every analysed paper case
+against tau*, from the flux and from the seam crossings (transport.json), beside the
+empirical formulas (reference/transport_formulas.csv); and its sensitivity to the scene
+keys a variant changes (the turbulence renewal time, the flow origin offset, the
+exposure), each against the paper's case at the same tau*."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from ... import data
+from ..cases import case_of, groups, seed_mean, variant_of
+from ..figures import embed, panels, style
+from ..page import Cell, Check, Missing, Section, Table, num, pm
+
+ANCHOR = "transport"
+FORMULAS = "transport_formulas.csv"
+FORMULA_COLUMNS = ("name", "source", "form", "a", "tau_c", "exponent")
+FORMS = {  # q* of tau* t for each form of the formulas file (docs/report.md)
+    "excess": lambda t, a, tc, p: a * np.clip(t - tc, 0.0, None) ** p,
+    "nielsen": lambda t, a, tc, p: a * np.sqrt(t) * np.clip(t - tc, 0.0, None),
+    "power": lambda t, a, tc, p: a * t**p,
+    "ashida_michiue": lambda t, a, tc, p: a * t**1.5 * np.clip(1 - tc / t, 0.0, None)
+    * np.clip(1 - np.sqrt(tc / t), 0.0, None),
+}
+AGREE_SIGMAS = 2.0  # flux and crossings agree within this many combined errors
+
+
+def formulas():
+    """The empirical formulas shipped in reference/ (None where the file is absent)."""
+    path = data.REFERENCE / FORMULAS
+    if not path.is_file():
+        return None
+    with path.open() as fh:
+        table = pd.read_csv(fh)
+    return table[[c for c in FORMULA_COLUMNS if c in table]]
+
+
+def _rate(runs, key="q_star"):
+    return seed_mean([r.analysis.transport[key] for r in runs],
+                     [r.analysis.transport[f"{key}_err"] for r in runs])
+
+
+def analysed(inputs):
+    return [r for r in inputs.runs if not r.scene.explicit and r.analysis
+            and r.analysis.transport]
+
+
+def build(inputs) -> Section:
+    section = Section(ANCHOR, "Transport rate",
+                      "q* = q / sqrt((s-1) g d^3) against tau*, from the flux and from the "
+                      "grains crossing the periodic seam, seeds averaged, beside the empirical "
+                      "formulas; then how q* moves with the keys a variant changes, against "
+                      "the paper's case at the same tau*.")
+    runs = analysed(inputs)
+    table = formulas()
+    if not runs:
+        section.add(Missing("q* of the paper's cases (transport.json of analysed runs)",
+                            "bedload sweep --out DIR  (or bedload analyze RUN_DIR)"))
+    else:
+        section.add(*_rate_figure([r for r in runs if not variant_of(r.scene)], table))
+    if table is None:
+        section.add(Missing(f"the empirical formulas (reference/{FORMULAS})",
+                            "a data file of the package, shipped with the analysis of Fig. 8"))
+    section.add(_sensitivity(runs))
+    return section
+
+
+def _rate_figure(runs, table) -> list:
+    fig, (ax,) = panels(1, width=6.0, height=4.4)
+    rows = []
+    for (tau, code), group in groups(runs, lambda r: (r.scene.fluid.shields, r.code)).items():
+        flux, crossings = _rate(group), _rate(group, "q_star_crossings")
+        st = style(code)
+        ax.errorbar([tau], [flux[0]], yerr=[flux[1]], ls="none", ms=6, **st)
+        ax.errorbar([tau], [crossings[0]], yerr=[crossings[1]], ls="none", ms=6, mfc="none",
+                    **st)
+        t = group[0].analysis.transport
+        rows.append([f"{tau:g}", code, len(group), pm(*flux), pm(*crossings),
+                     f"{num(t['t_from'])} .. {num(t['t_to'])}", _agreement(flux, crossings)])
+    if table is not None:
+        taus = np.geomspace(0.03, 6.0, 200)
+        for f in table.itertuples():
+            if f.form in FORMS:
+                ax.plot(taus, FORMS[f.form](taus, f.a, f.tau_c, f.exponent), lw=0.9,
+                        label=f"{f.name} ({f.source})")
+    for code in dict.fromkeys(r.code for r in runs):
+        ax.plot([], [], ls="none", label=f"{code}: flux (filled), crossings (open)",
+                **style(code))
+    ax.set(xscale="log", yscale="log", xlabel="tau*", ylabel="q*", ylim=(1e-4, None))
+    ax.legend(fontsize=6)
+    return [embed(fig, "Fig. 8: transport rate against tau*, with the empirical formulas"),
+            Table(["tau*", "code", "seeds", "q* (flux)", "q* (crossings)", "window (s)",
+                   "flux and crossings"], rows, "Transport rate of each case and code")]
+
+
+def _agreement(a, b) -> Cell:
+    combined = math.hypot(a[1], b[1])
+    if not combined > 0:
+        return Cell("no error to judge", "warn")
+    z = abs(a[0] - b[0]) / combined
+    return Cell(f"agree (z = {z:.2f})" if z <= AGREE_SIGMAS else f"differ (z = {z:.2f})",
+                "pass" if z <= AGREE_SIGMAS else "fail")
+
+
+def _sensitivity(runs):
+    by_case = groups(runs, lambda r: (case_of(r.scene), r.code))
+    rows = []
+    for (case, code), group in by_case.items():
+        variants = groups(group, lambda r: variant_of(r.scene))
+        if "" not in variants or len(variants) < 2:
+            continue
+        base = _rate(variants[""])
+        for variant, vruns in variants.items():
+            if variant:
+                q = _rate(vruns)
+                change = (q[0] - base[0], math.hypot(q[1], base[1]))
+                rows.append([case, code, variant, pm(*q), pm(*base), pm(*change),
+                             num(change[0] / base[0] if base[0] else math.nan, 3)])
+    if not rows:
+        return Missing("q* of variants beside the paper's case at the same tau* (the "
+                       "turbulence renewal time halved and doubled, the flow origin offset, "
+                       "the exposure)", "bedload validate --only sensitivity")
+    return Table(["case", "code", "variant", "q*", "q* of the paper's case", "change",
+                  "relative change"], rows, "Sensitivity of q*")
+
+
+def checks(inputs) -> list:
+    out = []
+    runs = analysed(inputs)
+    for (case, variant, code), group in groups(
+            runs, lambda r: (case_of(r.scene), variant_of(r.scene), r.code)).items():
+        cell = _agreement(_rate(group), _rate(group, "q_star_crossings"))
+        out.append(Check(f"q* from the flux against the seam crossings, {case}"
+                         + (f", {variant}" if variant else ""),
+                         "the same transport", f"{AGREE_SIGMAS:g} combined errors",
+                         {code: cell.text}, cell.css == "pass" if cell.css != "warn" else None,
+                         ANCHOR))
+    return out

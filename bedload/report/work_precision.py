@@ -1,0 +1,109 @@
+"""The work-precision stage: each known-answer case (bedload.report.known_answers) at a set
+of time steps in each code, its error against the closed form and the wall time of the
+run, written to one CSV that the report's section 4 reads (docs/report.md).
+
+The wall time is the run's own (meta.json `wall_time_s`): for an engine the whole
+subprocess, start-up included, which is what a user of that engine pays. The native
+kernels are compiled by a run outside the timing first.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..engines import run
+from ..errors import BlowUpError, EngineError, UnstableError
+from ..results import atomic_write
+from .known_answers import CASES, COPIES
+
+FILE = "work_precision.csv"
+COLUMNS = ("case", "quantity", "code", "code_version", "dt", "steps", "n_particles",
+           "wall_s", "measured", "exact", "error", "tolerance", "tolerance_source",
+           "status", "scene_hash")
+
+
+def unavailable(code: str) -> str | None:
+    """Why `code` cannot run on this machine (the engine's own message), or None."""
+    if code == "native":
+        return None
+    try:
+        importlib.import_module(f"bedload.engines.{code}").command(1)
+    except EngineError as exc:
+        return str(exc)
+    return None
+
+
+def measure_case(case, code: str, dts, workdir: Path, copies: int = COPIES) -> list[dict]:
+    """Rows of one case in one code, coarsest dt first. An engine that cannot run here
+    gives one row per quantity with its reason; a run that fails, blows up or is refused
+    gives its reason at that dt, and the finer ones still run."""
+    why = unavailable(code)
+    if why is not None:
+        return [dict(case=case.name, code=code, quantity=q, status=f"missing: {why}")
+                for q in case.tolerance]
+    rows = []
+    if code == "native":  # compile the kernels outside the timing, on a few steps
+        scene = case.scene(max(dts), copies)
+        few = 10 * scene.time.dt
+        run(scene.replace(**{"time.duration": min(few, scene.time.duration),
+                             "time.packing": min(few, scene.time.packing)}),
+            out=workdir / "warm", overwrite=True)
+    for dt in sorted(dts, reverse=True):
+        scene = case.scene(dt, copies)
+        base = dict(case=case.name, code=code, dt=dt, scene_hash=scene.hash,
+                    n_particles=scene.n_particles)
+        try:
+            result = run(scene, engine=code, out=workdir / f"{code}-{dt:g}", overwrite=True)
+        except (BlowUpError, EngineError, UnstableError) as exc:
+            rows += [dict(base, quantity=q, status=f"failed: {exc}") for q in case.tolerance]
+            continue
+        meta = result.meta
+        for quantity, (measured, exact, error) in case.measure(result, scene, code).items():
+            tol, source = case.tolerance[quantity]
+            rows.append(dict(base, quantity=quantity, code_version=meta.get("engine_version"),
+                             steps=meta["steps"], wall_s=meta["wall_time_s"], measured=measured,
+                             exact=exact, error=error, tolerance=tol, tolerance_source=source,
+                             status="ok"))
+    return rows
+
+
+def work_precision(out_dir, cases: dict, codes, copies: int = COPIES, progress=None) -> Path:
+    """Run `cases` ({case name: [dt, ...]}) in every code of `codes`, `copies` grains or
+    pairs per scene (bedload.report.known_answers); write and return
+    out_dir/work_precision.csv. The CSV is rewritten after each case, so a stopped stage
+    leaves the cases it finished."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / FILE
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bedload-wp-") as tmp:
+        for name, dts in cases.items():
+            for code in codes:
+                if progress:
+                    progress(f"work-precision: {name} in {code} at dt = "
+                             + ", ".join(f"{dt:g}" for dt in dts))
+                rows += measure_case(CASES[name], code, dts, Path(tmp) / name, copies)
+                write(rows, path)
+    return path
+
+
+def write(rows: list[dict], path: Path):
+    table = pd.DataFrame(rows, columns=list(COLUMNS))
+    text = table.to_csv(index=False).encode()
+    atomic_write(path, lambda fh: fh.write(text))
+
+
+def observed_order(dts, errors) -> float:
+    """Least-squares slope of log(error) against log(dt) over the finite, positive
+    errors; nan with fewer than two."""
+    dts, errors = np.asarray(dts, dtype=float), np.asarray(errors, dtype=float)
+    keep = np.isfinite(errors) & (errors > 0)
+    if np.unique(dts[keep]).size < 2:
+        return math.nan
+    return float(np.polyfit(np.log(dts[keep]), np.log(errors[keep]), 1)[0])
