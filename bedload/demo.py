@@ -1,4 +1,4 @@
-"""`bedload demo`: a short paper case end to end, with its figures."""
+"""`bedload demo`: a short paper case end to end, with its figures and its report."""
 
 from __future__ import annotations
 
@@ -9,13 +9,16 @@ from . import data
 from .analysis import figures
 from .analysis.transport import transport_rate
 from .engines import run
+from .report.build import build_report
+from .report.campaign import analyze
 from .scene import load_scene
 
 DEMO_SCENE = "paper_tau1.50"
 
 
 def demo(out: Path, duration: float = 1.0, overwrite: bool = True):
-    """Run the paper's tau* = 1.5 case for `duration` s of sheared flow and draw it."""
+    """Run the paper's tau* = 1.5 case for `duration` s of sheared flow, draw it and write
+    its validation report (report.html)."""
     scene = load_scene(data.scene_path(DEMO_SCENE)).replace(**{"time.duration": duration})
     out.mkdir(parents=True, exist_ok=True)
     result = run(scene, engine="native", out=out / "run", overwrite=overwrite, progress=True)
@@ -26,4 +29,7 @@ def demo(out: Path, duration: float = 1.0, overwrite: bool = True):
                    packing=result.meta.get("packing"),
                    ns_per_particle_step=result.meta.get("ns_per_particle_step"))
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    return [result.dir, *paths, out / "summary.json"]
+    # the analysis where this bedload has `bedload analyze`; the report says what it lacks
+    analyze(result.dir, out / "analyze.log")
+    report = build_report([out], out / "report.html")
+    return [result.dir, *paths, out / "summary.json", report]

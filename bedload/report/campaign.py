@@ -118,6 +118,12 @@ def bedload_command(args: list, log: Path, stdout: Path | None = None):
     return "done", ""
 
 
+def analyze(run_dir: Path, log: Path):
+    """`bedload analyze RUN_DIR --out RUN_DIR/analysis` where this bedload has the
+    command (the report finds its outputs there); (status, reason)."""
+    return bedload_command(["analyze", run_dir, "--out", Path(run_dir) / "analysis"], log)
+
+
 def _command_line(args) -> str:
     return "bedload " + " ".join(str(a) for a in args)
 
@@ -243,8 +249,7 @@ def stage_sensitivity(config, out: Path, progress):
         progress(f"sensitivity: {variant['name']}")
         run(scene, out=target, overwrite=True)
         ran += 1
-        status, reason = bedload_command(["analyze", target, "--out", target / "analysis"],
-                                         out / "logs" / f"analyze-{_slug(variant['name'])}.log")
+        status, reason = analyze(target, out / "logs" / f"analyze-{_slug(variant['name'])}.log")
         if status != "done":
             notes.append(f"{variant['name']}: analysis {status} ({reason})")
     status = "done" if not notes else "partial"

@@ -87,17 +87,20 @@ def num(x, digits: int = 4) -> str:
         return "nan"
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
-    return f"{x:.{digits}g}"
+    text = f"{x:.{digits}g}"
+    return f"{x:.0f}" if "e+" in text and abs(x) < 1e6 else text  # 4000, not 4e+03
 
 
-def pm(value, err, digits: int = 3) -> str:
-    """value ± err, both to the precision the error allows."""
+def pm(value, err, digits: int = 2) -> str:
+    """value ± err, the error to `digits` significant digits and the value to as many
+    decimals."""
     if err is None or not math.isfinite(float(err)) or float(err) <= 0:
-        return num(value, digits + 1)
-    decimals = max(0, digits - 1 - int(math.floor(math.log10(float(err)))))
-    if abs(float(value)) >= 1e4 or (abs(float(value)) < 1e-3 and float(value) != 0):
-        return f"{float(value):.{digits}g} ± {float(err):.2g}"
-    return f"{float(value):.{min(decimals, 8)}f} ± {float(err):.{min(decimals, 8)}f}"
+        return num(value, digits + 2)
+    value, err = float(value), float(err)
+    if abs(value) >= 1e5 or (value != 0 and abs(value) < 1e-3):
+        return f"{value:.{digits + 1}g} ± {err:.{digits}g}"
+    decimals = min(max(0, digits - 1 - int(math.floor(math.log10(err)))), 10)
+    return f"{value:.{decimals}f} ± {err:.{decimals}f}"
 
 
 def verdict(passed: bool | None) -> Cell:
