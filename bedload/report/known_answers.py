@@ -50,7 +50,8 @@ class Case:
     quantity must stay within at the finest dt, with where it comes from."""
 
     name: str
-    title: str
+    setup: str  # what the scene holds, in words
+    reference: str  # the closed form the error is taken against
     scene: Callable[[float], Scene]
     measure: Callable
     tolerance: dict  # quantity -> (tolerance, source)
@@ -278,29 +279,32 @@ def bed_measure(result, scene: Scene, code: str) -> dict:
 
 
 TESTS = "tests/verification"
+IMPACT = "bedload.stability.restitution, contact_duration"
 SLIDING_SOURCE = "docs/engines.md: the codes' tangential rebounds agree to 0.1 %"
 CASES = {c.name: c for c in (
-    Case("impact-pair", "normal impact of a free pair", head_on_scene("pair"),
+    Case("impact-pair", "normal impact of a free pair", IMPACT, head_on_scene("pair"),
          head_on_measure("pair"),
          {"restitution (pair)": (5e-3, f"{TESTS}/test_contact_physics.py"),
           "contact duration (pair)": (5e-3, f"{TESTS}/test_contact_physics.py")}),
-    Case("impact-fixed", "normal impact onto a fixed grain", head_on_scene("fixed"),
+    Case("impact-fixed", "normal impact onto a fixed grain", IMPACT, head_on_scene("fixed"),
          head_on_measure("fixed"),
          {"restitution (fixed)": (5e-3, f"{TESTS}/test_contact_physics.py"),
           "contact duration (fixed)": (5e-3, f"{TESTS}/test_contact_physics.py")}),
     Case("gross-sliding", f"oblique impact onto a fixed grain at {SLIDING_ANGLE:g} degrees, "
-         f"mu = {SLIDING_MU:g}", sliding_scene, sliding_measure,
+         f"mu = {SLIDING_MU:g}", "bedload.closed_forms.gross_sliding", sliding_scene,
+         sliding_measure,
          {"tangential restitution e_t (gross sliding)": (1e-3, SLIDING_SOURCE),
           "rebound spin omega R (gross sliding)": (1e-3, SLIDING_SOURCE)}),
     Case("settling", f"settling in still water from 0 to {SETTLING_START:g} times the "
-         "terminal speed", settling_scene, settling_measure,
+         "terminal speed", "bedload.closed_forms.settling_velocity", settling_scene,
+         settling_measure,
          {"settling velocity": (2e-3, f"{TESTS}/test_fluid_physics.py")}),
     Case("carried", f"grains carried to the mean flow at y = {CARRIED_HEIGHTS[0]:g} to "
-         f"{CARRIED_HEIGHTS[1]:g} d",
-         carried_scene, carried_measure,
+         f"{CARRIED_HEIGHTS[1]:g} d", "bedload.closed_forms.relaxed_slip in the flow "
+         "table's U_e", carried_scene, carried_measure,
          {"carried velocity": (2e-3, "LIGGGHTS' flow fit: 1e-3 relative + 1e-3 u* "
                                "(equivalence row log_law_flow)")}),
     Case("fixed-row-load", "the packed paper bed in still water, load on its fixed row",
-         bed_scene, bed_measure,
+         "the submerged weight of the loose grains", bed_scene, bed_measure,
          {"fixed-row load / submerged weight": (1e-2, f"{TESTS}/test_bed_physics.py")}),
 )}

@@ -23,9 +23,9 @@ from ..results import atomic_write
 from .known_answers import CASES, COPIES
 
 FILE = "work_precision.csv"
-COLUMNS = ("case", "quantity", "code", "code_version", "dt", "steps", "n_particles",
-           "wall_s", "measured", "exact", "error", "tolerance", "tolerance_source",
-           "status", "scene_hash")
+COLUMNS = ("case", "setup", "quantity", "reference", "code", "code_version", "dt", "steps",
+           "n_particles", "wall_s", "measured", "exact", "error", "tolerance",
+           "tolerance_source", "status", "scene_hash")
 
 
 def unavailable(code: str) -> str | None:
@@ -43,10 +43,10 @@ def measure_case(case, code: str, dts, workdir: Path, copies: int = COPIES) -> l
     """Rows of one case in one code, coarsest dt first. An engine that cannot run here
     gives one row per quantity with its reason; a run that fails, blows up or is refused
     gives its reason at that dt, and the finer ones still run."""
+    what = dict(case=case.name, setup=case.setup, reference=case.reference, code=code)
     why = unavailable(code)
     if why is not None:
-        return [dict(case=case.name, code=code, quantity=q, status=f"missing: {why}")
-                for q in case.tolerance]
+        return [dict(what, quantity=q, status=f"missing: {why}") for q in case.tolerance]
     rows = []
     if code == "native":  # compile the kernels outside the timing, on a few steps
         scene = case.scene(max(dts), copies)
@@ -56,8 +56,7 @@ def measure_case(case, code: str, dts, workdir: Path, copies: int = COPIES) -> l
             out=workdir / "warm", overwrite=True)
     for dt in sorted(dts, reverse=True):
         scene = case.scene(dt, copies)
-        base = dict(case=case.name, code=code, dt=dt, scene_hash=scene.hash,
-                    n_particles=scene.n_particles)
+        base = dict(what, dt=dt, scene_hash=scene.hash, n_particles=scene.n_particles)
         try:
             result = run(scene, engine=code, out=workdir / f"{code}-{dt:g}", overwrite=True)
         except (BlowUpError, EngineError, UnstableError) as exc:

@@ -90,7 +90,12 @@ def _rate_figure(runs, table) -> list:
     for code in dict.fromkeys(r.code for r in runs):
         ax.plot([], [], ls="none", label=f"{code}: flux (filled), crossings (open)",
                 **style(code))
-    ax.set(xscale="log", yscale="log", xlabel="tau*", ylabel="q*", ylim=(1e-4, None))
+    measured = [float(v) for r in runs for v in (r.analysis.transport["q_star"],
+                                                 r.analysis.transport["q_star_crossings"])
+                if float(v) > 0]
+    top = 3.0 * max(measured + [1.0])
+    ax.set(xscale="log", yscale="log", xlabel="tau*", ylabel="q*",
+           ylim=(max(1e-4, min(measured + [top]) / 30.0), top))
     ax.legend(fontsize=6)
     return [embed(fig, "Fig. 8: transport rate against tau*, with the empirical formulas"),
             Table(["tau*", "code", "seeds", "q* (flux)", "q* (crossings)", "window (s)",

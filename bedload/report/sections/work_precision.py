@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ..cases import groups
+from ..cases import case_of, groups
 from ..figures import at_least_a_decade, embed, ordered, panels, style
 from ..page import Cell, Check, Missing, Section, Table, num
 from ..work_precision import observed_order
@@ -60,8 +60,11 @@ def _known_answers(wp) -> list:
         ax.set(xlabel="wall time of the run (s)", ylabel="relative error",
                title=quantity)
         ax.legend(fontsize=7)
-        blocks.append(embed(fig, f"{quantity}: error against wall time as dt changes; "
-                                 f"dotted guides: error ~ (wall time)^-1 and ^-2"))
+        setup = _first(q, "setup")
+        blocks.append(embed(fig, f"{quantity}{f' ({setup})' if setup else ''}: error against "
+                                 f"{_first(q, 'reference') or 'the closed form'} as dt changes, "
+                                 f"against the run's wall time; dotted: error ~ (wall "
+                                 f"time)^-1 and ^-2"))
     for (quantity, code), g in groups(list(wp.itertuples()),
                                       lambda r: (r.quantity, r.code)).items():
         good = [r for r in g if r.status == "ok"]
@@ -81,6 +84,13 @@ def _known_answers(wp) -> list:
                         rows, "Known answers: the finest dt of each code, and the order "
                               "over all of its dt"))
     return blocks
+
+
+def _first(table, column: str) -> str:
+    """The first entry of an optional column of work_precision.csv, or ''."""
+    if column not in table or table[column].isna().all():
+        return ""
+    return str(table[column].dropna().iloc[0])
 
 
 def _guides(ax, q):
@@ -106,27 +116,31 @@ def _statistical(inputs) -> list:
                         "durations)", "bedload sweep --out DIR  (or bedload analyze RUN_DIR)")]
     fig, axes = panels(2, width=4.2, height=3.4)
     rows = []
-    for run in analysed:
-        t = run.analysis.transport
-        span = t["t_to"] - t["t_from"]
-        wall = run.meta.get("wall_time_s")
-        profile_err = _profile_error(run.analysis.profiles)
-        rows.append([run.dir.name, run.code, num(span), num(wall, 3), num(t["q_star"]),
-                     num(t["q_star_err"], 3), num(t["block_s"], 3), num(profile_err, 3)])
-        for ax, x in zip(axes, (span, wall)):
-            if x:
-                ax.loglog(x, t["q_star_err"], ls="none", **style(run.code))
+    cases = list(dict.fromkeys(case_of(r.scene) for r in analysed))
+    for (case, code), runs in groups(analysed, lambda r: (case_of(r.scene), r.code)).items():
+        points = sorted((r.analysis.transport["t_to"] - r.analysis.transport["t_from"],
+                         r.meta.get("wall_time_s") or math.nan,
+                         r.analysis.transport["q_star_err"], r) for r in runs)
+        for ax, column in zip(axes, (0, 1)):
+            ax.loglog([p[column] for p in points], [p[2] for p in points], ms=5,
+                      marker=style(code)["marker"], color=f"C{cases.index(case) % 10}",
+                      label=f"{case}, {code}")
+        for span, wall, err, run in points:
+            t = run.analysis.transport
+            rows.append([run.dir.name, case, code, num(span), num(wall, 3), num(t["q_star"]),
+                         num(err, 3), num(t["block_s"], 3),
+                         num(_profile_error(run.analysis.profiles), 3)])
     for ax, label in zip(axes, ("simulated duration averaged (s)", "wall time of the run (s)")):
         _half_guide(ax)
         at_least_a_decade(ax)
         ax.set(xlabel=label, ylabel="standard error of q*")
-    handles = [axes[0].plot([], [], ls="none", label=c, **style(c))[0]
-               for c in ordered(r.code for r in analysed)]
-    axes[0].legend(handles=handles, fontsize=7)
+    axes[0].legend(fontsize=6)
     return [embed(fig, "Standard error of q* (block averages) against the averaged duration "
-                       "and the wall time; dotted: error ~ T^-1/2"),
-            Table(["run", "code", "averaged (s)", "wall (s)", "q*", "error of q*", "block (s)",
-                   "median error of u_p/u*"], rows, "Statistical errors of the analysed runs")]
+                       "and against the wall time, each case and code; dotted: error ~ "
+                       "T^-1/2"),
+            Table(["run", "case", "code", "averaged (s)", "wall (s)", "q*", "error of q*",
+                   "block (s)", "median error of u_p/u*"], rows,
+                  "Statistical errors of the analysed runs")]
 
 
 def _half_guide(ax):
@@ -164,10 +178,11 @@ def checks(inputs) -> list:
                     verdicts.append(False)
                 continue
             finest = min(good, key=lambda r: r.dt)
-            tol, ref = finest.tolerance, getattr(finest, "exact", None)
+            tol = finest.tolerance
             errors[code] = f"{num(finest.error, 2)} (dt {num(finest.dt, 2)})"
             verdicts.append(finest.error <= finest.tolerance)
-        out.append(Check(quantity, f"closed form ({num(ref, 6)})" if ref is not None else
-                         "closed form", num(tol), errors,
+        reference = getattr(rows[0], "reference", "") or "the closed form"
+        out.append(Check(quantity, reference if isinstance(reference, str) else
+                         "the closed form", num(tol), errors,
                          all(verdicts) if verdicts else None, ANCHOR))
     return out
