@@ -125,9 +125,9 @@ def _read_file(path: Path, found: Inputs):
 def _read_dir(here: Path, files: set, found: Inputs, analyses: list):
     if "meta.json" in files and "scene.toml" in files:
         try:
-            found.runs.append(Run(here, json.loads((here / "meta.json").read_text()),
-                                  load_scene(here / "scene.toml")))
-        except (ValueError, BedloadError) as exc:
+            result = open_result(here)
+            found.runs.append(Run(here, result.meta, result.scene))
+        except BedloadError as exc:
             found.problems.append(f"{here}: run directory unreadable: {exc}")
     if TRANSPORT in files or any(name in files for name, _ in ANALYSIS_TABLES.values()):
         analyses.append(_read_analysis(here, files, found))

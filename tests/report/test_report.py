@@ -186,6 +186,25 @@ def test_report_reads_the_contract_of_analysis_crosscheck_and_bench(campaign, tm
     assert "paper 74 liggghts 1 1000 0.3 4000 80 100" in text["performance"]
 
 
+def test_inputs_that_break_the_contract_are_named_not_fatal(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "transport.json").write_text(json.dumps(dict(q_star=1.0)))
+    (tmp_path / "bench.json").write_text(json.dumps({"case": "paper"}))
+    pd.DataFrame({"case": ["x"], "error": [0.1]}).to_csv(tmp_path / "work_precision.csv")
+    good = tmp_path / "good" / "bench.json"
+    good.parent.mkdir()
+    good.write_text(json.dumps([dict(case="paper", code="native", n=74, steps=10, wall_s=0.1,
+                                     ns_per_particle_step=50.0, state_bytes_per_particle=1.0,
+                                     peak_rss_mb=1.0, threads=1)]))
+    html = build_report([tmp_path], tmp_path / "r.html").read_text()
+    problems = html[html.index("Inputs that break the contract"):html.index("<main>")]
+    assert "transport.json: lacks q_star_err" in problems
+    assert "not the output of `bedload bench --json`" in problems
+    assert "work_precision.csv: lacks the columns quantity, code, dt" in problems
+    assert "without their run directory" in problems
+    assert sections_of(html)[0]["performance"]["tables"] == 1
+
+
 def test_report_is_self_contained(campaign):
     html = (campaign / "report.html").read_text()
     _, links = sections_of(html)

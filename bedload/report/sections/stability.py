@@ -28,13 +28,18 @@ def build(inputs) -> Section:
                       "The critical time steps of every scene (what `bedload check` prints), "
                       "the stiffness and time-step map of each code against that prediction, "
                       "and what the extreme cases do when run past the limit.")
-    rows = []
+    alike = {}  # scenes whose tables are the same (seeds, durations) share their rows
     for name, scene in scenes(inputs).items():
-        for row in stability(scene).itertuples():
-            rows.append([name, row.kind, num(row.m_star), num(row.omega), num(row.dt_crit),
-                         num(scene.time.dt), num(row.omega_dt), num(row.zeta), num(row.e, 5),
-                         num(row.t_contact), Cell("stable", "pass") if row.stable
-                         else Cell("unstable", "fail")])
+        table = stability(scene)
+        key = (scene.time.dt, table.to_csv())
+        alike.setdefault(key, (table, scene.time.dt, []))[2].append(name)
+    rows = []
+    for table, dt, names in alike.values():
+        for row in table.itertuples():
+            rows.append([", ".join(names), row.kind, num(row.m_star), num(row.omega),
+                         num(row.dt_crit), num(dt), num(row.omega_dt), num(row.zeta),
+                         num(row.e, 5), num(row.t_contact), Cell("stable", "pass")
+                         if row.stable else Cell("unstable", "fail")])
     if rows:
         section.add(Table(["scene", "mode", "m* (kg)", "omega (1/s)", "dt_crit (s)", "dt (s)",
                            "omega dt", "zeta", "e", "t_contact (s)", "check"], rows,
