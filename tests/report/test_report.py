@@ -205,6 +205,15 @@ def test_inputs_that_break_the_contract_are_named_not_fatal(tmp_path):
     assert sections_of(html)[0]["performance"]["tables"] == 1
 
 
+def test_demo_writes_its_report(tmp_path):
+    assert main(["demo", "--out", str(tmp_path), "--duration", "0.02"]) == 0
+    sections, _ = sections_of((tmp_path / "report.html").read_text())
+    assert tuple(sections) == SECTIONS
+    # its run and scene, the check's table of it, and Figs. 2 and 3 drawn from its frames
+    assert sections["runs"]["tables"] >= 2 and sections["stability"]["tables"] >= 1
+    assert sections["paper-figures"]["images"] >= 2
+
+
 def test_report_is_self_contained(campaign):
     html = (campaign / "report.html").read_text()
     _, links = sections_of(html)
