@@ -37,7 +37,7 @@ import pandas as pd
 
 from .. import data
 from ..engines import run
-from ..errors import BedloadError, ReportError
+from ..errors import BedloadError, ReportError, SceneError
 from ..results import atomic_write, atomic_write_json
 from ..scene import Scene, load_scene
 from ..stability import verdict
@@ -276,7 +276,12 @@ def validate(out, campaign=None, quick: bool = False, only=None, progress=print)
                   started=datetime.datetime.now().astimezone().isoformat(timespec="seconds"))
     for name in stages:
         started = time.perf_counter()
-        status, reason, command = RUNNERS[name](config, out, progress)
+        try:
+            status, reason, command = RUNNERS[name](config, out, progress)
+        except (ReportError, SceneError):
+            raise  # the campaign file is wrong: nothing later would be right either
+        except BedloadError as exc:  # a run failed: the stage says so, the others go on
+            status, reason, command = "failed", str(exc).splitlines()[0], ""
         entry = dict(name=name, status=status, reason=reason, command=command,
                      wall_s=time.perf_counter() - started)
         record["stages"] = [s for s in record["stages"] if s["name"] != name] + [entry]
