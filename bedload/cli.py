@@ -9,6 +9,9 @@ from pathlib import Path
 
 from .errors import BedloadError
 
+DESCRIPTION = ("The bed-load DEM of Gotoh & Sakai (2000): run a scene natively or in YADE "
+               "and LIGGGHTS, check its time step, and read every code's results alike.")
+
 
 def _scene(path):
     from .data import resolve_scene
@@ -26,13 +29,9 @@ def cmd_run(args):
         out = Path(args.out or Path("runs") / Path(args.scene).stem)
     else:
         raise BedloadError("run needs a SCENE (or --resume RUN_DIR)")
-    if args.engine == "native":
-        options = dict(resume=bool(args.resume), threads=args.threads)
-    else:
-        if args.resume or args.threads != 1:
-            raise BedloadError("--resume and --threads are for the native engine "
-                               "(use --mpi N for the engines)")
-        options = dict(mpi=args.mpi, timeout=args.timeout)
+    # only the options given: the engine refuses one it does not have
+    options = {k: v for k, v in dict(resume=bool(args.resume) or None, threads=args.threads,
+                                     mpi=args.mpi, timeout=args.timeout).items() if v is not None}
     result = run(scene, engine=args.engine, out=out, force=args.force,
                  overwrite=args.overwrite, progress=True, **options)
     for fmt in args.export or []:
@@ -45,16 +44,17 @@ def cmd_run(args):
 def cmd_check(args):
     import pandas as pd
 
-    from .stability import stability, verdict
+    from .stability import describe, stability, verdict
     scene = _scene(args.scene)
     table = stability(scene)
-    with pd.option_context("display.width", 160, "display.float_format", "{:.4g}".format):
+    with pd.option_context("display.width", 200, "display.float_format", "{:.4g}".format):
         print(table.to_string(index=False))
     ok, worst = verdict(scene)
-    limit = f"dt = {scene.time.dt:g} s against dt_crit = {worst['dt_crit']:.3g} s ({worst['kind']})"
+    limit = f"dt = {scene.time.dt:g} s against {describe(worst)}"
     if ok:
         print(f"stable: {limit}")
         return 0
+    sys.stdout.flush()  # the table first, then the verdict, on a terminal or a pipe
     print(f"bedload: unstable: {limit}", file=sys.stderr)
     return 1
 
@@ -83,6 +83,12 @@ def _export(result, fmt):
     from . import export
     path = export.write(result, fmt)
     print(f"exported {fmt}: {path}")
+
+
+def cmd_keys(args):
+    from .keys import reference
+    print(reference(args.section), end="")
+    return 0
 
 
 def cmd_bench(args):
@@ -117,7 +123,7 @@ def cmd_validate(args):
 
 
 def parser():
-    p = argparse.ArgumentParser(prog="bedload", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="bedload", description=DESCRIPTION)
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run a scene with an engine into a run directory")
@@ -128,9 +134,9 @@ def parser():
     r.add_argument("--out", help="run directory (default runs/<scene name>)")
     r.add_argument("--force", action="store_true", help="run even if dt is past dt_crit")
     r.add_argument("--overwrite", action="store_true", help="replace results already there")
-    r.add_argument("--threads", type=int, default=1, help="native model threads (OpenMP)")
-    r.add_argument("--mpi", type=int, default=1, help="LIGGGHTS ranks / YADE threads")
-    r.add_argument("--timeout", type=float, default=None, help="engine time limit, s")
+    r.add_argument("--threads", type=int, help="OpenMP threads (native, yade)")
+    r.add_argument("--mpi", type=int, help="MPI ranks (liggghts)")
+    r.add_argument("--timeout", type=float, help="time limit of an engine run, s (yade, liggghts)")
     r.add_argument("--export", action="append", choices=("lammps", "vtk"),
                    help="also write a LAMMPS dump (OVITO) or VTK files (ParaView)")
     r.set_defaults(func=cmd_run)
@@ -151,6 +157,10 @@ def parser():
     e.add_argument("run_dir")
     e.add_argument("--format", action="append", required=True, choices=("lammps", "vtk"))
     e.set_defaults(func=cmd_export)
+
+    k = sub.add_parser("keys", help="the scene key reference (type, default, unit, range)")
+    k.add_argument("section", nargs="?", help="one section (e.g. fluid, body)")
+    k.set_defaults(func=cmd_keys)
 
     b = sub.add_parser("bench", help="speed and memory of the native model on named cases")
     b.add_argument("--quick", action="store_true", help="fewer steps and smaller beds")
