@@ -201,7 +201,7 @@ CARRIED_VISCOSITY = 1.0e-3  # m2/s: a relaxation m / b of 4.4 ms
 CARRIED_DURATION = 0.03  # s
 FRAMES = 30  # saved frames over the run of a drag case
 # lone grains never touch one another: their contact law only enters the check
-LONE = {"contact.kn": 1.0, "contact.eta_n": 0.0, "contact.eta_s": 0.0}
+LONE = {"contact.kn": 1.0, "contact.ks": 1.0, "contact.eta_n": 0.0, "contact.eta_s": 0.0}
 ORIGIN = 0.01  # m, the flow origin of the carried grains
 
 

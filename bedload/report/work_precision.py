@@ -50,10 +50,10 @@ def measure_case(case, code: str, dts, workdir: Path, copies: int = COPIES) -> l
     rows = []
     if code == "native":  # compile the kernels outside the timing, on a few steps
         scene = case.scene(max(dts), copies)
-        few = 10 * scene.time.dt
-        run(scene.replace(**{"time.duration": min(few, scene.time.duration),
-                             "time.packing": min(few, scene.time.packing)}),
-            out=workdir / "warm", overwrite=True)
+        few = {"time.duration": min(10 * scene.time.dt, scene.time.duration)}
+        if not scene.explicit:
+            few["time.packing"] = min(10 * scene.time.dt, scene.time.packing)
+        run(scene.replace(**few), out=workdir / "warm", overwrite=True)
     for dt in sorted(dts, reverse=True):
         scene = case.scene(dt, copies)
         base = dict(what, dt=dt, scene_hash=scene.hash, n_particles=scene.n_particles)

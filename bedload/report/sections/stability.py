@@ -36,13 +36,14 @@ def build(inputs) -> Section:
     rows = []
     for table, dt, names in alike.values():
         for row in table.itertuples():
-            rows.append([", ".join(names), row.kind, num(row.m_star), num(row.omega),
-                         num(row.dt_crit), num(dt), num(row.omega_dt), num(row.zeta),
-                         num(row.e, 5), num(row.t_contact), Cell("stable", "pass")
-                         if row.stable else Cell("unstable", "fail")])
+            rows.append([", ".join(names), f"{row.kind} {getattr(row, 'mode', '')}".strip(),
+                         num(row.m_star), num(row.omega), num(row.dt_crit), num(dt),
+                         num(row.omega_dt), num(row.zeta), num(row.e, 5), num(row.t_contact),
+                         Cell("stable", "pass") if row.stable else Cell("unstable", "fail"),
+                         getattr(row, "note", "") or ""])
     if rows:
         section.add(Table(["scene", "mode", "m* (kg)", "omega (1/s)", "dt_crit (s)", "dt (s)",
-                           "omega dt", "zeta", "e", "t_contact (s)", "check"], rows,
+                           "omega dt", "zeta", "e", "t_contact (s)", "check", "note"], rows,
                           "bedload check: critical time step of each mode"))
     else:
         section.add(Missing("scenes", "bedload run SCENE --out DIR  (or bedload validate)"))
