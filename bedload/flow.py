@@ -105,9 +105,10 @@ class FlowTable:
             ue = profile(y)
             phi = (y > self.z0).astype(float)
         su, sv, gamma = intensities(y, self.u_star, fl.depth, self.z0)
-        renewal = (renewal_eddy(y, self.u_star, fl.depth, self.ks)
-                   if scene.turbulence.renewal_time == "eddy"
-                   else np.full(n, float(scene.turbulence.renewal_time)))
+        renewal = scene.turbulence.renewal_scale * (
+            renewal_eddy(y, self.u_star, fl.depth, self.ks)
+            if scene.turbulence.renewal_time == "eddy"
+            else np.full(n, float(scene.turbulence.renewal_time)))
         self.y = y
         self.table = np.ascontiguousarray(np.stack(
             [ue, su * phi, sv * phi, gamma, np.sqrt(1.0 - gamma**2), renewal], axis=1))

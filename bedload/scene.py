@@ -114,6 +114,8 @@ class Turbulence:
     renewal_time: Union[str, float] = key(
         "eddy", "s", "how long a grain keeps its draw: seconds, or \"eddy\": the eddy "
         "lifetime kappa y / s_u(y) at its elevation", low=0.0, strict=True)
+    renewal_scale: float = key(1.0, "", "factor on the renewal time (the sensitivity of a "
+                               "result to it: halved, doubled)", **POSITIVE)
 
 
 @dataclass(frozen=True)
@@ -468,14 +470,14 @@ INERT = (
           "in a bed scene, whose flow origin is its packed surface shifted by "
           "fluid.origin_offset",
           refused=True),
-    Inert(_FLUID_KEYS + ("turbulence.renewal_time",), lambda s: not s.fluid.enabled,
-          "with fluid.enabled = false", refused=False),
-    Inert(("turbulence.renewal_time",), lambda s: not s.turbulence.enabled,
-          "with turbulence.enabled = false", refused=False),
+    Inert(_FLUID_KEYS + ("turbulence.renewal_time", "turbulence.renewal_scale"),
+          lambda s: not s.fluid.enabled, "with fluid.enabled = false", refused=False),
+    Inert(("turbulence.renewal_time", "turbulence.renewal_scale"),
+          lambda s: not s.turbulence.enabled, "with turbulence.enabled = false", refused=False),
     Inert(("contact.ks", "contact.eta_s", "contact.es_max"), lambda s: s.contact.mu == 0,
           "with contact.mu = 0 (no tangential spring)", refused=False),
-    Inert(("turbulence.enabled", "turbulence.renewal_time", "fluid.exposure",
-           "fluid.ks_over_d", "fluid.depth"), lambda s: s.fluid.enabled and not s.flow_on,
+    Inert(("turbulence.enabled", "turbulence.renewal_time", "turbulence.renewal_scale",
+           "fluid.exposure", "fluid.ks_over_d", "fluid.depth"), lambda s: s.fluid.enabled and not s.flow_on,
           "in still water (u* = 0: no mean flow, no fluctuations)", refused=False),
 )
 
