@@ -101,16 +101,15 @@ def _state_bytes(scene: Scene, threads: int) -> float:
     from .native.kernel import work_arrays
     from .native.run import NativeModel
     model = NativeModel(scene)
-    arrays = [getattr(model, k) for k in model.STATE] + list(model.pairs) + \
-        [model.invm, model.invI, model.fixed] + list(model.turb_state or ()) + \
-        list(work_arrays(*model.pairs[:2], model.npairs, model.x.size, threads > 1))
-    return sum(a.nbytes for a in arrays) / model.x.size
+    arrays = [*model.grains, *model.pairs, model.fixed, *(model.turb or ())[:-1],
+              *work_arrays(model.pairs, model.n, threads > 1)]
+    return sum(a.nbytes for a in arrays) / model.n
 
 
 def _measure(code, name, scene, tmp, threads=1):
     """One timed run of `scene` with `code` (native, yade, liggghts). For the native
     model the sheared stage's wall time; for an engine its whole run, start-up
-    included (0.3-0.5 s, ENGINES.md), so engine cases use enough steps to dwarf it."""
+    included (0.3-0.5 s), so engine cases use enough steps to dwarf it."""
     steps = round(scene.time.duration / scene.time.dt)
     if code == "native":
         run(scene.replace(**{"time.duration": 10 * scene.time.dt}), out=tmp / "warm",
@@ -119,8 +118,9 @@ def _measure(code, name, scene, tmp, threads=1):
         wall = result.meta["stages"]["sheared"]["wall_s"]
         state = _state_bytes(scene, threads)
     else:
+        parallel = {"yade": "threads", "liggghts": "mpi"}[code]
         result = run(scene, engine=code, out=tmp / f"{name}-{code}", overwrite=True,
-                     mpi=threads)
+                     **{parallel: threads})
         wall = result.meta["wall_time_s"]
         state = float("nan")
     return Record(case=name, code=code, n=scene.n_particles, steps=steps, wall_s=wall,
@@ -138,7 +138,7 @@ from bedload.native.run import NativeModel
 from bedload.scene import load_scene
 model = NativeModel(load_scene(sys.argv[1]))
 model.advance(1, -model.dt, model.fluid_block(True), None)
-model.advance(1, 0.0, model.fluid_block(False), model.turb_state)
+model.advance(1, 0.0, model.fluid_block(False), model.turb)
 print(time.time())
 """
 

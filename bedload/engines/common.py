@@ -39,7 +39,7 @@ LOG_TAIL = 20  # lines of the engine's log quoted in an error
 HEADROOM = 10.0  # d above the highest start position (plus the water depth) kept free
 # default time limit: a start-up allowance plus, per step, a fixed cost (LIGGGHTS parses
 # its atom-style formulas every step, YADE runs Python every step) and a cost per
-# particle, each about ten times the slowest measured (docs/engines.md, "Speed")
+# particle, each about ten times the slowest measured (docs/engines.md)
 TIMEOUT_BASE = 120.0  # s
 TIMEOUT_PER_STEP = 3e-3  # s
 TIMEOUT_PER_UPDATE = 2e-5  # s per particle-step
@@ -296,8 +296,10 @@ class Reader:
         dy = frame["y"][j] - frame["y"][i]
         dist = np.hypot(dx, dy)
         nx, ny = dx / dist, dy / dist
+        nan = np.full(i.size, np.nan)  # the engines' springs have no caps to report
         return dict(t=np.full(i.size, t), i=i, j=j, fn=-(fx * nx + fy * ny),
-                    fs=fx * ny - fy * nx, fx=fx, fy=fy, overlap=self.plan.d - dist)
+                    fs=fx * ny - fy * nx, fx=fx, fy=fy, overlap=self.plan.d - dist,
+                    e_n=nan, e_s=nan)
 
     def energy(self, frame: dict, t: float) -> dict:
         return energy_columns(t, frame["vx"], frame["vy"], frame["omega"], frame["fixed"],
@@ -388,21 +390,21 @@ def frame_steps(p: Plan) -> list[int]:
 
 
 # -- one engine run ---------------------------------------------------------------------
-def run_engine(module, scene: Scene, out, force=False, overwrite=False, mpi: int = 1,
+def run_engine(module, scene: Scene, out, force=False, overwrite=False, parallel: int = 1,
                timeout: float | None = None, **options):
-    """Render `scene` for the engine `module` into `out`, run it there, read its output
-    into the Result format; returns the Result (bedload.results). `options` are the
-    engine's own (module.options checks them and fills in its defaults)."""
+    """Render `scene` for the engine `module` into `out`, run it there on `parallel`
+    threads or ranks, read its output into the Result format; returns the Result.
+    `options`: the engine's own (LIGGGHTS: route), passed to its command and arguments
+    and recorded in meta.json."""
     forced = require_stable(scene, force)
-    if mpi < 1:
-        raise EngineError(f"--mpi must be at least 1, got {mpi}")
+    if parallel < 1:
+        raise EngineError(f"{module.TITLE} needs at least 1 thread or rank, got {parallel}")
     p = plan(scene)
-    options = module.options(p, **options)
-    argv, env = module.command(mpi, **options)  # a missing engine fails before the run dir
+    argv, env = module.command(parallel, **options)  # a missing engine fails before the dir
     limit = default_timeout(p) if timeout is None else float(timeout)
     meta = dict(engine=module.NAME, engine_version=None, dt=scene.time.dt,
                 n_particles=len(p.bodies), steps=p.n_total, y_origin=p.y_origin,
-                forced=forced, parallel=mpi, timeout_s=limit,
+                forced=forced, parallel=parallel, timeout_s=limit,
                 command=argv, log=module.LOG, bedload_version=__version__, **options)
     writer = ResultWriter(out, scene, meta, overwrite=overwrite)
     work = writer.dir

@@ -16,6 +16,7 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -169,6 +170,20 @@ DECK_ROWS = {
 }
 
 
+OPTIONS = {"mpi": "MPI ranks (mpirun -np N, domain decomposition along the bed)",
+           "timeout": "time limit in s (default: from the number of particle-steps)",
+           "route": "fix (default: bedload-liggghts, the compiled fixes) or deck (stock "
+                    "liggghts, the flow as fitted formulas)"}
+
+
+def run(scene, out, force=False, overwrite=False, progress=False, mpi: int = 1,
+        timeout: float | None = None, route: str = "fix"):
+    """The LIGGGHTS engine's run (bedload.engines.run); LIGGGHTS writes its log."""
+    _check_route(route)
+    return common.run_engine(sys.modules[__name__], scene, out, force=force,
+                             overwrite=overwrite, parallel=mpi, timeout=timeout, route=route)
+
+
 def equivalence(scene=None, route: str = "fix") -> dict:
     """The equivalence table of `route`, resolved for `scene` where its options decide a
     row."""
@@ -259,15 +274,6 @@ def _check_route(route: str):
     if route not in ROUTES:
         raise common.EngineError(f"liggghts route '{route}' is unknown (choose "
                                  f"{' or '.join(ROUTES)})")
-
-
-def options(p: common.Plan, route: str = "fix", **given) -> dict:
-    """The engine options of a run: route "fix" (bedload-liggghts) or "deck" (stock
-    liggghts)."""
-    if given:
-        raise common.EngineError(f"liggghts takes no option {', '.join(sorted(given))}")
-    _check_route(route)
-    return dict(route=route)
 
 
 def command(ranks: int, route: str = "deck"):

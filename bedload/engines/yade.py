@@ -10,6 +10,7 @@ from __future__ import annotations
 import glob
 import os
 import re
+import sys
 from pathlib import Path
 
 from . import common
@@ -100,21 +101,28 @@ EQUIVALENCE = {
 }
 
 
+OPTIONS = {"threads": "OpenMP threads of YADE (OMP_NUM_THREADS)",
+           "timeout": "time limit in s (default: from the number of particle-steps)"}
+
+
+def run(scene, out, force=False, overwrite=False, progress=False, threads: int = 1,
+        timeout: float | None = None):
+    """The YADE engine's run (bedload.engines.run); YADE writes its log, no progress bar."""
+    return common.run_engine(sys.modules[__name__], scene, out, force=force,
+                             overwrite=overwrite, parallel=threads, timeout=timeout)
+
+
 def equivalence(scene=None, **given) -> dict:
-    """The equivalence table, resolved for `scene` where its options decide a row."""
-    options(None, **given)
+    """The equivalence table, resolved for `scene` where its options decide a row (YADE
+    has no option that decides one)."""
+    if given:
+        raise common.EngineError(f"yade takes no option {', '.join(sorted(given))} for its "
+                                 f"equivalence table")
     return common.resolved_table(EQUIVALENCE, scene)
 
 
 def library_dirs() -> list[str]:
     return sorted(glob.glob(LIBRARY_GLOB))
-
-
-def options(p: common.Plan | None, **given) -> dict:
-    """YADE takes no engine options."""
-    if given:
-        raise common.EngineError(f"yade takes no option {', '.join(sorted(given))}")
-    return {}
 
 
 def command(threads: int):

@@ -1,5 +1,5 @@
-"""The paper's bed (Table 1 constants, 5 x 14 loose grains on a fixed row), DESIGN.md 4.3,
-4.5, 4.8, 7.
+"""The paper's bed (Table 1 constants, 5 x 14 loose grains on a fixed row); docs/model.md,
+"Bed and packing", "Time step and stability", "Blow-up detection".
 
 * Force balance: once packed in still water, the fixed row carries the submerged
   weight of every loose grain.
@@ -7,7 +7,8 @@
   default exposure "area"; with "centre" every surface centre lies below k_s/30 and
   nothing moves.
 * Stability: `verdict` (what `bedload check` prints) agrees with what the native run
-  does across dt, and a run refuses an unstable dt unless forced.
+  does across dt, tangential and network modes included, and a run refuses an
+  unstable dt unless forced; just past the limit a settled bed gaining energy is caught.
 * Specialisation: a scene that switches a block off runs a kernel compiled without it.
 """
 
@@ -21,23 +22,14 @@ import numpy as np
 import pytest
 
 import bedload
+from bedload.analysis.loads import load_on_fixed_row
 from bedload.errors import BlowUpError, UnstableError
 from bedload.native import kernel
-from bedload.stability import verdict
+from bedload.stability import describe, stability, verdict
 from helpers import D, G, explicit_scene, paper_scene
 
 A3 = math.pi / 6.0
 STILL = {"fluid.shields": 0.0, "turbulence.enabled": False}
-
-
-def load_on_fixed_row(contacts, fixed_ids):
-    """Downward force on the fixed grains per saved frame. (fx, fy) is the force that
-    j exerts on i: on a fixed i it is (fx, fy), on a fixed j it is -(fx, fy)."""
-    i_fixed = contacts["i"].isin(fixed_ids).to_numpy()
-    j_fixed = contacts["j"].isin(fixed_ids).to_numpy()
-    assert not np.any(i_fixed & j_fixed), "fixed-fixed pairs carry no motion"
-    down = np.where(i_fixed, -contacts["fy"], np.where(j_fixed, contacts["fy"], 0.0))
-    return contacts.assign(down=down).groupby("t")["down"].sum()
 
 
 def test_packed_bed_rests_on_fixed_row_with_its_submerged_weight(run_scene):
@@ -50,7 +42,9 @@ def test_packed_bed_rests_on_fixed_row_with_its_submerged_weight(run_scene):
     weight = (sigma - rho) * A3 * D**3 * G * scene.n_loose  # all 69 loose grains
     fixed_ids = set(res.frames.loc[res.frames["fixed"], "id"].unique())
     assert len(fixed_ids) == 5 and scene.n_loose == 69
-    load = load_on_fixed_row(res.contacts, fixed_ids)
+    c = res.contacts
+    assert not (c["i"].isin(fixed_ids) & c["j"].isin(fixed_ids)).any()
+    load = load_on_fixed_row(res)
     ratio = load[load.index >= 0] / weight
     # the packed bed keeps a standing vibration of ~3e-6 m/s whose contact forces
     # swing the instantaneous load by ~1 %; its time average is the weight
@@ -150,21 +144,64 @@ def test_unstable_dt_is_checked_unstable_and_blows_up(run_scene, dt):
     assert ke.iloc[-1] > released.iloc[-1]
 
 
-def test_check_and_run_near_the_limit(run_scene):
-    """3e-6 s (inside the bed limit of ~3.65e-6 s) packs to rest; 4e-6 s (outside)
-    keeps creeping: the bed does not come to rest in the same 0.3 s."""
-    results = {}
-    for dt in (3e-6, 4e-6):
-        scene = paper_scene(**{"time.dt": dt, "time.packing": 0.3, "time.duration": 0.0,
-                               "output.every": 1e-2})
-        ok, _ = verdict(scene)
+@pytest.mark.parametrize("fraction", [0.9, 1.04, 1.15])
+def test_packing_near_the_limit_is_diagnosed(run_scene, fraction):
+    """The paper bed packed for 0.3 s at a fraction of check's limit: inside it the bed
+    comes to rest; just past it the bed would keep vibrating on energy the integrator
+    feeds it, which the energy guard catches once the bed has settled (or else the
+    packing record says "not at rest" with the residual speed); further past it blows up."""
+    limit = verdict(paper_scene())[1]["dt_crit"]
+    scene = paper_scene(**{"time.dt": fraction * limit, "time.packing": 0.3,
+                           "time.duration": 0.0, "output.every": 1e-3})
+    ok, _ = verdict(scene)
+    assert ok == (fraction < 1.0)
+    try:
         res = run_scene(scene, force=not ok)
-        results[dt] = (ok, res.meta["packing"])
-    print("\n[near limit] " + "; ".join(
-        f"dt={dt:g}: check {'stable' if ok else 'unstable'}, vmax after packing "
-        f"{p['vmax_final']:.2e} m/s" for dt, (ok, p) in results.items()))
-    assert results[3e-6][0] and results[3e-6][1]["at_rest"]
-    assert not results[4e-6][0] and not results[4e-6][1]["at_rest"]
+        outcome = res.meta["packing"]
+    except BlowUpError as exc:
+        outcome = str(exc)
+    print(f"\n[packing at {fraction} x dt_crit = {fraction * limit:.3g} s] {outcome}")
+    if fraction < 1.0:
+        assert outcome["at_rest"] and outcome["vmax_final"] < 1e-5
+    else:
+        assert isinstance(outcome, str) and "energy growing without a source" in outcome \
+            or not outcome["at_rest"] and outcome["vmax_final"] > 1e-4
+
+
+def stack(loose: int, dt=None):
+    """`loose` grains stacked on a fixed grain, touching, under gravity in air: ks = kn,
+    sphere inertia (the fastest tangential-rotational mode against the normal one), no
+    slip (mu huge) or caps. The lowest grain spins slowly at the start, which sets the
+    tangential modes going."""
+    bodies = [dict(x=0.02, y=0.5 * D, fixed=True)] + [
+        dict(x=0.02, y=(k + 1.5) * D, omega=0.01 if k == 0 else 0.0) for k in range(loose)]
+    scene = explicit_scene(bodies, **{
+        "run.gravity": G, "particles.inertia": "sphere", "contact.ks": 9.45e6,
+        "contact.mu": 1e6, "contact.en_max": math.inf, "contact.es_max": math.inf,
+        "time.duration": 2e-3, "output.every": 1e-4})
+    return scene if dt is None else scene.replace(**{"time.dt": dt})
+
+
+@pytest.mark.parametrize("loose, limiting", [(1, ("fixed", "tangential")),
+                                             (2, ("bodies", "network"))])
+def test_check_counts_the_tangential_modes(run_scene, loose, limiting):
+    """With ks = kn and sphere inertia the tangential-rotational mode is faster than the
+    normal one, omega_t^2 = ks (1 + m r^2/I) / m*; on a stack the coupled network is
+    faster still. check's limit is where a run turns unstable: 0.95 of it runs bounded,
+    1.05 of it blows up."""
+    table = stability(stack(loose))
+    ok, worst = verdict(stack(loose))
+    # one contact: its network mode is its tangential mode
+    row = table[(table["kind"] == limiting[0]) & (table["mode"] == limiting[1])]
+    assert float(row["dt_crit"].iloc[0]) == pytest.approx(worst["dt_crit"], rel=1e-9)
+    normal = table[(table["mode"] == "normal")]["dt_crit"].min()
+    assert worst["dt_crit"] < 0.8 * normal  # the normal rows alone would be unsafe here
+    below = run_scene(stack(loose, 0.95 * worst["dt_crit"]))
+    assert below.meta["status"] == "finished" and below.energy["vmax"].max() < 1e-3
+    with pytest.raises(BlowUpError):
+        run_scene(stack(loose, 1.05 * worst["dt_crit"]), force=True)
+    print(f"\n[stack of {loose}] {describe(worst)}; normal modes alone {normal:.3g} s; "
+          f"vmax at 0.95 of it {below.energy['vmax'].max():.2e} m/s")
 
 
 # -- specialisation -------------------------------------------------------------------
