@@ -71,8 +71,8 @@ EQUIVALENCE = {
         treatment="exact",
         how="the same model (eqs. 14-18, exposure scaling, renewal time), renewal rule "
             "and normals: the native counter-based generator (draw k of grain i from "
-            "run.seed, i, k) in numpy, whose log, cos and sin may differ from the C "
-            "library's in the last bit; the clock (step - start) dt likewise"),
+            "run.seed, i, k) with the C library's log, cos and sin; the clock "
+            "(step - start) dt can differ from the native one in its last bit"),
     "periodicity": dict(
         treatment="exact",
         how="periodic cell of the bed's width; the cell is periodic in y and z too, made "
