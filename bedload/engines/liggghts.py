@@ -276,7 +276,7 @@ def _check_route(route: str):
                                  f"{' or '.join(ROUTES)})")
 
 
-def command(ranks: int, route: str = "deck"):
+def command(ranks: int, route: str = "fix"):
     """Argument vector and environment; an EngineError where LIGGGHTS (or mpirun, or for
     the fix route the launcher's build) is not available. stdbuf keeps messages of a
     failing rank from being lost in buffers."""
@@ -295,7 +295,7 @@ def command(ranks: int, route: str = "deck"):
     return argv, dict(os.environ, OMP_NUM_THREADS="1")
 
 
-def arguments(inputs: list[Path], route: str = "deck") -> list[str]:
+def arguments(inputs: list[Path], route: str = "fix") -> list[str]:
     deck = FIX_DECK if route == "fix" else DECK
     return ["-in", deck, "-log", "none", "-echo", "screen"]
 
