@@ -102,6 +102,17 @@ def cmd_demo(args):
     return 0
 
 
+def cmd_analyze(args):
+    from .analysis.pipeline import analyze_dir
+    return analyze_dir(args.run_dir, out=args.out, t_from=args.t_from,
+                       figures=not args.no_figures)
+
+
+def cmd_sweep(args):
+    from .sweep import main
+    return main(args)
+
+
 def parser():
     p = argparse.ArgumentParser(prog="bedload", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -155,6 +166,30 @@ def parser():
     d.add_argument("--duration", type=float, default=1.0, help="s of sheared flow")
     d.add_argument("--overwrite", action="store_true", default=True, help=argparse.SUPPRESS)
     d.set_defaults(func=cmd_demo)
+
+    # -- analysis (bedload.analysis) and the sweep of the paper's cases (bedload.sweep) --
+    a = sub.add_parser("analyze", help="the paper's figures 2-11, q* and claims of a run")
+    a.add_argument("run_dir")
+    a.add_argument("--out", help="output directory (default RUN_DIR/analysis)")
+    a.add_argument("--from", dest="t_from", type=float,
+                   help="start of the averaging window, s (default: after the spin-up)")
+    a.add_argument("--no-figures", action="store_true", help="tables only")
+    a.set_defaults(func=cmd_analyze)
+
+    s = sub.add_parser("sweep", help="the paper's five cases, seeds and engines, analysed")
+    s.add_argument("--cases", nargs="+", help="shipped scenes (default: the five paper cases)")
+    s.add_argument("--seeds", type=int, default=2, help="seeds 1..N per case")
+    s.add_argument("--engines", default="native", help="comma-separated: native,yade,liggghts")
+    s.add_argument("--duration", type=float, help="s of sheared flow (default: the scene's)")
+    s.add_argument("--packing", type=float,
+                   help="s of packing (default: the scene's; shorter for a quick sweep)")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="another scene key for every run (repeatable)")
+    s.add_argument("--from", dest="t_from", type=float, help="start of each analysis, s")
+    s.add_argument("--jobs", type=int, default=1, help="local processes")
+    s.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler")
+    s.add_argument("--out", default="sweep", help="output directory (continued if there)")
+    s.set_defaults(func=cmd_sweep)
     return p
 
 

@@ -14,6 +14,9 @@ import math
 A2 = math.pi / 4.0  # 1: frontal area / d^2 of a sphere (eq. 1)
 A3 = math.pi / 6.0  # 1: volume / d^3 of a sphere (eqs. 1, 2)
 
+HEX_LAYER = math.sqrt(3.0) / 2.0  # d: spacing of the layers of a hexagonal packing of
+#                                    equal disks (a packed 5-wide periodic bed is one)
+
 # -- the carrier flow ---------------------------------------------------------------------
 KAPPA = 0.4  # 1: von Karman constant of the rough-wall log law U = (u*/kappa) ln(30 y/k_s)
 KS_OVER_Z0 = 30.0  # 1: the rough-wall log law is zero at y0 = k_s / 30

@@ -2,7 +2,9 @@
 checkout are linked into it as bedload/reference and bedload/templates), found through
 importlib.resources, so a wheel, an editable install and a checkout find them alike.
 
-    reference/scenes/*.toml   the paper's five cases and the verification scenes
+    reference/scenes/*.toml             the paper's five cases and the verification scenes
+    reference/transport_formulas.csv    empirical bed-load formulas (bedload.analysis.formulas)
+    reference/claims.csv                the paper's claims (bedload.analysis.claims)
 """
 
 from __future__ import annotations
@@ -37,3 +39,13 @@ def resolve_scene(argument) -> Path:
     if path.is_file() or stem not in scene_names():
         return path  # load_scene says so if it is missing
     return Path(str(scene_path(stem)))
+
+
+def transport_formulas_file():
+    """reference/transport_formulas.csv: empirical bed-load formulas with their sources."""
+    return REFERENCE / "transport_formulas.csv"
+
+
+def claims_file():
+    """reference/claims.csv: the paper's checkable sentences as records."""
+    return REFERENCE / "claims.csv"

@@ -1,4 +1,4 @@
-"""`bedload demo`: a short paper case end to end, with its figures."""
+"""`bedload demo`: a short paper case end to end: run, analysis, figures."""
 
 from __future__ import annotations
 
@@ -6,8 +6,7 @@ import json
 from pathlib import Path
 
 from . import data
-from .analysis import figures
-from .analysis.transport import transport_rate
+from .analysis import analyze, figures, write
 from .engines import run
 from .scene import load_scene
 
@@ -15,15 +14,19 @@ DEMO_SCENE = "paper_tau1.50"
 
 
 def demo(out: Path, duration: float = 1.0, overwrite: bool = True):
-    """Run the paper's tau* = 1.5 case for `duration` s of sheared flow and draw it."""
+    """Run the paper's tau* = 1.5 case for `duration` s of sheared flow, analyse it into
+    out/analysis (tables and the paper's figures) and draw the packing stage."""
     scene = load_scene(data.scene_path(DEMO_SCENE)).replace(**{"time.duration": duration})
     out.mkdir(parents=True, exist_ok=True)
     result = run(scene, engine="native", out=out / "run", overwrite=overwrite, progress=True)
-    paths = [figures.snapshots(result, out / "snapshots.png"),
-             figures.trajectories(result, out / "trajectories.png"),
-             figures.packing_energy(result, out / "energy.png")]
-    summary = dict(scene=DEMO_SCENE, duration_s=duration, q_star=transport_rate(result),
+    analysis = analyze(result)
+    written = write(analysis, out / "analysis")
+    energy = figures.packing_energy(result, out / "energy")
+    t = analysis.transport
+    summary = dict(scene=DEMO_SCENE, duration_s=duration, q_star=t["q_star"],
+                   q_star_err=t["q_star_err"], t_from=t["t_from"], t_to=t["t_to"],
                    packing=result.meta.get("packing"),
                    ns_per_particle_step=result.meta.get("ns_per_particle_step"))
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    return [result.dir, *paths, out / "summary.json"]
+    return [result.dir, *[p for p in written if p.suffix == ".png"], *energy,
+            out / "summary.json"]

@@ -37,3 +37,7 @@ class InterruptedRun(BedloadError):
     """Ctrl-C: the run wrote a checkpoint and can be resumed."""
 
     exit_code = 130
+
+
+class AnalysisError(BedloadError):
+    """A result cannot be analysed as asked (no sheared frames, an empty time window)."""

@@ -1,4 +1,18 @@
-"""Sediment transport rate (the paper's Fig. 8)."""
+"""Sediment transport rate (the paper's Fig. 8), by two independent methods.
+
+q* = q / sqrt((s - 1) g d^3), q the grain volume carried per unit time through a unit
+width of channel; the 2-D domain is W wide and one diameter deep.
+
+- Flux: q = (A3 d^3 / (W d)) sum_i u_pi, averaged over the frames of the window (the
+  paper's integral of number density times particle velocity over the depth is the same
+  sum, binned).
+- Seam crossings: the net number of grains whose unwrapped x passes a multiple of W (the
+  periodic seam) during the window, N, gives q = N A3 d^3 / (d T). It counts whole grains
+  and uses positions only, not velocities.
+
+The two agree within their errors for any correct result; their errors come from the
+same blocks (bedload.analysis.stats), whose length follows the slower of the two series.
+"""
 
 from __future__ import annotations
 
@@ -6,30 +20,47 @@ import math
 
 import numpy as np
 
-from ..results import Result
 from ..constants import A3
+from .sampling import Sample
+from .stats import block_sums, choose_blocks, jackknife, ratio
 
 
-def transport_rate(result: Result, t_from: float = 0.0) -> float:
-    """Dimensionless transport rate q* = q / sqrt((s - 1) g d^3), q the grain volume
-    carried per unit time and unit width: (A3 d^3 / (W d)) sum_i u_pi, averaged over the
-    sheared frames with t >= t_from. W d is the cross-section of the 2-D domain
-    (width W, one diameter between the walls)."""
-    scene = result.scene
-    d = scene.particles.diameter
-    f = result.frames
-    f = f[(f["t"] >= t_from) & ~f["fixed"]]
-    if f.empty:
-        return math.nan
-    sum_u = f.groupby("t")["vx"].sum().mean()
-    q = A3 * d**3 * sum_u / (scene.width * d)
-    s = scene.specific_gravity
-    return float(q / math.sqrt((s - 1.0) * scene.run.gravity * d**3))
+def q_scale(sample: Sample) -> float:
+    """sqrt((s - 1) g d^3): the q of q* = 1 (m^2/s); NaN without gravity or fluid."""
+    scene = sample.scene
+    g = scene.run.gravity
+    s = scene.specific_gravity if scene.fluid_on else math.nan
+    return math.sqrt((s - 1.0) * g * sample.d**3) if g > 0 and s > 1 else math.nan
 
 
-def moved_distance(result: Result) -> np.ndarray:
-    """Streamwise distance each loose grain travelled during the sheared run, in d."""
-    f = result.frames
-    f = f[(f["t"] >= 0.0) & ~f["fixed"]].sort_values("t")
-    g = f.groupby("id")["x_unwrapped"]
-    return ((g.last() - g.first()) / result.scene.particles.diameter).to_numpy()
+def flux_series(sample: Sample) -> np.ndarray:
+    """q* of each frame from the grains' streamwise velocities."""
+    d = sample.d
+    return A3 * d**3 * sample.VX.sum(axis=0) / (sample.width_d * d * d) / q_scale(sample)
+
+
+def crossing_series(sample: Sample) -> np.ndarray:
+    """Net number of seam crossings in each step (frame k-1 -> k; none at frame 0)."""
+    image = np.floor(sample.X / sample.width_d)
+    out = np.zeros(sample.n_frames)
+    out[1:] = np.diff(image, axis=1).sum(axis=0)
+    return out
+
+
+def transport(sample: Sample) -> dict:
+    """transport.json's record: q* by both methods with their errors, the window and the
+    blocks."""
+    flux = flux_series(sample)
+    crossings = crossing_series(sample)
+    blocks = choose_blocks(sample.n_frames, sample.frame_s, flux, crossings)
+    steps = np.ones(sample.n_frames)
+    steps[0] = 0.0
+    sums = dict(flux=block_sums(flux, blocks), frames=block_sums(np.ones_like(flux), blocks),
+                crossings=block_sums(crossings, blocks), steps=block_sums(steps, blocks))
+    per_crossing = A3 * sample.d**2 / sample.frame_s / q_scale(sample)
+    q, q_err = jackknife(lambda s: ratio(s["flux"], s["frames"]), sums)
+    qc, qc_err = jackknife(lambda s: per_crossing * ratio(s["crossings"], s["steps"]), sums)
+    return dict(q_star=float(q), q_star_err=float(q_err), q_star_crossings=float(qc),
+                q_star_crossings_err=float(qc_err), crossings=int(crossings.sum()),
+                shields=sample.scene.fluid.shields, **sample.window.record(),
+                n_frames=sample.n_frames, **blocks.record())

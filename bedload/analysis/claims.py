@@ -1,0 +1,511 @@
+"""The paper's claims, checked: reference/claims.csv holds every checkable sentence of
+Gotoh & Sakai (2000) as a record (id, quantity, case, comparison, value, tolerance,
+reading, sentence); this module measures each quantity on an analysis and says whether
+the claim holds.
+
+`case` is one tau* or a range "lo..hi" (the claim applies to every case measured in it);
+`comparison` is approx (within value +- tolerance), greater, less (than value), or
+increasing / decreasing (from each measured case of the range to the next). The measured
+value of a range claim is that of its worst case (or pair of cases).
+
+Verdicts: the margin is the distance of the measured value from the edge of the claim's
+band in units of its error (positive inside). "holds" where it lies inside by at least
+SIGNIFICANCE errors, "does not hold" where it lies outside by as much, "undecided"
+between, "not measured" where the quantity is undefined (nothing moved, no drag, no
+collision count) or its cases were not run. Nothing here is tuned to make a claim hold.
+
+Every quantity is a function of the analysis' per-block sums, so its error is the
+jackknife over blocks; an elevation read off the bins adds the bin's quantisation
+(step / sqrt(12)) in quadrature.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .. import data
+from . import formulas
+from .stats import jackknife, ratio
+
+SIGNIFICANCE = 2.0  # errors: a verdict needs the value this far from the band's edge
+LOOSE_FRACTION = 0.9  # the loose structure begins where the layer-averaged solid
+#                       fraction falls below this share of the packed bed's
+SURFACE_FRACTION = 0.1  # ... and ends where it falls below this share
+MOVING_UP = 0.1  # u_p/u*: the smallest mean grain velocity counted as non-zero
+PRESENT = 0.01  # bins with n below this share of its maximum hold too few grains
+ZERO_FREQUENCY = 0.05  # a collision frequency below this share of its peak is zero
+UPPER_EDGE = 0.1  # n below this share of its maximum is the profile's upper edge
+LAYER_WINDOW = 8  # fine bins per hexagonal layer spacing (bedload.constants.HEX_LAYER)
+
+
+@dataclass(frozen=True)
+class Quantity:
+    name: str
+    unit: str
+    definition: str
+    func: object
+    elevation: bool = False
+    direct: bool = False  # measured from the analysis itself, not from block sums
+
+
+QUANTITIES: dict = {}
+
+
+def quantity(unit: str, elevation: bool = False, direct: bool = False):
+    """Register a measurement named after its function; its docstring defines it."""
+    def register(func):
+        QUANTITIES[func.__name__] = Quantity(func.__name__, unit, " ".join(func.__doc__.split()),
+                                             func, elevation, direct)
+        return func
+    return register
+
+
+# -- helpers on the columns of one evaluation (bins of the profile grid) -----------------
+def _first(mask, start, step):
+    """First index from start (inclusive) in direction step where mask holds, or None."""
+    k = start
+    while 0 <= k < mask.size:
+        if mask[k]:
+            return k
+        k += step
+    return None
+
+
+def _present(c):
+    n = c["n"]
+    top = np.nanmax(n) if np.isfinite(n).any() else np.nan
+    return np.isfinite(n) & (n >= PRESENT * top)
+
+
+def _peak(values, where):
+    masked = np.where(where & np.isfinite(values), values, -np.inf)
+    k = int(np.argmax(masked))
+    return k if np.isfinite(masked[k]) else None
+
+
+def _layer_phi(c, a):
+    """Solid fraction averaged over one hexagonal layer spacing, and the lower edge of
+    each window: a packed bed shows no layering in it."""
+    g = a.layer_grid
+    phi = ratio(c["area_layer"], c["frames"]) / (a.sample.width_d * g.step)
+    kernel = np.ones(LAYER_WINDOW) / LAYER_WINDOW
+    return np.convolve(phi, kernel, "valid"), g.edges[:g.n - LAYER_WINDOW + 1]
+
+
+def _window_centre(a, k):
+    return float(a.layer_grid.edges[k] + 0.5 * LAYER_WINDOW * a.layer_grid.step)
+
+
+def _region(a, lo, hi):
+    y = a.sample.grid.centres
+    return (y > lo) & (y < hi)
+
+
+def _region_mean(c, a, axis, lo, hi):
+    sel = _region(a, lo, hi)
+    return float(ratio(c[axis][sel].sum(), c["count"][sel].sum())) / a.sample.scene.weight
+
+
+# -- Fig. 2, 5: the loose structure and the number density ---------------------------------
+@quantity("y/d", elevation=True)
+def loose_bottom(c, a):
+    """Bottom of the loose structure: going up from the densest layer, the first centre of
+    a window one layer spacing tall whose solid fraction is below LOOSE_FRACTION of the
+    densest window's."""
+    phi, _ = _layer_phi(c, a)
+    top = int(np.nanargmax(phi))
+    k = _first(phi < LOOSE_FRACTION * phi[top], top, 1)
+    return np.nan if k is None else _window_centre(a, k)
+
+
+@quantity("y/d", elevation=True)
+def loose_top(c, a):
+    """Top of the loose structure: as loose_bottom, where the layer-averaged solid fraction
+    falls below SURFACE_FRACTION of the densest window's."""
+    phi, _ = _layer_phi(c, a)
+    top = int(np.nanargmax(phi))
+    k = _first(phi < SURFACE_FRACTION * phi[top], top, 1)
+    return np.nan if k is None else _window_centre(a, k)
+
+
+@quantity("d", elevation=True)
+def loose_thickness(c, a):
+    """Width of the loose structure: loose_top - loose_bottom."""
+    return loose_top(c, a) - loose_bottom(c, a)
+
+
+@quantity("1")
+def deep_density_spread(c, a):
+    """Spread (max - min over mean) of the layer-averaged solid fraction over the windows
+    between the top of the fixed row and y/d = -5: a constant number density gives 0."""
+    phi, lower = _layer_phi(c, a)
+    upper = lower + LAYER_WINDOW * a.layer_grid.step
+    sel = (lower >= a.sample.fixed_top) & (upper <= -5.0) & np.isfinite(phi)
+    if sel.sum() < 2:
+        return np.nan
+    return float((phi[sel].max() - phi[sel].min()) / phi[sel].mean())
+
+
+@quantity("1/d^2")
+def n_peak_prominence(c, a):
+    """Height of the highest local maximum of n above the zero-velocity level of the flow
+    over the lowest n between that level and it (0 for a profile that only falls)."""
+    sel = (a.sample.grid.centres > a.y_zero) & np.isfinite(c["n"])
+    n = c["n"][sel]
+    if n.size < 2:
+        return np.nan
+    return float((n - np.minimum.accumulate(n)).max())
+
+
+@quantity("errors", direct=True)
+def n_peak_significance(a, measured):
+    """n_peak_prominence over its error."""
+    value, err = measured["n_peak_prominence"]
+    return (value / err if err > 0 else np.nan), np.nan
+
+
+@quantity("1/d^2")
+def n_top_curvature(c, a):
+    """Curvature d2n/dy2 over the mean n of a parabola fitted to n(y) in the bins above the
+    flow's zero level where n lies between PRESENT and UPPER_EDGE of its maximum (the
+    upper edge of the profile); positive is upward concave."""
+    n = c["n"]
+    top = np.nanmax(n)
+    y = a.sample.grid.centres
+    sel = (y > a.y_zero) & np.isfinite(n) & (n >= PRESENT * top) & (n < UPPER_EDGE * top)
+    if sel.sum() < 3:
+        return np.nan
+    coef = np.polyfit(y[sel], n[sel], 2)
+    return float(2.0 * coef[0] / n[sel].mean())
+
+
+@quantity("d")
+def moving_layer_thickness(c, a):
+    """Height of the moving layer: from the bottom edge of the lowest to the top edge of the
+    highest bin with u_p/u* >= MOVING_UP holding at least PRESENT of the densest bin's n."""
+    k = np.flatnonzero(_present(c) & (c["u_p"] >= MOVING_UP))
+    if not k.size:
+        return 0.0
+    edges = a.sample.grid.edges
+    return float(edges[k[-1] + 1] - edges[k[0]])
+
+
+@quantity("y/d", elevation=True, direct=True)
+def max_height(a, measured):
+    """Highest centre elevation of a loose grain in the window (an extreme value: no
+    error)."""
+    return float(a.sample.Y.max()), np.nan
+
+
+# -- Fig. 6: particle velocity ---------------------------------------------------------
+@quantity("d", elevation=True)
+def nonzero_velocity_depth(c, a):
+    """Thickness of the layer below the zero-velocity level of the flow (y = k_s/30) in
+    which u_p/u* >= MOVING_UP, counted downward from that level through adjacent bins."""
+    y = a.sample.grid.centres
+    below = np.flatnonzero(y < a.y_zero)
+    if not below.size:
+        return np.nan
+    moving = np.nan_to_num(c["u_p"], nan=-np.inf) >= MOVING_UP
+    k = below[-1]
+    if not moving[k]:
+        return 0.0
+    last = _first(~moving, k, -1)
+    lowest = 0 if last is None else last + 1
+    return float(a.y_zero - a.sample.grid.edges[lowest])
+
+
+@quantity("u*")
+def slip_above_origin(c, a):
+    """Grain-weighted mean of (U - u_p)/u* over the bins above y/d = 0."""
+    sel = (a.sample.grid.centres > 0) & (c["count"] > 0)
+    count = c["count"][sel].sum()
+    u_star = a.sample.u_star
+    if not (count > 0 and u_star > 0):
+        return np.nan
+    return float(((c["count"] * a.fluid_U)[sel].sum() - c["vx"][sel].sum() / u_star) / count)
+
+
+# -- Figs. 4, 7: moving modes and layers -----------------------------------------------
+def _layer(name):
+    def measure(c, a):
+        return float(c[name])
+    measure.__name__ = name
+    measure.__doc__ = (f"{name.split('_')[0].capitalize()} layer ({name.split('_')[1]}) "
+                       f"thickness, bedload.analysis.modes.layer_columns.")
+    return measure
+
+
+for _mode in ("suspension", "transition", "saltation", "sheet"):
+    for _layer_name in ("whole", "pure"):
+        quantity("d", elevation=True)(_layer(f"{_mode}_{_layer_name}_thickness"))
+
+
+@quantity("1")
+def share_suspension(c, a):
+    """Share of suspension in the moving trajectory length of the window."""
+    return float(c["share_suspension"])
+
+
+@quantity("1")
+def share_saltation(c, a):
+    """Share of saltation in the moving trajectory length of the window."""
+    return float(c["share_saltation"])
+
+
+@quantity("1")
+def saltation_share_0_10(c, a):
+    """Share of saltation in the moving trajectory length within 0 < y/d < 10."""
+    sel = _region(a, 0.0, 10.0)
+    moving = sum(c[f"len_{m}"][sel].sum() for m in ("suspension", "transition", "saltation",
+                                                     "sheet"))
+    return float(ratio(c["len_saltation"][sel].sum(), moving))
+
+
+@quantity("y/d", elevation=True)
+def suspension_bottom(c, a):
+    """Bottom edge of the whole suspension layer."""
+    return float(c["suspension_whole_bottom"])
+
+
+@quantity("d", elevation=True)
+def coexist_saltation_suspension(c, a):
+    """Thickness of the bins where saltation and suspension both exist."""
+    return float(c["coexist_saltation_suspension"])
+
+
+@quantity("d", elevation=True)
+def coexist_saltation_sheet(c, a):
+    """Thickness of the bins where saltation and sheet flow both exist."""
+    return float(c["coexist_saltation_sheet"])
+
+
+@quantity("y/d", elevation=True)
+def saltation_to_suspension_y(c, a):
+    """Going up from the bin where saltation is most probable, the first bin centre where
+    suspension is at least as probable."""
+    k = _peak(c["p_saltation"], np.isfinite(c["p_saltation"]))
+    if k is None:
+        return np.nan
+    found = _first(np.nan_to_num(c["p_suspension"], nan=-1.0) >= c["p_saltation"], k, 1)
+    return np.nan if found is None else float(a.sample.grid.centres[found])
+
+
+# -- Fig. 8: transport rate -----------------------------------------------------------
+@quantity("1", direct=True)
+def q_star_over_formulas(a, measured):
+    """q* (flux) over the median of the empirical formulas at the case's tau*."""
+    reference = formulas.median(a.sample.scene.fluid.shields)
+    if not reference > 0:
+        return np.nan, np.nan
+    return a.transport["q_star"] / reference, a.transport["q_star_err"] / reference
+
+
+# -- Figs. 9, 10: drag -----------------------------------------------------------------
+@quantity("1")
+def fdx_density_share_above_10(c, a):
+    """Largest |mean horizontal drag per unit area| above y/d = 10 over the largest
+    anywhere."""
+    f = np.abs(c["fdx_density"])
+    if not np.isfinite(f).any():
+        return np.nan
+    above = _region(a, 10.0, np.inf) & np.isfinite(f)
+    return float(f[above].max() / np.nanmax(f)) if above.any() else 0.0
+
+
+@quantity("1")
+def fdy_over_fdx(c, a):
+    """Largest |mean vertical drag per unit area| over the largest |horizontal|."""
+    fx, fy = np.abs(c["fdx_density"]), np.abs(c["fdy_density"])
+    if not np.isfinite(fx).any():
+        return np.nan
+    return float(np.nanmax(fy) / np.nanmax(fx))
+
+
+def _drag_mean(axis, lo, hi, name, where):
+    def measure(c, a):
+        return _region_mean(c, a, axis, lo, hi) if axis in c else np.nan
+    measure.__name__ = name
+    measure.__doc__ = (f"Mean {'horizontal' if axis == 'fdx' else 'vertical'} drag on the "
+                       f"grains {where}, in submerged weights.")
+    return measure
+
+
+for _args in (("fdx", 0.0, 10.0, "fdx_mean_0_10", "in 0 < y/d < 10"),
+              ("fdx", -np.inf, 0.0, "fdx_mean_below_0", "below y/d = 0"),
+              ("fdy", -1.0, 5.0, "fdy_mean_m1_5", "in -1 < y/d < 5"),
+              ("fdy", 5.0, np.inf, "fdy_mean_above_5", "above y/d = 5"),
+              ("fdy", -np.inf, -1.0, "fdy_mean_below_m1", "below y/d = -1")):
+    quantity("W")(_drag_mean(*_args))
+
+
+@quantity("y/d", elevation=True)
+def fdx_std_peak_y(c, a):
+    """Bin centre of the largest standard deviation of the horizontal drag on a grain,
+    among bins holding at least PRESENT of the densest bin's n."""
+    k = _peak(c["fdx_std"], _present(c))
+    return np.nan if k is None else float(a.sample.grid.centres[k])
+
+
+# -- Fig. 11: collisions ---------------------------------------------------------------
+def _collision_peak(c):
+    return _peak(c["collision_frequency"], _present(c))
+
+
+@quantity("y/d", elevation=True)
+def collision_peak_y(c, a):
+    """Bin centre of the largest collision frequency, among bins holding at least PRESENT
+    of the densest bin's n."""
+    k = _collision_peak(c)
+    return np.nan if k is None else float(a.sample.grid.centres[k])
+
+
+def _collision_zero(c, a, step):
+    k = _collision_peak(c)
+    if k is None:
+        return np.nan
+    f = c["collision_frequency"]
+    zero = np.nan_to_num(f, nan=0.0) < ZERO_FREQUENCY * f[k]
+    found = _first(zero, k, step)
+    return np.nan if found is None else float(a.sample.grid.centres[found])
+
+
+@quantity("y/d", elevation=True)
+def collision_zero_below(c, a):
+    """Going down from the peak, the first bin centre where the collision frequency is
+    below ZERO_FREQUENCY of the peak's."""
+    return _collision_zero(c, a, -1)
+
+
+@quantity("y/d", elevation=True)
+def collision_zero_above(c, a):
+    """Going up from the peak, the first bin centre where the collision frequency is below
+    ZERO_FREQUENCY of the peak's (a bin no grain reaches counts as zero)."""
+    return _collision_zero(c, a, 1)
+
+
+@quantity("1")
+def p_sheet_at_collision_peak(c, a):
+    """Existence probability of sheet flow in the bin of the collision-frequency peak."""
+    k = _collision_peak(c)
+    return np.nan if k is None else float(c["p_sheet"][k])
+
+
+@quantity("1/d")
+def free_path_log_slope_above_5(c, a):
+    """Slope of ln(free path) against y/d fitted over the bins above y/d = 5."""
+    lam = c["free_path"]
+    sel = _region(a, 5.0, np.inf) & np.isfinite(lam) & (lam > 0)
+    if sel.sum() < 3:
+        return np.nan
+    return float(np.polyfit(a.sample.grid.centres[sel], np.log(lam[sel]), 1)[0])
+
+
+# -- measuring and judging ---------------------------------------------------------------
+def measure(analysis) -> pd.DataFrame:
+    """Every quantity on one analysis: quantity, case (tau*), value, err, unit."""
+    names = [k for k, q in QUANTITIES.items() if not q.direct]
+
+    def all_quantities(totals):
+        columns = analysis.columns(totals)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.array([_safe(QUANTITIES[k].func, columns, analysis) for k in names])
+
+    est, err = jackknife(all_quantities, analysis.sums)
+    measured = {}
+    for k, v, e in zip(names, est, err):
+        if QUANTITIES[k].elevation:
+            e = math.hypot(e, analysis.sample.grid.step / math.sqrt(12.0))
+        measured[k] = (float(v), float(e))
+    for k, q in QUANTITIES.items():
+        if q.direct:
+            measured[k] = tuple(float(x) for x in q.func(analysis, measured))
+    case = analysis.sample.scene.fluid.shields
+    return pd.DataFrame([dict(quantity=k, case=case, value=v, err=e, unit=QUANTITIES[k].unit)
+                         for k, (v, e) in measured.items()])
+
+
+def _safe(func, columns, analysis):
+    try:
+        return func(columns, analysis)
+    except (ValueError, IndexError, KeyError, np.linalg.LinAlgError):
+        return np.nan  # the quantity is undefined on this profile (e.g. nothing moves)
+
+
+def table() -> pd.DataFrame:
+    """The claims of reference/claims.csv."""
+    with data.claims_file().open() as fh:
+        return pd.read_csv(fh, dtype={"case": str})
+
+
+def _cases(case: str):
+    lo, _, hi = case.partition("..")
+    return float(lo), float(hi or lo)
+
+
+def _margin(comparison, m, err, value, tolerance):
+    """Signed distance of m from the edge of the claim's band, in errors (+inside)."""
+    if comparison == "approx":
+        distance = tolerance - abs(m - value)
+    elif comparison in ("greater", "increasing"):
+        distance = m - value
+    else:
+        distance = value - m
+    if err > 0:
+        return distance / err
+    return math.copysign(math.inf, distance) if distance else 0.0
+
+
+def _verdict(margin):
+    if np.isnan(margin):
+        return "not measured"
+    if margin >= SIGNIFICANCE:
+        return "holds"
+    if margin <= -SIGNIFICANCE:
+        return "does not hold"
+    return "undecided"
+
+
+def evaluate(measurements: pd.DataFrame, claims: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Judge the claims on measurements (quantity, case, value, err, for one code; several
+    cases for the trend claims). A claim is evaluated where at least one measured case
+    lies in its range (two for a trend); returns claims.csv's rows."""
+    claims = table() if claims is None else claims
+    rows = []
+    for claim in claims.itertuples(index=False):
+        lo, hi = _cases(claim.case)
+        m = measurements[(measurements["quantity"] == claim.quantity)
+                         & (measurements["case"] >= lo - 1e-9)
+                         & (measurements["case"] <= hi + 1e-9)].sort_values("case")
+        trend = claim.comparison in ("increasing", "decreasing")
+        row = dict(claim._asdict(), measured=np.nan, measured_err=np.nan, margin=np.nan,
+                   cases_measured=" ".join(f"{c:g}" for c in m["case"]))
+        if len(m) < (2 if trend else 1):
+            if not len(m):
+                continue
+            row.update(verdict="not measured", note="a trend needs two cases at least")
+            rows.append(row)
+            continue
+        values, errors = m["value"].to_numpy(), np.nan_to_num(m["err"].to_numpy())
+        if trend:
+            values = np.diff(values)
+            errors = np.hypot(errors[1:], errors[:-1])
+        margins = [_margin(claim.comparison, v, e, claim.value, claim.tolerance)
+                   if np.isfinite(v) else np.nan for v, e in zip(values, errors)]
+        if any(np.isnan(margins)):
+            worst = int(np.flatnonzero(np.isnan(margins))[0])
+            note = "undefined for a case (e.g. nothing moves, or no drag or collisions)"
+        else:
+            worst = int(np.argmin(margins))
+            note = ""
+        row.update(measured=values[worst], measured_err=errors[worst] or np.nan,
+                   margin=margins[worst], verdict=_verdict(margins[worst]), note=note)
+        rows.append(row)
+    columns = ["id", "quantity", "case", "comparison", "value", "tolerance", "measured",
+               "measured_err", "margin", "verdict", "cases_measured", "note", "reading",
+               "sentence"]
+    return pd.DataFrame(rows, columns=columns)

@@ -1,0 +1,189 @@
+"""One analysis of one result: prepare, accumulate, conclude — and the files of
+`bedload analyze`.
+
+`Analysis(result)` prepares the window's frames (bedload.analysis.sampling), classifies
+the trajectories (modes), counts collisions, chooses the blocks from the autocorrelation
+of the profile series (stats) and sums every per-frame quantity per block and bin; every
+table is then a function of those sums, with its jackknife error. Nothing loops over
+frames.
+
+Files (`write`): profiles.csv, modes.csv, layers.csv, collisions.csv, transport.json,
+measurements.csv, claims.csv, analysis.json (window, blocks, parameters) and figures/
+(PNG and SVG); docs/analysis.md describes every column.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..constants import HEX_LAYER, KS_OVER_Z0
+from ..results import Result, atomic_write, atomic_write_json
+from . import claims as claims_module
+from . import collisions, modes, profiles
+from .claims import LAYER_WINDOW
+from .sampling import BIN_WIDTH, Grid, Sample
+from .stats import choose_blocks, jackknife_table
+from .transport import transport
+from .window import window as make_window
+
+
+class Analysis:
+    """Everything the paper's figures show for one result. Tables (DataFrames in y/d):
+    `profiles`, `layers`, `collisions`, `segments` (the classified trajectory runs),
+    `measurements` (the claims' quantities) and `claims`; `transport` is a dict."""
+
+    def __init__(self, result: Result, t_from: float | None = None, t_to: float | None = None,
+                 bin_width: float = BIN_WIDTH, rules: modes.ModeRules = modes.ModeRules()):
+        self.result = result
+        self.rules = rules
+        self.window = make_window(result, t_from, t_to)
+        sample = self.sample = Sample(result, self.window, bin_width)
+        scene = sample.scene
+        self.y_zero = scene.fluid.ks_over_d / KS_OVER_Z0  # d: where the log law is zero
+        self.fluid_U = profiles.fluid_velocity(sample)
+        self.transport = transport(sample)
+        self.trajectories = modes.classify(sample, rules)
+        self.collision_method, started = collisions.starts(result, sample)
+        self.blocks = choose_blocks(sample.n_frames, sample.frame_s,
+                                    *profiles.block_series(sample))
+        self.layer_grid = Grid.covering(sample.grid.lo, sample.grid.edges[-1],
+                                        HEX_LAYER / LAYER_WINDOW)
+        self.sums = dict(profiles.profile_sums(sample, self.blocks),
+                         **modes.mode_sums(sample, self.trajectories, self.blocks),
+                         **collisions.collision_sums(sample, started, self.blocks),
+                         area_layer=sample.area_sums(self.layer_grid, self.blocks))
+        self.profiles = self._profiles()
+        self.layers = self._layers()
+        self.collisions = self._collisions()
+        self.measurements = claims_module.measure(self)
+        self.claims = claims_module.evaluate(self.measurements)
+
+    @property
+    def segments(self) -> pd.DataFrame:
+        return self.trajectories.segments
+
+    def bin_columns(self, totals: dict) -> dict:
+        s = self.sample
+        return dict(profiles.profile_columns(totals, s),
+                    **collisions.collision_columns(totals, s),
+                    **modes.probability_columns(totals, s))
+
+    def columns(self, totals: dict) -> dict:
+        """Every profile and layer quantity from totals of the block sums, with the
+        totals themselves (what the claims' quantities are functions of)."""
+        s = self.sample
+        return dict(totals, **self.bin_columns(totals),
+                    **modes.layer_columns(totals, s, self.rules), **modes.share_columns(totals, s))
+
+    def _profiles(self) -> pd.DataFrame:
+        table = jackknife_table(self.bin_columns, self.sums)
+        s = self.sample
+        out = dict(y_d=s.grid.centres,
+                   grains=self.sums["count"].sum(0) / self.sums["frames"].sum())
+        for name, (value, err) in table.items():
+            out[name] = value
+            out[name + "_err"] = err
+            if name == "u_p":
+                out["U"] = self.fluid_U
+        return pd.DataFrame(out)
+
+    def _layers(self) -> pd.DataFrame:
+        table = jackknife_table(lambda t: modes.layer_columns(t, self.sample, self.rules),
+                                self.sums)
+        quantised = self.sample.grid.step / np.sqrt(6.0)  # two edges, each step / sqrt(12)
+        rows = []
+        for mode in modes.MODES:
+            for layer in modes.LAYERS:
+                key = f"{mode}_{layer}"
+                value, err = table[key + "_thickness"]
+                rows.append(dict(mode=mode, layer=layer, thickness_d=float(value),
+                                 thickness_err=float(np.hypot(err, quantised)),
+                                 bottom_d=float(table[key + "_bottom"][0]),
+                                 top_d=float(table[key + "_top"][0])))
+        return pd.DataFrame(rows)
+
+    def _collisions(self) -> pd.DataFrame:
+        p = self.profiles
+        return pd.DataFrame(dict(
+            y_d=p["y_d"], collision_frequency=p["collision_frequency"],
+            collision_frequency_err=p["collision_frequency_err"], free_path=p["free_path"],
+            free_path_err=p["free_path_err"], starts=self.sums["starts"].sum(0),
+            method=self.collision_method))
+
+    def record(self) -> dict:
+        """analysis.json: what was averaged and how."""
+        meta = self.result.meta
+        return dict(run=str(self.result.dir), engine=meta.get("engine"),
+                    scene_hash=meta.get("scene_hash"), shields=self.sample.scene.fluid.shields,
+                    **self.window.record(), n_frames=self.sample.n_frames,
+                    frame_s=self.sample.frame_s, n_grains=self.sample.n_grains,
+                    bin_width_d=self.sample.grid.step, blocks=self.blocks.record(),
+                    transport_blocks={k: self.transport[k] for k in
+                                      ("block_s", "n_blocks", "tau_int_s", "block_limited")},
+                    collisions=dict(method=self.collision_method,
+                                    meaning=collisions.METHODS[self.collision_method]),
+                    mode_rules=self.rules.record())
+
+
+def analyze(result: Result, t_from: float | None = None, **options) -> Analysis:
+    """The analysis of `result` over the window from t_from (default: after the spin-up,
+    bedload.analysis.window) to its last frame."""
+    return Analysis(result, t_from=t_from, **options)
+
+
+def _csv(path: Path, table: pd.DataFrame):
+    text = table.to_csv(index=False, float_format="%.10g").encode()
+    atomic_write(path, lambda fh: fh.write(text))
+
+
+def write(analysis: Analysis, out, figures: bool = True, extra: dict | None = None) -> list[Path]:
+    """Write the analysis' files into directory `out`; analysis.json (with `extra` added)
+    last, so its presence says the rest is whole. Returns the paths written."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    tables = dict(profiles=analysis.profiles, modes=analysis.segments, layers=analysis.layers,
+                  collisions=analysis.collisions, measurements=analysis.measurements,
+                  claims=analysis.claims)
+    for name, table in tables.items():
+        _csv(out / f"{name}.csv", table)
+        paths.append(out / f"{name}.csv")
+    atomic_write_json(out / "transport.json", analysis.transport)
+    paths.append(out / "transport.json")
+    if figures:
+        from . import figures as figure_module
+        paths += figure_module.analysis_figures(analysis, out / "figures")
+    atomic_write_json(out / "analysis.json", dict(analysis.record(), **(extra or {})))
+    paths.append(out / "analysis.json")
+    return paths
+
+
+def analyze_dir(run_dir, out=None, t_from: float | None = None, figures: bool = True) -> int:
+    """`bedload analyze`: analyse a run directory, write the files, print a summary."""
+    from ..results import open_result
+    result = open_result(run_dir)
+    analysis = analyze(result, t_from=t_from)
+    out = Path(out) if out else result.dir / "analysis"
+    write(analysis, out, figures=figures)
+    t = analysis.transport
+    verdicts = analysis.claims["verdict"].value_counts()
+    print(f"t = {t['t_from']:g} .. {t['t_to']:g} s (blocks of {t['block_s']:.3g} s): "
+          f"q* = {t['q_star']:.4g} +- {t['q_star_err']:.2g} (flux), "
+          f"{t['q_star_crossings']:.4g} +- {t['q_star_crossings_err']:.2g} (seam crossings)")
+    print("claims: " + (", ".join(f"{n} {v}" for v, n in verdicts.items()) or "none for "
+                        f"tau* = {analysis.sample.scene.fluid.shields:g}") + f" -> {out}")
+    return 0
+
+
+def read_table(directory, name: str) -> pd.DataFrame:
+    """A table `bedload analyze` wrote (profiles, modes, layers, collisions, measurements,
+    claims) from its output directory."""
+    return pd.read_csv(Path(directory) / f"{name}.csv")
+
+
+def read_json(directory, name: str) -> dict:
+    return json.loads((Path(directory) / f"{name}.json").read_text())

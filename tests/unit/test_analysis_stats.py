@@ -1,0 +1,60 @@
+"""Block averaging: the autocorrelation time and the error of a mean of a correlated
+series against the exact values of an AR(1) process, and its fall as 1/sqrt(T)."""
+
+import numpy as np
+import pytest
+
+from bedload.analysis.stats import (BLOCK_PER_TAU, block_sums, choose_blocks,
+                                    integrated_time, jackknife, ratio)
+
+PHI = 0.9  # x_k = PHI x_{k-1} + noise: tau_int = (1 + PHI) / (2 (1 - PHI)) = 9.5 samples
+
+
+def ar1(n, rng, phi=PHI):
+    noise = rng.standard_normal(n)
+    x = np.empty(n)
+    x[0] = noise[0] / np.sqrt(1 - phi**2)
+    for k in range(1, n):  # the series itself, not the analysis: a loop is fine here
+        x[k] = phi * x[k - 1] + noise[k]
+    return x
+
+
+def mean_error(x):
+    blocks = choose_blocks(x.size, 1.0, x)
+    sums = dict(x=block_sums(x, blocks), n=block_sums(np.ones_like(x), blocks))
+    return jackknife(lambda s: ratio(s["x"], s["n"]), sums)[1], blocks
+
+
+def test_integrated_time_of_ar1():
+    rng = np.random.default_rng(1)
+    taus = [float(integrated_time(ar1(40000, rng))[0]) for _ in range(5)]
+    assert np.mean(taus) == pytest.approx((1 + PHI) / (2 * (1 - PHI)), rel=0.08)
+    assert integrated_time(np.full(100, 3.0))[0] == 0.5
+
+
+def test_block_error_is_the_exact_error_and_falls_as_one_over_root_t():
+    rng = np.random.default_rng(2)
+    variance = 1.0 / (1 - PHI**2)
+    short, long = [], []
+    for _ in range(8):
+        err, blocks = mean_error(ar1(20000, rng))
+        assert blocks.length >= BLOCK_PER_TAU * 8 and not blocks.limited
+        short.append(float(err))
+        long.append(float(mean_error(ar1(80000, rng))[0]))
+    exact = np.sqrt(variance * 2 * 9.5 / 20000)  # var of the mean: 2 tau_int var / N
+    assert np.mean(short) == pytest.approx(exact, rel=0.15)
+    assert np.mean(short) / np.mean(long) == pytest.approx(2.0, rel=0.15)
+
+
+def test_few_frames_cap_the_block_length():
+    blocks = choose_blocks(50, 1e-3, ar1(50, np.random.default_rng(3)))
+    assert blocks.n >= 10 and blocks.limited
+
+
+def test_jackknife_of_a_ratio_matches_the_delta_method():
+    rng = np.random.default_rng(4)
+    num, den = rng.normal(10, 1, (40, 3)), rng.normal(5, 0.5, (40, 3))
+    est, err = jackknife(lambda s: ratio(s["a"], s["b"]), dict(a=num, b=den))
+    r = num.sum(0) / den.sum(0)
+    delta = np.sqrt(((num - r * den) ** 2).sum(0) * 40 / 39) / den.sum(0)
+    assert np.allclose(est, r) and np.allclose(err, delta, rtol=0.1)

@@ -1,0 +1,59 @@
+"""q* by the flux and by the seam crossings on constructed results with an exact answer."""
+
+import math
+
+import numpy as np
+import pytest
+
+from bedload.analysis.sampling import Sample
+from bedload.analysis.transport import transport
+from bedload.analysis.window import SPIN_UP_S, window
+from bedload.errors import AnalysisError
+from synthetic import D, scene, times, tracks, write_result
+
+
+def exact_q_star(sc, speed, grains=1):
+    """q = grains x grain volume x speed over the cross-section W d (the test's own)."""
+    s = sc.particles.density / sc.fluid.density
+    q = grains * math.pi / 6 * D**3 * speed / (sc.width * D)
+    return q / math.sqrt((s - 1) * 9.81 * D**3)
+
+
+def test_a_grain_at_constant_speed_gives_the_exact_q_star_by_both_methods(tmp_path):
+    sc = scene()
+    speed, duration = 0.5, 1.0  # 20 domain widths in 1 s, so the crossings are exact
+    t = times(duration)
+    x = 0.25 * sc.width + speed * t
+    result = write_result(tmp_path / "r", sc, t, tracks(1, t.size, x_unwrapped=x[None, :],
+                                                           y=3 * D, vx=speed))
+    record = transport(Sample(result, window(result, t_from=0.0)))
+    exact = exact_q_star(sc, speed)
+    assert record["q_star"] == pytest.approx(exact, rel=1e-12)
+    assert record["q_star_crossings"] == pytest.approx(exact, rel=1e-12)
+    assert record["crossings"] == 20
+    assert record["q_star_err"] == pytest.approx(0.0, abs=1e-12 * exact)
+    assert (record["t_from"], record["t_to"]) == (0.0, pytest.approx(duration))
+
+
+def test_grains_moving_backwards_cross_the_seam_negatively(tmp_path):
+    sc = scene()
+    t = times(0.4)
+    speeds = np.array([[0.5], [-0.25]])
+    x = 0.5 * sc.width + speeds * t[None, :]
+    result = write_result(tmp_path / "r", sc, t, tracks(2, t.size, x_unwrapped=x, y=3 * D,
+                                                           vx=speeds))
+    record = transport(Sample(result, window(result, t_from=0.0)))
+    assert record["crossings"] == 8 - 4
+    assert record["q_star"] == pytest.approx(exact_q_star(sc, 0.25), rel=1e-12)
+    assert record["q_star_crossings"] == pytest.approx(exact_q_star(sc, 0.25), rel=1e-12)
+
+
+def test_the_window_leaves_out_the_spin_up(tmp_path):
+    sc = scene()
+    t = times(3.0, frame=0.01)
+    result = write_result(tmp_path / "r", sc, t, tracks(1, t.size, y=3 * D))
+    assert window(result).t_from == pytest.approx(SPIN_UP_S)
+    short = write_result(tmp_path / "s", sc, t[:51], tracks(1, 51, y=3 * D))
+    assert window(short).t_from == pytest.approx(0.25)  # half of a run shorter than 2 s
+    with pytest.raises(AnalysisError, match="choose --from below"):
+        window(result, t_from=5.0)
