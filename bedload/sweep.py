@@ -97,7 +97,7 @@ def run_task(task: Task) -> dict:
     scene = Scene.from_dict(task.scene)
     run_dir = Path(task.run_dir)
     record = dict(engine=task.engine, case=task.case, shields=scene.fluid.shields,
-                  seed=task.seed, run_dir=str(run_dir), error="")
+                  seed=task.seed, run_dir=str(Path(*run_dir.parts[-4:])), error="")
     meta = _meta(run_dir)
     try:
         if meta.get("status") != "finished" and meta.get("status") != "blown-up":
@@ -125,7 +125,7 @@ def _meta(run_dir: Path) -> dict:
 
 
 def _analysis(result, task: Task) -> dict:
-    """The run's analysis (kept where one of this scene and window exists)."""
+    """The run's analysis (kept where one of this very run and window exists)."""
     import json
 
     from .analysis import analyze, write
@@ -133,8 +133,10 @@ def _analysis(result, task: Task) -> dict:
     done = out / "analysis.json"
     if done.is_file():
         record = json.loads(done.read_text())
-        if (record.get("scene_hash"), record.get("t_from_asked")) == (
-                result.meta.get("scene_hash"), task.t_from):
+        meta = result.meta
+        if (record.get("scene_hash"), record.get("run_wall_time_s"),
+                record.get("t_from_asked")) == (meta.get("scene_hash"), meta.get("wall_time_s"),
+                                                task.t_from):
             return json.loads((out / "transport.json").read_text())
     analysis = analyze(result, t_from=task.t_from)
     write(analysis, out, figures=False, extra=dict(t_from_asked=task.t_from))
@@ -216,7 +218,7 @@ def _bar(total, wanted):
     if not wanted:
         return None
     from tqdm import tqdm
-    return tqdm(total=total, unit="run", desc="sweep", dynamic_ncols=True)
+    return tqdm(total=total, unit="run", desc="sweep", dynamic_ncols=True, disable=None)
 
 
 def _local(tasks, jobs):
@@ -291,7 +293,7 @@ def aggregate(out, records: list[dict]):
     if runs.empty or "q_star" not in runs:
         return
     done = runs[runs["status"] == "finished"].copy()
-    done["analysis"] = [Path(r) / "analysis" for r in done["run_dir"]]
+    done["analysis"] = [out / r / "analysis" for r in done["run_dir"]]
     groups = list(done.groupby(["engine", "case"], sort=False))
     transport_rows, layer_rows, measured = [], [], []
     profiles_of = {}

@@ -65,7 +65,3 @@ def write_result(out, scene_: Scene, t: np.ndarray, track: dict, contacts: dict 
     w.close("finished", steps=nf, wall_time_s=0.0)
     return bedload.open_result(out)
 
-
-def ids_of_loose(result) -> np.ndarray:
-    f = result.frames
-    return np.unique(f.loc[~f["fixed"], "id"])

@@ -111,25 +111,26 @@ def _region_mean(c, a, axis, lo, hi):
 
 
 # -- Fig. 2, 5: the loose structure and the number density ---------------------------------
-@quantity("y/d", elevation=True)
-def loose_bottom(c, a):
-    """Bottom of the loose structure: going up from the densest layer, the first centre of
-    a window one layer spacing tall whose solid fraction is below LOOSE_FRACTION of the
-    densest window's."""
+def _loose_edge(c, a, fraction):
+    """Going up from the densest layer, the centre of the first window one layer spacing
+    tall whose solid fraction is below `fraction` of the densest window's."""
     phi, _ = _layer_phi(c, a)
     top = int(np.nanargmax(phi))
-    k = _first(phi < LOOSE_FRACTION * phi[top], top, 1)
+    k = _first(phi < fraction * phi[top], top, 1)
     return np.nan if k is None else _window_centre(a, k)
+
+
+@quantity("y/d", elevation=True)
+def loose_bottom(c, a):
+    """Bottom of the loose structure: where the solid fraction averaged over one layer
+    spacing falls below LOOSE_FRACTION of the densest layer's."""
+    return _loose_edge(c, a, LOOSE_FRACTION)
 
 
 @quantity("y/d", elevation=True)
 def loose_top(c, a):
-    """Top of the loose structure: as loose_bottom, where the layer-averaged solid fraction
-    falls below SURFACE_FRACTION of the densest window's."""
-    phi, _ = _layer_phi(c, a)
-    top = int(np.nanargmax(phi))
-    k = _first(phi < SURFACE_FRACTION * phi[top], top, 1)
-    return np.nan if k is None else _window_centre(a, k)
+    """Top of the loose structure: where it falls below SURFACE_FRACTION of it."""
+    return _loose_edge(c, a, SURFACE_FRACTION)
 
 
 @quantity("d", elevation=True)

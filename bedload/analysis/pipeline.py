@@ -14,7 +14,6 @@ measurements.csv, claims.csv, analysis.json (window, blocks, parameters) and fig
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -118,7 +117,10 @@ class Analysis:
         """analysis.json: what was averaged and how."""
         meta = self.result.meta
         return dict(run=str(self.result.dir), engine=meta.get("engine"),
-                    scene_hash=meta.get("scene_hash"), shields=self.sample.scene.fluid.shields,
+                    engine_version=meta.get("engine_version"),
+                    scene_hash=meta.get("scene_hash"), run_steps=meta.get("steps"),
+                    run_wall_time_s=meta.get("wall_time_s"),
+                    shields=self.sample.scene.fluid.shields,
                     **self.window.record(), n_frames=self.sample.n_frames,
                     frame_s=self.sample.frame_s, n_grains=self.sample.n_grains,
                     bin_width_d=self.sample.grid.step, blocks=self.blocks.record(),
@@ -178,12 +180,3 @@ def analyze_dir(run_dir, out=None, t_from: float | None = None, figures: bool = 
                         f"tau* = {analysis.sample.scene.fluid.shields:g}") + f" -> {out}")
     return 0
 
-
-def read_table(directory, name: str) -> pd.DataFrame:
-    """A table `bedload analyze` wrote (profiles, modes, layers, collisions, measurements,
-    claims) from its output directory."""
-    return pd.read_csv(Path(directory) / f"{name}.csv")
-
-
-def read_json(directory, name: str) -> dict:
-    return json.loads((Path(directory) / f"{name}.json").read_text())

@@ -56,9 +56,9 @@ class Sample:
 
     Y, X: centre elevation and unwrapped streamwise position, d (y from the flow origin);
     VX, VY: velocity, m/s; FDX, FDY: fluid force, N (None without fluid); TOUCHED: a
-    contact since the previous frame; NCONTACT: contacts at the frame; COLLISIONS: contacts begun since the previous frame
-    (None where the result does not count them). `t` holds the frame times, `frame_s`
-    the interval between frames."""
+    contact since the previous frame; NCONTACT: contacts at the frame; COLLISIONS:
+    contacts begun since the previous frame (None where the result does not count them).
+    `t` holds the frame times, `frame_s` the interval between frames."""
 
     def __init__(self, result: Result, window: Window, bin_width: float = BIN_WIDTH):
         scene = result.scene
@@ -84,8 +84,6 @@ class Sample:
             raise AnalysisError(f"{result.dir}: the frames of t = {window.t_from:g} .. "
                                 f"{window.t_to:g} s do not all hold the same loose grains")
         self.frame_s = float(np.median(np.diff(self.t)))
-        before = np.unique(t_all[t_all < self.t[0] - 1e-12])
-        self.t_before = float(before[-1]) if before.size else None
 
         def grid_of(name, scale=1.0):
             return g[name].to_numpy()[order].reshape(ng, nf) / scale

@@ -10,8 +10,8 @@ from synthetic import D, FRAME, scene, times, tracks, write_result
 
 def moving_pair(t):
     """Two grains side by side at y/d = 2.25 and 4.25, moving at 0.2 m/s."""
-    return dict(x_unwrapped=np.array([[0.5], [2.5]]) * D + 0.2 * t, y=np.array([[2.25], [4.25]]) * D,
-                vx=0.2)
+    return dict(x_unwrapped=np.array([[0.5], [2.5]]) * D + 0.2 * t,
+                y=np.array([[2.25], [4.25]]) * D, vx=0.2)
 
 
 def test_the_kernel_count_gives_the_exact_frequency_and_free_path(tmp_path):

@@ -22,7 +22,8 @@ def test_z_scores_and_summary_on_known_inputs():
     bins = compare_profiles(a, b)
     assert list(bins["y_d"]) == [0.75, 1.25, 1.75]  # bins both tables hold
     row = bins.iloc[0]
-    assert row["diff"] == 1.0 and row["err"] == pytest.approx(0.5) and row["z"] == pytest.approx(2.0)
+    assert row["diff"] == 1.0 and row["err"] == pytest.approx(0.5)
+    assert row["z"] == pytest.approx(2.0)
     assert not bins.iloc[1]["valid"]  # no error on either side: no z
     assert not bins.iloc[2]["valid"]  # a NaN value
     s = summarize(bins).iloc[0]

@@ -3,7 +3,6 @@ flight suspension, a small-amplitude motion in contact sheet flow, an upward-acc
 flight transition, a still grain rests; and the layers they make."""
 
 import numpy as np
-import pytest
 
 from bedload.analysis import analyze
 from bedload.analysis.modes import RESTING, SALTATION, SHEET, SUSPENSION, TRANSITION

@@ -1,0 +1,54 @@
+"""`bedload analyze` on the command line: the files it writes, one-line errors, and the
+run directory left as it was."""
+
+import hashlib
+import subprocess
+import sys
+
+import numpy as np
+
+from synthetic import D, scene, times, tracks, write_result
+
+
+def bedload(*args):
+    return subprocess.run([sys.executable, "-m", "bedload.cli", *args], capture_output=True,
+                          text=True)
+
+
+def digest(directory):
+    return {p.relative_to(directory): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(directory.rglob("*")) if p.is_file()}
+
+
+def one_line_error(proc):
+    assert proc.returncode != 0 and "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    return lines[0]
+
+
+def test_analyze_writes_its_files_and_leaves_the_run_alone(tmp_path):
+    t = times(0.3)
+    sc = scene()
+    x = 0.25 * sc.width + 0.25 * t[None, :]  # two domain widths in the window: exact
+    run = write_result(tmp_path / "run", sc, t, tracks(1, t.size, x_unwrapped=x, y=2 * D,
+                                                       vx=0.25)).dir
+    before = digest(run)
+    proc = bedload("analyze", str(run), "--out", str(tmp_path / "a"), "--from", "0.1")
+    assert proc.returncode == 0, proc.stderr
+    assert "t = 0.1 .. 0.3 s" in proc.stdout and "q* = " in proc.stdout
+    for name in ("profiles.csv", "modes.csv", "layers.csv", "collisions.csv", "claims.csv",
+                 "measurements.csv", "transport.json", "analysis.json",
+                 "figures/fig4_modes.png", "figures/fig11_collisions.svg"):
+        assert (tmp_path / "a" / name).is_file(), name
+    assert digest(run) == before
+    assert np.isclose(float(proc.stdout.split("q* = ")[1].split()[0]),
+                      float(proc.stdout.split("(flux), ")[1].split()[0]), rtol=1e-3)
+
+
+def test_errors_are_one_line(tmp_path):
+    assert "not a run directory" in one_line_error(bedload("analyze", str(tmp_path)))
+    t = times(0.05)
+    run = write_result(tmp_path / "run", scene(), t, tracks(1, t.size, y=2 * D)).dir
+    line = one_line_error(bedload("analyze", str(run), "--from", "1.0", "--no-figures"))
+    assert "choose --from below 0.05" in line
