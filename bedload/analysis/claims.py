@@ -48,14 +48,14 @@ class Quantity:
     unit: str
     definition: str
     func: object
-    elevation: bool = False
+    elevation: bool | str = False  # read off the bins ("layer": the layer-spacing grid)
     direct: bool = False  # measured from the analysis itself, not from block sums
 
 
 QUANTITIES: dict = {}
 
 
-def quantity(unit: str, elevation: bool = False, direct: bool = False):
+def quantity(unit: str, elevation: bool | str = False, direct: bool = False):
     """Register a measurement named after its function; its docstring defines it."""
     def register(func):
         QUANTITIES[func.__name__] = Quantity(func.__name__, unit, " ".join(func.__doc__.split()),
@@ -120,20 +120,20 @@ def _loose_edge(c, a, fraction):
     return np.nan if k is None else _window_centre(a, k)
 
 
-@quantity("y/d", elevation=True)
+@quantity("y/d", elevation="layer")
 def loose_bottom(c, a):
     """Bottom of the loose structure: where the solid fraction averaged over one layer
     spacing falls below LOOSE_FRACTION of the densest layer's."""
     return _loose_edge(c, a, LOOSE_FRACTION)
 
 
-@quantity("y/d", elevation=True)
+@quantity("y/d", elevation="layer")
 def loose_top(c, a):
     """Top of the loose structure: where it falls below SURFACE_FRACTION of it."""
     return _loose_edge(c, a, SURFACE_FRACTION)
 
 
-@quantity("d", elevation=True)
+@quantity("d", elevation="layer")
 def loose_thickness(c, a):
     """Width of the loose structure: loose_top - loose_bottom."""
     return loose_top(c, a) - loose_bottom(c, a)
@@ -419,8 +419,10 @@ def measure(analysis) -> pd.DataFrame:
     est, err = jackknife(all_quantities, analysis.sums)
     measured = {}
     for k, v, e in zip(names, est, err):
+        grid = dict(layer=analysis.layer_grid).get(QUANTITIES[k].elevation,
+                                                   analysis.sample.grid)
         if QUANTITIES[k].elevation:
-            e = math.hypot(e, analysis.sample.grid.step / math.sqrt(12.0))
+            e = math.hypot(e, grid.step / math.sqrt(12.0))
         measured[k] = (float(v), float(e))
     for k, q in QUANTITIES.items():
         if q.direct:

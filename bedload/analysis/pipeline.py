@@ -49,7 +49,9 @@ class Analysis:
         self.collision_method, started = collisions.starts(result, sample)
         self.blocks = choose_blocks(sample.n_frames, sample.frame_s,
                                     *profiles.block_series(sample))
-        self.layer_grid = Grid.covering(sample.grid.lo, sample.grid.edges[-1],
+        # a window one layer spacing tall must fit wholly below and above every grain
+        self.layer_grid = Grid.covering(sample.grid.lo - HEX_LAYER,
+                                        sample.grid.edges[-1] + HEX_LAYER,
                                         HEX_LAYER / LAYER_WINDOW)
         self.sums = dict(profiles.profile_sums(sample, self.blocks),
                          **modes.mode_sums(sample, self.trajectories, self.blocks),

@@ -12,6 +12,8 @@ width of channel; the 2-D domain is W wide and one diameter deep.
 
 The two agree within their errors for any correct result; their errors come from the
 same blocks (bedload.analysis.stats), whose length follows the slower of the two series.
+q* of the window's first and second halves, and their difference in combined errors
+(`drift_z`), show a window that has not reached a steady state.
 """
 
 from __future__ import annotations
@@ -58,9 +60,17 @@ def transport(sample: Sample) -> dict:
     sums = dict(flux=block_sums(flux, blocks), frames=block_sums(np.ones_like(flux), blocks),
                 crossings=block_sums(crossings, blocks), steps=block_sums(steps, blocks))
     per_crossing = A3 * sample.d**2 / sample.frame_s / q_scale(sample)
-    q, q_err = jackknife(lambda s: ratio(s["flux"], s["frames"]), sums)
+    mean = lambda s: ratio(s["flux"], s["frames"])  # noqa: E731
+    q, q_err = jackknife(mean, sums)
     qc, qc_err = jackknife(lambda s: per_crossing * ratio(s["crossings"], s["steps"]), sums)
+    # a window that is not yet stationary shows as a difference of its two halves
+    half = blocks.n // 2
+    (q1, e1), (q2, e2) = (jackknife(mean, {k: v[part] for k, v in sums.items()})
+                          for part in (slice(0, half), slice(half, None)))
+    drift = (q2 - q1) / np.hypot(e1, e2) if np.hypot(e1, e2) > 0 else np.nan
     return dict(q_star=float(q), q_star_err=float(q_err), q_star_crossings=float(qc),
                 q_star_crossings_err=float(qc_err), crossings=int(crossings.sum()),
-                shields=sample.scene.fluid.shields, **sample.window.record(),
-                n_frames=sample.n_frames, **blocks.record())
+                q_star_first_half=float(q1), q_star_first_half_err=float(e1),
+                q_star_second_half=float(q2), q_star_second_half_err=float(e2),
+                drift_z=float(drift), shields=sample.scene.fluid.shields,
+                **sample.window.record(), n_frames=sample.n_frames, **blocks.record())

@@ -1,9 +1,11 @@
 """The time window an analysis averages over.
 
 Every paper case starts from a bed at rest, so the first part of the sheared run is the
-bed spinning up (at tau* = 1.5 the mean q* over 0-0.5 s is a third of its later value).
+bed spinning up: with the shipped scenes, q* over 1-2 s is a quarter of its value after
+4 s at tau* = 0.25, and within its errors of it at tau* = 0.5 and 1.5 (docs/analysis.md).
 Averages start after SPIN_UP_S, or after SPIN_UP_FRACTION of the run where the run is
-shorter than twice that, and end at the last saved frame.
+shorter than twice that, and end at the last saved frame; transport.json's `drift_z`
+tells whether the window is steady.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numpy as np
 from ..errors import AnalysisError
 from ..results import Result
 
-SPIN_UP_S = 1.0  # s of sheared flow left out of every average by default
+SPIN_UP_S = 2.0  # s of sheared flow left out of every average by default
 SPIN_UP_FRACTION = 0.5  # 1: the share of a short run left out instead
 
 

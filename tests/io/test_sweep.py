@@ -83,7 +83,7 @@ def test_a_killed_sweep_continues(tmp_path):
 
 
 def test_a_dask_cluster_on_the_loopback_gives_the_same_sweep(five, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed  # the test extra installs it: a missing one fails, not skips
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster:
         out = sweep(tmp_path / "dask", cases=CASES[3:], scheduler=cluster.scheduler_address,
@@ -92,3 +92,10 @@ def test_a_dask_cluster_on_the_loopback_gives_the_same_sweep(five, tmp_path):
     local = pd.read_csv(five / "transport.csv").set_index("case")
     for case in CASES[3:]:  # the same scenes and seeds run bit-identically anywhere
         assert ours.loc[case, "q_star"] == local.loc[case, "q_star"]
+
+
+def test_without_distributed_the_scheduler_option_says_what_to_install(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if the extra were missing
+    with pytest.raises(SweepError, match=r"optional extra 'cluster'"):
+        sweep(tmp_path / "s", cases=CASES[:1], scheduler="tcp://127.0.0.1:1", progress=False,
+              **SHORT)

@@ -48,9 +48,20 @@ def test_grains_moving_backwards_cross_the_seam_negatively(tmp_path):
     assert record["q_star_crossings"] == pytest.approx(exact_q_star(sc, 0.25), rel=1e-12)
 
 
+def test_a_window_that_is_not_steady_shows_its_drift(tmp_path):
+    sc = scene()
+    t = times(1.0)
+    speed = (0.1 + 0.2 * t)[None, :]  # the bed still speeding up
+    result = write_result(tmp_path / "r", sc, t, tracks(1, t.size, x_unwrapped=0.0 * t,
+                                                           y=3 * D, vx=speed))
+    record = transport(Sample(result, window(result, t_from=0.0)))
+    assert record["drift_z"] > 3  # a steady window: |drift_z| about 1
+    assert record["q_star_second_half"] > record["q_star_first_half"]
+
+
 def test_the_window_leaves_out_the_spin_up(tmp_path):
     sc = scene()
-    t = times(3.0, frame=0.01)
+    t = times(5.0, frame=0.01)
     result = write_result(tmp_path / "r", sc, t, tracks(1, t.size, y=3 * D))
     assert window(result).t_from == pytest.approx(SPIN_UP_S)
     short = write_result(tmp_path / "s", sc, t[:51], tracks(1, 51, y=3 * D))
