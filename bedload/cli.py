@@ -9,6 +9,9 @@ from pathlib import Path
 
 from .errors import BedloadError
 
+DESCRIPTION = ("The bed-load DEM of Gotoh & Sakai (2000): run a scene natively or in YADE "
+               "and LIGGGHTS, check its time step, and read every code's results alike.")
+
 
 def _scene(path):
     from .data import resolve_scene
@@ -26,13 +29,9 @@ def cmd_run(args):
         out = Path(args.out or Path("runs") / Path(args.scene).stem)
     else:
         raise BedloadError("run needs a SCENE (or --resume RUN_DIR)")
-    if args.engine == "native":
-        options = dict(resume=bool(args.resume), threads=args.threads)
-    else:
-        if args.resume or args.threads != 1:
-            raise BedloadError("--resume and --threads are for the native engine "
-                               "(use --mpi N for the engines)")
-        options = dict(mpi=args.mpi, timeout=args.timeout)
+    # only the options given: the engine refuses one it does not have
+    options = {k: v for k, v in dict(resume=bool(args.resume) or None, threads=args.threads,
+                                     mpi=args.mpi, timeout=args.timeout).items() if v is not None}
     result = run(scene, engine=args.engine, out=out, force=args.force,
                  overwrite=args.overwrite, progress=True, **options)
     for fmt in args.export or []:
@@ -45,16 +44,17 @@ def cmd_run(args):
 def cmd_check(args):
     import pandas as pd
 
-    from .stability import stability, verdict
+    from .stability import describe, stability, verdict
     scene = _scene(args.scene)
     table = stability(scene)
-    with pd.option_context("display.width", 160, "display.float_format", "{:.4g}".format):
+    with pd.option_context("display.width", 200, "display.float_format", "{:.4g}".format):
         print(table.to_string(index=False))
     ok, worst = verdict(scene)
-    limit = f"dt = {scene.time.dt:g} s against dt_crit = {worst['dt_crit']:.3g} s ({worst['kind']})"
+    limit = f"dt = {scene.time.dt:g} s against {describe(worst)}"
     if ok:
         print(f"stable: {limit}")
         return 0
+    sys.stdout.flush()  # the table first, then the verdict, on a terminal or a pipe
     print(f"bedload: unstable: {limit}", file=sys.stderr)
     return 1
 
@@ -85,6 +85,12 @@ def _export(result, fmt):
     print(f"exported {fmt}: {path}")
 
 
+def cmd_keys(args):
+    from .keys import reference
+    print(reference(args.section), end="")
+    return 0
+
+
 def cmd_bench(args):
     from .bench import main
     return main(args)
@@ -102,6 +108,20 @@ def cmd_demo(args):
     return 0
 
 
+def cmd_report(args):
+    from .report.build import build_report
+    print(build_report(args.dirs, args.out))
+    return 0
+
+
+def cmd_validate(args):
+    from .report.campaign import validate
+    out = args.out or ("runs/validation-quick" if args.quick else "runs/validation")
+    print(validate(out, campaign=args.campaign, quick=args.quick, only=args.only,
+                   progress=lambda line: print(line, file=sys.stderr)))
+    return 0
+
+
 def cmd_analyze(args):
     from .analysis.pipeline import analyze_dir
     return analyze_dir(args.run_dir, out=args.out, t_from=args.t_from,
@@ -114,7 +134,7 @@ def cmd_sweep(args):
 
 
 def parser():
-    p = argparse.ArgumentParser(prog="bedload", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="bedload", description=DESCRIPTION)
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run a scene with an engine into a run directory")
@@ -125,9 +145,9 @@ def parser():
     r.add_argument("--out", help="run directory (default runs/<scene name>)")
     r.add_argument("--force", action="store_true", help="run even if dt is past dt_crit")
     r.add_argument("--overwrite", action="store_true", help="replace results already there")
-    r.add_argument("--threads", type=int, default=1, help="native model threads (OpenMP)")
-    r.add_argument("--mpi", type=int, default=1, help="LIGGGHTS ranks / YADE threads")
-    r.add_argument("--timeout", type=float, default=None, help="engine time limit, s")
+    r.add_argument("--threads", type=int, help="OpenMP threads (native, yade)")
+    r.add_argument("--mpi", type=int, help="MPI ranks (liggghts)")
+    r.add_argument("--timeout", type=float, help="time limit of an engine run, s (yade, liggghts)")
     r.add_argument("--export", action="append", choices=("lammps", "vtk"),
                    help="also write a LAMMPS dump (OVITO) or VTK files (ParaView)")
     r.set_defaults(func=cmd_run)
@@ -149,6 +169,10 @@ def parser():
     e.add_argument("--format", action="append", required=True, choices=("lammps", "vtk"))
     e.set_defaults(func=cmd_export)
 
+    k = sub.add_parser("keys", help="the scene key reference (type, default, unit, range)")
+    k.add_argument("section", nargs="?", help="one section (e.g. fluid, body)")
+    k.set_defaults(func=cmd_keys)
+
     b = sub.add_parser("bench", help="speed and memory of the native model on named cases")
     b.add_argument("--quick", action="store_true", help="fewer steps and smaller beds")
     b.add_argument("--case", action="append", help="run only this case (repeatable)")
@@ -166,6 +190,24 @@ def parser():
     d.add_argument("--duration", type=float, default=1.0, help="s of sheared flow")
     d.add_argument("--overwrite", action="store_true", default=True, help=argparse.SUPPRESS)
     d.set_defaults(func=cmd_demo)
+
+    # -- the validation report (bedload.report) -----------------------------------------
+    rp = sub.add_parser("report", help="the validation report: one self-contained HTML page "
+                                       "of what runs, analyses, cross-checks and bench wrote")
+    rp.add_argument("dirs", nargs="*", default=["."], metavar="DIRS",
+                    help="directories searched for inputs (default: here), or bench JSON files")
+    rp.add_argument("--out", default="report.html", help="the HTML file to write")
+    rp.set_defaults(func=cmd_report)
+    v = sub.add_parser("validate", help="run the validation campaign, then write its report")
+    v.add_argument("--quick", action="store_true", help="the short campaign (its [quick] tables)")
+    v.add_argument("--campaign", metavar="FILE", help="campaign file (default: the shipped "
+                                                      "validation/campaign.toml)")
+    v.add_argument("--out", help="output directory (default runs/validation, or "
+                                 "runs/validation-quick with --quick)")
+    v.add_argument("--only", action="append", metavar="STAGE",
+                   help="run only this stage (repeatable), keeping the others' outputs")
+    v.set_defaults(func=cmd_validate)
+
 
     # -- analysis (bedload.analysis) and the sweep of the paper's cases (bedload.sweep) --
     a = sub.add_parser("analyze", help="the paper's figures 2-11, q* and claims of a run")

@@ -307,10 +307,11 @@ def aggregate(out, records: list[dict]):
         row["formula_median"] = formulas.median(tau)
         transport_rows.append(row)
         profiles_of[(engine, case)] = _seed_mean([pd.read_csv(a / "profiles.csv")
-                                                  for a in g["analysis"]], ["y_d"])
+                                                  for a in g["analysis"]], ["y_over_d"])
         _csv(out / "profiles" / engine / f"{case}.csv", profiles_of[(engine, case)])
-        layers = _seed_mean([pd.read_csv(a / "layers.csv") for a in g["analysis"]],
-                            ["mode", "layer"], value_columns={"thickness_d": "thickness_err"})
+        layers = _seed_mean([pd.read_csv(a / "modes.csv") for a in g["analysis"]],
+                            ["mode", "definition"],
+                            value_columns={"thickness_over_d": "thickness_over_d_err"})
         layer_rows.append(layers.assign(engine=engine, case=case, shields=tau))
         m = _seed_mean([pd.read_csv(a / "measurements.csv") for a in g["analysis"]],
                        ["quantity", "unit"], value_columns={"value": "err"})
@@ -323,7 +324,7 @@ def aggregate(out, records: list[dict]):
     _csv(out / "measurements.csv", measurements)
     judged = [claims.evaluate(m.assign(case=m["shields"])).assign(engine=engine)
               for engine, m in measurements.groupby("engine", sort=False)]
-    _csv(out / "claims.csv", pd.concat(judged, ignore_index=True))
+    _csv(out / "sweep_claims.csv", pd.concat(judged, ignore_index=True))
     _figures(out / "figures", transport, layers, profiles_of, figures)
 
 
@@ -337,8 +338,8 @@ def _seed_mean(tables: list[pd.DataFrame], keys, value_columns=None) -> pd.DataF
     plain = [c for c in first.columns if c not in keys and c not in value_columns
              and c not in value_columns.values() and first[c].dtype.kind in "fi"]
     stacked = pd.concat([t.assign(_seed=k) for k, t in enumerate(tables)], ignore_index=True)
-    if "y_d" in keys:
-        stacked["y_d"] = stacked["y_d"].round(6)
+    if "y_over_d" in keys:
+        stacked["y_over_d"] = stacked["y_over_d"].round(6)
     rows = []
     for key, g in stacked.groupby(keys, sort=True):
         row = dict(zip(keys, key if isinstance(key, tuple) else (key,)))
@@ -382,7 +383,8 @@ def main(args) -> int:
         if not sep:
             raise SweepError(f"--set {item}: expected KEY=VALUE (e.g. fluid.origin_offset=0.5)")
         settings[key.strip()] = _toml_value(value.strip())
-    out = sweep(args.out, cases=args.cases or CASES, seeds=args.seeds,
+    cases = [c for item in args.cases or [] for c in item.split(",") if c] or CASES
+    out = sweep(args.out, cases=cases, seeds=args.seeds,
                 engines=args.engines.split(","), duration=args.duration,
                 packing=args.packing, jobs=args.jobs, scheduler=args.scheduler,
                 settings=settings, t_from=args.t_from)

@@ -29,6 +29,7 @@ import pandas as pd
 
 from .. import data
 from . import formulas
+from .modes import MODES
 from .stats import jackknife, ratio
 
 SIGNIFICANCE = 2.0  # errors: a verdict needs the value this far from the band's edge
@@ -40,6 +41,10 @@ PRESENT = 0.01  # bins with n below this share of its maximum hold too few grain
 ZERO_FREQUENCY = 0.05  # a collision frequency below this share of its peak is zero
 UPPER_EDGE = 0.1  # n below this share of its maximum is the profile's upper edge
 LAYER_WINDOW = 8  # fine bins per hexagonal layer spacing (bedload.constants.HEX_LAYER)
+# claims.csv: the reference record's value is the paper's; `holds` is verdict == "holds"
+COLUMNS = ("id", "quantity", "case", "comparison", "tolerance", "paper_value", "measured",
+           "measured_err", "margin", "verdict", "cases_measured", "note", "reading",
+           "sentence")
 
 
 @dataclass(frozen=True)
@@ -76,7 +81,7 @@ def _first(mask, start, step):
 
 
 def _present(c):
-    n = c["n"]
+    n = c["number_density"]
     top = np.nanmax(n) if np.isfinite(n).any() else np.nan
     return np.isfinite(n) & (n >= PRESENT * top)
 
@@ -107,7 +112,7 @@ def _region(a, lo, hi):
 
 def _region_mean(c, a, axis, lo, hi):
     sel = _region(a, lo, hi)
-    return float(ratio(c[axis][sel].sum(), c["count"][sel].sum())) / a.sample.scene.weight
+    return float(ratio(c[axis][sel].sum(), c["count"][sel].sum()))
 
 
 # -- Fig. 2, 5: the loose structure and the number density ---------------------------------
@@ -155,8 +160,8 @@ def deep_density_spread(c, a):
 def n_peak_prominence(c, a):
     """Height of the highest local maximum of n above the zero-velocity level of the flow
     over the lowest n between that level and it (0 for a profile that only falls)."""
-    sel = (a.sample.grid.centres > a.y_zero) & np.isfinite(c["n"])
-    n = c["n"][sel]
+    sel = (a.sample.grid.centres > a.y_zero) & np.isfinite(c["number_density"])
+    n = c["number_density"][sel]
     if n.size < 2:
         return np.nan
     return float((n - np.minimum.accumulate(n)).max())
@@ -174,7 +179,7 @@ def n_top_curvature(c, a):
     """Curvature d2n/dy2 over the mean n of a parabola fitted to n(y) in the bins above the
     flow's zero level where n lies between PRESENT and UPPER_EDGE of its maximum (the
     upper edge of the profile); positive is upward concave."""
-    n = c["n"]
+    n = c["number_density"]
     top = np.nanmax(n)
     y = a.sample.grid.centres
     sel = (y > a.y_zero) & np.isfinite(n) & (n >= PRESENT * top) & (n < UPPER_EDGE * top)
@@ -188,7 +193,7 @@ def n_top_curvature(c, a):
 def moving_layer_thickness(c, a):
     """Height of the moving layer: from the bottom edge of the lowest to the top edge of the
     highest bin with u_p/u* >= MOVING_UP holding at least PRESENT of the densest bin's n."""
-    k = np.flatnonzero(_present(c) & (c["u_p"] >= MOVING_UP))
+    k = np.flatnonzero(_present(c) & (c["up_over_ustar"] >= MOVING_UP))
     if not k.size:
         return 0.0
     edges = a.sample.grid.edges
@@ -211,7 +216,7 @@ def nonzero_velocity_depth(c, a):
     below = np.flatnonzero(y < a.y_zero)
     if not below.size:
         return np.nan
-    moving = np.nan_to_num(c["u_p"], nan=-np.inf) >= MOVING_UP
+    moving = np.nan_to_num(c["up_over_ustar"], nan=-np.inf) >= MOVING_UP
     k = below[-1]
     if not moving[k]:
         return 0.0
@@ -241,7 +246,7 @@ def _layer(name):
     return measure
 
 
-for _mode in ("suspension", "transition", "saltation", "sheet"):
+for _mode in ("suspension", "transition", "saltation", "sheetflow"):
     for _layer_name in ("whole", "pure"):
         quantity("d", elevation=True)(_layer(f"{_mode}_{_layer_name}_thickness"))
 
@@ -262,8 +267,7 @@ def share_saltation(c, a):
 def saltation_share_0_10(c, a):
     """Share of saltation in the moving trajectory length within 0 < y/d < 10."""
     sel = _region(a, 0.0, 10.0)
-    moving = sum(c[f"len_{m}"][sel].sum() for m in ("suspension", "transition", "saltation",
-                                                     "sheet"))
+    moving = sum(c[f"len_{m}"][sel].sum() for m in MODES)
     return float(ratio(c["len_saltation"][sel].sum(), moving))
 
 
@@ -280,9 +284,9 @@ def coexist_saltation_suspension(c, a):
 
 
 @quantity("d", elevation=True)
-def coexist_saltation_sheet(c, a):
+def coexist_saltation_sheetflow(c, a):
     """Thickness of the bins where saltation and sheet flow both exist."""
-    return float(c["coexist_saltation_sheet"])
+    return float(c["coexist_saltation_sheetflow"])
 
 
 @quantity("y/d", elevation=True)
@@ -332,7 +336,7 @@ def _drag_mean(axis, lo, hi, name, where):
         return _region_mean(c, a, axis, lo, hi) if axis in c else np.nan
     measure.__name__ = name
     measure.__doc__ = (f"Mean {'horizontal' if axis == 'fdx' else 'vertical'} drag on the "
-                       f"grains {where}, in submerged weights.")
+                       f"grains {where}, N.")
     return measure
 
 
@@ -341,7 +345,7 @@ for _args in (("fdx", 0.0, 10.0, "fdx_mean_0_10", "in 0 < y/d < 10"),
               ("fdy", -1.0, 5.0, "fdy_mean_m1_5", "in -1 < y/d < 5"),
               ("fdy", 5.0, np.inf, "fdy_mean_above_5", "above y/d = 5"),
               ("fdy", -np.inf, -1.0, "fdy_mean_below_m1", "below y/d = -1")):
-    quantity("W")(_drag_mean(*_args))
+    quantity("N")(_drag_mean(*_args))
 
 
 @quantity("y/d", elevation=True)
@@ -390,16 +394,16 @@ def collision_zero_above(c, a):
 
 
 @quantity("1")
-def p_sheet_at_collision_peak(c, a):
+def p_sheetflow_at_collision_peak(c, a):
     """Existence probability of sheet flow in the bin of the collision-frequency peak."""
     k = _collision_peak(c)
-    return np.nan if k is None else float(c["p_sheet"][k])
+    return np.nan if k is None else float(c["p_sheetflow"][k])
 
 
 @quantity("1/d")
 def free_path_log_slope_above_5(c, a):
     """Slope of ln(free path) against y/d fitted over the bins above y/d = 5."""
-    lam = c["free_path"]
+    lam = c["free_path_over_d"]
     sel = _region(a, 5.0, np.inf) & np.isfinite(lam) & (lam > 0)
     if sel.sum() < 3:
         return np.nan
@@ -508,7 +512,6 @@ def evaluate(measurements: pd.DataFrame, claims: pd.DataFrame | None = None) -> 
         row.update(measured=values[worst], measured_err=errors[worst] or np.nan,
                    margin=margins[worst], verdict=_verdict(margins[worst]), note=note)
         rows.append(row)
-    columns = ["id", "quantity", "case", "comparison", "value", "tolerance", "measured",
-               "measured_err", "margin", "verdict", "cases_measured", "note", "reading",
-               "sentence"]
-    return pd.DataFrame(rows, columns=columns)
+    table_ = pd.DataFrame(rows, columns=COLUMNS[:5] + ("value",) + COLUMNS[6:])
+    return table_.rename(columns={"value": "paper_value"}).assign(
+        holds=table_["verdict"] == "holds")[list(COLUMNS) + ["holds"]]

@@ -90,4 +90,4 @@ def collision_sums(sample: Sample, started, blocks) -> dict:
 
 def collision_columns(s: dict, sample: Sample) -> dict:
     return dict(collision_frequency=ratio(s["starts"], s["steps"] * sample.frame_s),
-                free_path=ratio(s["path"], s["starts"]))
+                free_path_over_d=ratio(s["path"], s["starts"]))

@@ -1,7 +1,7 @@
 """Two results compared: profiles bin by bin and scalars, each difference against the
 combined statistical error. What the cross-check and the report use.
 
-Profiles are tables with a `y_d` column (bin centres; the bins of every analysis sit on
+Profiles are tables with a `y_over_d` column (bin centres; the bins of every analysis sit on
 one grid anchored at y/d = 0, so two results share bins) and, for each quantity Q, the
 columns Q and Q_err (profiles.csv, collisions.csv, a sweep's seed-averaged profiles).
 
@@ -30,14 +30,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-BIN_COLUMNS = ("quantity", "y_d", "a", "a_err", "b", "b_err", "diff", "err", "z", "valid")
+BIN_COLUMNS = ("quantity", "y_over_d", "a", "a_err", "b", "b_err", "diff", "err", "z", "valid")
 SUMMARY_COLUMNS = ("quantity", "bins", "chi2", "ndof", "chi2_ndof", "max_abs_z", "y_max_z",
                    "mean_diff")
 
 
 def error_columns(table: pd.DataFrame) -> list[str]:
     """The columns of a profile table that carry an error column (Q with Q_err)."""
-    return [c for c in table.columns if c != "y_d" and not c.endswith("_err")
+    return [c for c in table.columns if c != "y_over_d" and not c.endswith("_err")
             and f"{c}_err" in table.columns]
 
 
@@ -47,8 +47,8 @@ def compare_profiles(a: pd.DataFrame, b: pd.DataFrame, quantities: list[str] | N
     only one table has are left out. Returns one row per (quantity, bin): BIN_COLUMNS."""
     floor = floor or {}
     shared = [q for q in (quantities or error_columns(a)) if q in error_columns(b)]
-    key_a = np.round(a["y_d"].to_numpy(), 6)
-    key_b = np.round(b["y_d"].to_numpy(), 6)
+    key_a = np.round(a["y_over_d"].to_numpy(), 6)
+    key_b = np.round(b["y_over_d"].to_numpy(), 6)
     common, ia, ib = np.intersect1d(key_a, key_b, return_indices=True)
     parts = []
     for q in shared:
@@ -59,7 +59,7 @@ def compare_profiles(a: pd.DataFrame, b: pd.DataFrame, quantities: list[str] | N
         valid = np.isfinite(diff) & np.isfinite(err) & (err > 0)
         with np.errstate(invalid="ignore", divide="ignore"):
             z = np.where(valid, diff / np.where(valid, err, 1.0), np.nan)
-        parts.append(pd.DataFrame(dict(quantity=q, y_d=common, a=va, a_err=ea, b=vb, b_err=eb,
+        parts.append(pd.DataFrame(dict(quantity=q, y_over_d=common, a=va, a_err=ea, b=vb, b_err=eb,
                                        diff=diff, err=err, z=z, valid=valid)))
     if not parts:
         return pd.DataFrame(columns=BIN_COLUMNS)
@@ -78,7 +78,7 @@ def summarize(bins: pd.DataFrame) -> pd.DataFrame:
         rows.append(dict(quantity=q, bins=len(g), chi2=chi2, ndof=ndof,
                          chi2_ndof=chi2 / ndof if ndof else math.nan,
                          max_abs_z=float(abs(v.loc[k, "z"])) if ndof else math.nan,
-                         y_max_z=float(v.loc[k, "y_d"]) if ndof else math.nan,
+                         y_max_z=float(v.loc[k, "y_over_d"]) if ndof else math.nan,
                          mean_diff=float(v["diff"].mean()) if ndof else math.nan))
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
 

@@ -27,37 +27,43 @@ FORMATS = ("png", "svg")
 MARGINS = dict(left=0.1, right=0.97, bottom=0.13, top=0.88)  # fixed: tight_layout is slow
 DPI = 110
 MODE_COLOURS = dict(suspension="tab:blue", transition="tab:purple", saltation="tab:orange",
-                    sheet="tab:green", rest="0.6")
+                    sheetflow="tab:green", rest="0.6")
 
 # the profile figures: name -> (columns, x label, title)
 PROFILES = {
     "fig4_modes": ([f"p_{m}" for m in MODES], "existence probability",
                    "Fig. 4: moving modes"),
-    "fig5_number_density": (["n", "phi"], "n (grain centres per d^2), solid fraction",
+    "fig5_number_density": (["number_density", "solid_fraction"],
+                            "n (grain centres per d^2), solid fraction",
                             "Fig. 5: number density"),
-    "fig6_velocity": (["u_p", "U"], "velocity / u*", "Fig. 6: grain velocity u_p, flow U"),
-    "fig9_drag_mean": (["fdx_mean", "fdy_mean"], "mean fluid force / submerged weight",
+    "fig6_velocity": (["up_over_ustar", "U_over_ustar"], "velocity / u*",
+                      "Fig. 6: grain velocity u_p, flow U"),
+    "fig9_drag_mean": (["fdx_mean", "fdy_mean"], "mean fluid force on a grain (N)",
                        "Fig. 9: mean drag on a grain"),
-    "fig10_drag_std": (["fdx_std", "fdy_std"], "std of fluid force / submerged weight",
+    "fig10_drag_std": (["fdx_std", "fdy_std"], "std of the fluid force on a grain (N)",
                        "Fig. 10: drag fluctuation"),
 }
 COLLISIONS = (("collision_frequency", "collisions per grain per second"),
-              ("free_path", "mean free path between collisions (d)"))
+              ("free_path_over_d", "mean free path between collisions (d)"))
 
 
-def save(fig, stem: Path) -> list[Path]:
-    """Write fig as stem.png and stem.svg; close it."""
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for fmt in FORMATS:
-        path = stem.with_suffix(f".{fmt}")
+def save(fig, target) -> list:
+    """Write fig and close it. target: a path without suffix (written as .png and .svg),
+    a path with one (that format), or a file object (PNG). Returns what was written."""
+    if hasattr(target, "write"):
+        fig.savefig(target, format="png", dpi=DPI)
+        plt.close(fig)
+        return [target]
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    paths = [target] if target.suffix else [target.with_suffix(f".{f}") for f in FORMATS]
+    for path in paths:
         fig.savefig(path, dpi=DPI)
-        paths.append(path)
     plt.close(fig)
     return paths
 
 
-def snapshots(result: Result, stem: Path, times=None, count: int = 4) -> list[Path]:
+def snapshots(result: Result, target, times=None, count: int = 4) -> list:
     """Fig. 2: the grains at `count` times of the sheared run."""
     f = result.frames
     d = result.scene.particles.diameter
@@ -81,38 +87,44 @@ def snapshots(result: Result, stem: Path, times=None, count: int = 4) -> list[Pa
     np.atleast_1d(axes)[0].set_ylabel("y/d")
     fig.suptitle(f"Fig. 2: snapshots, tau* = {result.scene.fluid.shields:g}")
     fig.subplots_adjust(**MARGINS)
-    return save(fig, stem)
+    return save(fig, target)
 
 
-def trajectories(analysis, stem: Path, count: int = 5) -> list[Path]:
+def trajectories(result: Result, target, count: int = 5) -> list:
     """Fig. 3: the trajectories of the `count` grains that travelled farthest in the
-    window, coloured by moving mode."""
-    s = analysis.sample
-    travel = s.X[:, -1] - s.X[:, 0]
+    default window (bedload.analysis.window), coloured by moving mode."""
+    from .modes import classify
+    from .sampling import Sample
+    from .window import window
+    sample = Sample(result, window(result))
+    return save(_trajectories(sample, classify(sample).step_mode, count), target)
+
+
+def _trajectories(sample, step_mode, count: int = 5):
+    travel = sample.X[:, -1] - sample.X[:, 0]
     rows = np.argsort(travel)[::-1][:count]
-    mode = analysis.trajectories.step_mode
     fig, ax = plt.subplots(figsize=(9, 3.5))
     for r in rows:
-        points = np.stack([s.X[r], s.Y[r]], axis=1)
+        points = np.stack([sample.X[r], sample.Y[r]], axis=1)
         segments = np.stack([points[:-1], points[1:]], axis=1)
-        colours = [MODE_COLOURS[NAMES[k]] for k in mode[r, 1:]]
+        colours = [MODE_COLOURS[NAMES[k]] for k in step_mode[r, 1:]]
         ax.add_collection(LineCollection(segments, colors=colours, lw=0.8, rasterized=True))
     if rows.size:
-        ax.set_xlim(s.X[rows].min(), s.X[rows].max())
-        ax.set_ylim(s.Y[rows].min() - 1, s.Y[rows].max() + 1)
+        ax.set_xlim(sample.X[rows].min(), sample.X[rows].max())
+        ax.set_ylim(sample.Y[rows].min() - 1, sample.Y[rows].max() + 1)
     ax.axhline(0.0, color="k", lw=0.5, ls="--")
     for name, colour in MODE_COLOURS.items():
         ax.plot([], [], color=colour, label=name)
     ax.set_xlabel("x/d (unwrapped)")
     ax.set_ylabel("y/d")
     ax.set_title(f"Fig. 3: trajectories of the {rows.size} farthest travellers, "
-                 f"tau* = {s.scene.fluid.shields:g}")
+                 f"tau* = {sample.scene.fluid.shields:g}")
     ax.legend(fontsize=7, ncol=len(MODE_COLOURS))
     fig.subplots_adjust(**MARGINS)
-    return save(fig, stem)
+    return fig
 
 
-def packing_energy(result: Result, stem: Path) -> list[Path]:
+def packing_energy(result: Result, target) -> list:
     e = result.energy
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.semilogy(e["t"], e["ke"].clip(lower=1e-20), label="kinetic energy (J)")
@@ -121,7 +133,7 @@ def packing_energy(result: Result, stem: Path) -> list[Path]:
     ax.set_xlabel("t (s); packing for t < 0")
     ax.legend(fontsize=8)
     fig.subplots_adjust(**MARGINS)
-    return save(fig, stem)
+    return save(fig, target)
 
 
 def profile_figure(tables: dict, columns, xlabel: str, title: str, stem: Path,
@@ -149,7 +161,7 @@ def _profiles_on(ax, tables, columns):
                 continue
             name = column if len(tables) == 1 else f"{label}: {column}"
             err = table.get(column + "_err")
-            ax.errorbar(table[column], table["y_d"], xerr=err, lw=1.0, elinewidth=0.5,
+            ax.errorbar(table[column], table["y_over_d"], xerr=err, lw=1.0, elinewidth=0.5,
                         capsize=0, label=name)
     ax.axhline(0.0, color="k", lw=0.5, ls="--")
     if ax.has_data():
@@ -160,15 +172,15 @@ def _profiles_on(ax, tables, columns):
 
 def layers_figure(layers: dict, stem: Path) -> list[Path]:
     """Fig. 7: thickness of each mode's layer, whole and pure, against tau*.
-    layers: {tau*: layers DataFrame (mode, layer, thickness_d, thickness_err)}."""
+    layers: {tau*: modes.csv table (mode, definition, thickness_over_d and its _err)}."""
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), sharey=True)
     taus = sorted(layers)
     for ax, layer in zip(axes, ("whole", "pure")):
         for mode in MODES:
-            rows = [layers[t][(layers[t]["mode"] == mode) & (layers[t]["layer"] == layer)]
+            rows = [layers[t][(layers[t]["mode"] == mode) & (layers[t]["definition"] == layer)]
                     for t in taus]
-            ax.errorbar(taus, [float(r["thickness_d"].iloc[0]) for r in rows],
-                        yerr=[float(r["thickness_err"].iloc[0]) for r in rows], marker="o",
+            ax.errorbar(taus, [float(r["thickness_over_d"].iloc[0]) for r in rows],
+                        yerr=[float(r["thickness_over_d_err"].iloc[0]) for r in rows], marker="o",
                         color=MODE_COLOURS[mode], label=mode, capsize=2)
         ax.set_xscale("log")
         ax.set_xlabel("tau*")
@@ -208,7 +220,8 @@ def analysis_figures(analysis, out: Path) -> list[Path]:
     out = Path(out)
     result, tau = analysis.result, analysis.sample.scene.fluid.shields
     paths = snapshots(result, out / "fig2_snapshots")
-    paths += trajectories(analysis, out / "fig3_trajectories")
+    paths += save(_trajectories(analysis.sample, analysis.trajectories.step_mode),
+                  out / "fig3_trajectories")
     for name, (columns, xlabel, title) in PROFILES.items():
         paths += profile_figure({"": analysis.profiles}, columns, xlabel,
                                 f"{title}, tau* = {tau:g}", out / name)

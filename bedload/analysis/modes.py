@@ -41,7 +41,7 @@ from ..constants import REST_SPEED
 from .sampling import Sample
 from .stats import ratio
 
-MODES = ("suspension", "transition", "saltation", "sheet")
+MODES = ("suspension", "transition", "saltation", "sheetflow")
 REST = "rest"
 SUSPENSION, TRANSITION, SALTATION, SHEET, RESTING = range(5)
 NAMES = (*MODES, REST)
@@ -65,7 +65,7 @@ class Trajectories:
     """The classification of a window: `step_mode` (grain x frame; the mode of the step
     that ends at the frame, -1 at the window's first frame) and `segments`, one row per
     stretch of consecutive hops of a grain in one mode: id, mode (suspension, saltation,
-    sheet, or rest where the grain never moved), t_start, t_end, hops, steps, length_d
+    sheetflow, or rest where the grain never moved), t_start, t_end, hops, steps, length_d
     (path), dx_d, y_start_d, y_min_d, y_max_d, contacts (steps with a contact) and
     transition_steps (the steps of rule ii within it)."""
 
@@ -156,7 +156,9 @@ def probability_columns(s: dict, sample: Sample) -> dict:
 
 def layer_columns(s: dict, sample: Sample, rules: ModeRules) -> dict:
     """Thickness (d), bottom and top (y/d of the outer bin edges) of each mode's whole
-    and pure layer: scalars named <mode>_<layer>_{thickness,bottom,top}."""
+    and pure layer: scalars named <mode>_<layer>_{thickness,bottom,top}; and the
+    thickness of the bins where saltation coexists with suspension and with sheet flow,
+    coexist_saltation_{suspension,sheetflow}."""
     moving = _moving(s)
     counted = moving >= rules.min_share * moving.sum() if moving.sum() > 0 else moving > 0
     edges = sample.grid.edges
@@ -170,8 +172,8 @@ def layer_columns(s: dict, sample: Sample, rules: ModeRules) -> dict:
             out[f"{name}_{layer}_bottom"] = edges[k[0]] if k.size else np.nan
             out[f"{name}_{layer}_top"] = edges[k[-1] + 1] if k.size else np.nan
     exists = {name: counted & (ratio(s[f"len_{name}"], moving) >= rules.existence)
-              for name in ("saltation", "suspension", "sheet")}
-    for other in ("suspension", "sheet"):
+              for name in ("saltation", "suspension", "sheetflow")}
+    for other in ("suspension", "sheetflow"):
         both = exists["saltation"] & exists[other]
         out[f"coexist_saltation_{other}"] = both.sum() * sample.grid.step
     return out

@@ -7,9 +7,10 @@ of the profile series (stats) and sums every per-frame quantity per block and bi
 table is then a function of those sums, with its jackknife error. Nothing loops over
 frames.
 
-Files (`write`): profiles.csv, modes.csv, layers.csv, collisions.csv, transport.json,
-measurements.csv, claims.csv, analysis.json (window, blocks, parameters) and figures/
-(PNG and SVG); docs/analysis.md describes every column.
+Files (`write`): profiles.csv, modes.csv (the layers of Fig. 7), segments.csv (the
+classified trajectories), collisions.csv, transport.json, measurements.csv, claims.csv,
+analysis.json (window, blocks, parameters) and figures/ (PNG and SVG); docs/analysis.md
+describes every column.
 """
 
 from __future__ import annotations
@@ -32,8 +33,9 @@ from .window import window as make_window
 
 class Analysis:
     """Everything the paper's figures show for one result. Tables (DataFrames in y/d):
-    `profiles`, `layers`, `collisions`, `segments` (the classified trajectory runs),
-    `measurements` (the claims' quantities) and `claims`; `transport` is a dict."""
+    `profiles`, `layers` (Fig. 7; modes.csv), `collisions`, `segments` (the classified
+    trajectories), `measurements` (the claims' quantities) and `claims`; `transport` is
+    a dict."""
 
     def __init__(self, result: Result, t_from: float | None = None, t_to: float | None = None,
                  bin_width: float = BIN_WIDTH, rules: modes.ModeRules = modes.ModeRules()):
@@ -83,13 +85,13 @@ class Analysis:
     def _profiles(self) -> pd.DataFrame:
         table = jackknife_table(self.bin_columns, self.sums)
         s = self.sample
-        out = dict(y_d=s.grid.centres,
+        out = dict(y_over_d=s.grid.centres,
                    grains=self.sums["count"].sum(0) / self.sums["frames"].sum())
         for name, (value, err) in table.items():
             out[name] = value
             out[name + "_err"] = err
-            if name == "u_p":
-                out["U"] = self.fluid_U
+            if name == "up_over_ustar":
+                out["U_over_ustar"] = self.fluid_U
         return pd.DataFrame(out)
 
     def _layers(self) -> pd.DataFrame:
@@ -101,18 +103,19 @@ class Analysis:
             for layer in modes.LAYERS:
                 key = f"{mode}_{layer}"
                 value, err = table[key + "_thickness"]
-                rows.append(dict(mode=mode, layer=layer, thickness_d=float(value),
-                                 thickness_err=float(np.hypot(err, quantised)),
-                                 bottom_d=float(table[key + "_bottom"][0]),
-                                 top_d=float(table[key + "_top"][0])))
+                rows.append(dict(mode=mode, definition=layer, thickness_over_d=float(value),
+                                 thickness_over_d_err=float(np.hypot(err, quantised)),
+                                 bottom_over_d=float(table[key + "_bottom"][0]),
+                                 top_over_d=float(table[key + "_top"][0])))
         return pd.DataFrame(rows)
 
     def _collisions(self) -> pd.DataFrame:
         p = self.profiles
         return pd.DataFrame(dict(
-            y_d=p["y_d"], collision_frequency=p["collision_frequency"],
-            collision_frequency_err=p["collision_frequency_err"], free_path=p["free_path"],
-            free_path_err=p["free_path_err"], starts=self.sums["starts"].sum(0),
+            y_over_d=p["y_over_d"], collision_frequency=p["collision_frequency"],
+            collision_frequency_err=p["collision_frequency_err"],
+            free_path_over_d=p["free_path_over_d"],
+            free_path_over_d_err=p["free_path_over_d_err"], starts=self.sums["starts"].sum(0),
             method=self.collision_method))
 
     def record(self) -> dict:
@@ -150,13 +153,15 @@ def write(analysis: Analysis, out, figures: bool = True, extra: dict | None = No
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    tables = dict(profiles=analysis.profiles, modes=analysis.segments, layers=analysis.layers,
-                  collisions=analysis.collisions, measurements=analysis.measurements,
-                  claims=analysis.claims)
+    tables = dict(profiles=analysis.profiles, modes=analysis.layers,
+                  segments=analysis.segments, collisions=analysis.collisions,
+                  measurements=analysis.measurements, claims=analysis.claims)
     for name, table in tables.items():
         _csv(out / f"{name}.csv", table)
         paths.append(out / f"{name}.csv")
-    atomic_write_json(out / "transport.json", analysis.transport)
+    # `run` names the run directory to whoever finds these files elsewhere (the report)
+    atomic_write_json(out / "transport.json",
+                      dict(analysis.transport, run=str(analysis.result.dir.resolve())))
     paths.append(out / "transport.json")
     if figures:
         from . import figures as figure_module

@@ -5,16 +5,17 @@ standard deviation of the fluid force on a grain (Figs. 9, 10).
 Each profile is a function of per-block sums (`SUMS` names them), so its error is the
 jackknife over blocks (bedload.analysis.stats).
 
-- n: grain centres per unit area of the x-y plane, in 1/d^2, so that the sum of
-  n * (bin height) * (domain width) over the bins, in d, is the number of loose grains.
-- phi: solid area fraction, the area of the grains' disks (diameter d) in the bin over
-  the bin's area.
-- u_p / u*: mean streamwise velocity of the grains in the bin; U / u*: the log law of
-  the carrier flow at the bin centre (the flow a grain's centre would see).
+- number_density: grain centres per unit area of the x-y plane, in 1/d^2, so that the
+  sum of n * (bin height) * (domain width) over the bins, in d, is the number of loose
+  grains.
+- solid_fraction: the area of the grains' disks (diameter d) in the bin over the bin's
+  area.
+- up_over_ustar: mean streamwise velocity of the grains in the bin over u*;
+  U_over_ustar: the log law of the carrier flow at the bin centre (the flow a grain's
+  centre would see) over u*.
 - fdx_mean, fdy_mean, fdx_std, fdy_std: mean and standard deviation of the fluid force
-  on the grains in the bin, in units of a grain's submerged weight; fdx_density and
-  fdy_density are the mean force per unit area, n * mean (1/d^2 submerged weights),
-  which is the interphase force term of a two-phase model.
+  on the grains in the bin, N; fdx_density and fdy_density are the mean force per unit
+  area, n * mean (N / d^2), which is the interphase force term of a two-phase model.
 """
 
 from __future__ import annotations
@@ -50,18 +51,17 @@ def profile_columns(s: dict, sample: Sample) -> dict:
     """The profiles from totals of the sums (one value per bin)."""
     strip = sample.width_d * sample.grid.step  # d^2: the area of a bin
     u_star = sample.u_star if sample.u_star > 0 else np.nan
-    weight = sample.scene.weight if sample.scene.weight > 0 else np.nan
     n = ratio(s["count"], s["frames"]) / strip
-    out = dict(n=n, phi=ratio(s["area"], s["frames"]) / strip,
-               u_p=ratio(s["vx"], s["count"]) / u_star)
+    out = dict(number_density=n, solid_fraction=ratio(s["area"], s["frames"]) / strip,
+               up_over_ustar=ratio(s["vx"], s["count"]) / u_star)
     nan = np.full(sample.grid.n, np.nan)
     for axis in ("fdx", "fdy"):
         if axis in s:
             mean = ratio(s[axis], s["count"])
             var = ratio(s[axis + "2"], s["count"]) - mean**2
-            out[axis + "_mean"] = mean / weight
-            out[axis + "_std"] = np.sqrt(np.maximum(var, 0.0)) / weight
-            out[axis + "_density"] = n * mean / weight
+            out[axis + "_mean"] = mean
+            out[axis + "_std"] = np.sqrt(np.maximum(var, 0.0))
+            out[axis + "_density"] = n * mean
         else:
             out.update({axis + "_mean": nan, axis + "_std": nan, axis + "_density": nan})
     return out

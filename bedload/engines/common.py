@@ -1,5 +1,5 @@
 """What YADE and LIGGGHTS share: the numbers a scene renders to, the templates, the
-subprocess runner and the reader of their output (DESIGN.md 5).
+subprocess runner and the reader of their output (docs/engines.md).
 
 Both engines write LAMMPS-style dump files (one for frames, one for contacts) with
 the same column names, so one reader turns either into the Result format of
@@ -38,7 +38,7 @@ LOG_TAIL = 20  # lines of the engine's log quoted in an error
 HEADROOM = 10.0  # d above the highest start position (plus the water depth) kept free
 # default time limit: a start-up allowance plus, per step, a fixed cost (LIGGGHTS parses
 # its atom-style formulas every step, YADE runs Python every step) and a cost per
-# particle, each about ten times the slowest measured (ENGINES.md, docs/engines.md)
+# particle, each about ten times the slowest measured (docs/engines.md)
 TIMEOUT_BASE = 120.0  # s
 TIMEOUT_PER_STEP = 3e-3  # s
 TIMEOUT_PER_UPDATE = 2e-5  # s per particle-step
@@ -63,7 +63,7 @@ class Plan:
     every: int  # steps between saved frames
     drag_quad: float  # 1/2 rho A2 d^2 C_Dinf: the quadratic drag coefficient (eqs. 1, 4)
     drag_lin: float  # 1/2 rho A2 d^2 24 nu / d: the Stokes part (eq. 4)
-    flow: FlowTable | None  # the sheared flow felt by a grain (DESIGN.md 4.5, 4.6)
+    flow: FlowTable | None  # the sheared flow felt by a grain (bedload.flow)
     y_origin: float | None  # fixed flow origin of explicit scenes; None: after packing
     blocks: dict  # which blocks of the templates the scene needs, by name
 
@@ -284,8 +284,10 @@ class Reader:
         dy = frame["y"][j] - frame["y"][i]
         dist = np.hypot(dx, dy)
         nx, ny = dx / dist, dy / dist
+        nan = np.full(i.size, np.nan)  # the engines' springs have no caps to report
         return dict(t=np.full(i.size, t), i=i, j=j, fn=-(fx * nx + fy * ny),
-                    fs=fx * ny - fy * nx, fx=fx, fy=fy, overlap=self.plan.d - dist)
+                    fs=fx * ny - fy * nx, fx=fx, fy=fy, overlap=self.plan.d - dist,
+                    e_n=nan, e_s=nan)
 
     def energy(self, frame: dict, t: float) -> dict:
         return energy_columns(t, frame["vx"], frame["vy"], frame["omega"], frame["fixed"],
@@ -376,19 +378,19 @@ def frame_steps(p: Plan) -> list[int]:
 
 
 # -- one engine run ---------------------------------------------------------------------
-def run_engine(module, scene: Scene, out, force=False, overwrite=False, mpi: int = 1,
+def run_engine(module, scene: Scene, out, force=False, overwrite=False, parallel: int = 1,
                timeout: float | None = None):
-    """Render `scene` for the engine `module` into `out`, run it there, read its output
-    into the Result format; returns the Result (bedload.results)."""
+    """Render `scene` for the engine `module` into `out`, run it there on `parallel`
+    threads or ranks, read its output into the Result format; returns the Result."""
     forced = require_stable(scene, force)
-    if mpi < 1:
-        raise EngineError(f"--mpi must be at least 1, got {mpi}")
+    if parallel < 1:
+        raise EngineError(f"{module.TITLE} needs at least 1 thread or rank, got {parallel}")
     p = plan(scene)
-    argv, env = module.command(mpi)  # a missing engine fails before the directory is made
+    argv, env = module.command(parallel)  # a missing engine fails before the directory is made
     limit = default_timeout(p) if timeout is None else float(timeout)
     meta = dict(engine=module.NAME, engine_version=None, dt=scene.time.dt,
                 n_particles=len(p.bodies), steps=p.n_total, y_origin=p.y_origin,
-                forced=forced, parallel=mpi, timeout_s=limit,
+                forced=forced, parallel=parallel, timeout_s=limit,
                 command=argv, log=module.LOG, bedload_version=__version__)
     writer = ResultWriter(out, scene, meta, overwrite=overwrite)
     work = writer.dir

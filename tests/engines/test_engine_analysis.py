@@ -38,12 +38,13 @@ def test_analyze_reads_an_engine_result_unchanged(engine, native, tmp_path):
     need(engine)
     result = bedload.run(small_bed(**SCENE), engine=engine, out=tmp_path / "run")
     out = analyze(result.dir, tmp_path / "analysis")
-    for name in ("profiles", "modes", "layers", "collisions", "claims", "measurements"):
+    for name in ("profiles", "modes", "segments", "collisions", "claims", "measurements"):
         ours, theirs = pd.read_csv(out / f"{name}.csv"), pd.read_csv(native / f"{name}.csv")
         assert list(ours.columns) == list(theirs.columns), name
     profiles = pd.read_csv(out / "profiles.csv")
     assert profiles["fdx_mean"].notna().any()  # the engine's fluid force is in its frames
-    assert (profiles["n"] * 0.5 * 3).sum() == pytest.approx(8, rel=1e-9)  # 8 loose grains
+    loose = (profiles["number_density"] * 0.5 * 3).sum()  # n integrates to the loose grains
+    assert loose == pytest.approx(8, rel=1e-9)
     assert set(pd.read_csv(out / "collisions.csv")["method"]) == {"contacts"}
     transport = json.loads((out / "transport.json").read_text())
     assert {"q_star", "q_star_err", "q_star_crossings", "q_star_crossings_err", "t_from",

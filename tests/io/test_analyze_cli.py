@@ -37,7 +37,7 @@ def test_analyze_writes_its_files_and_leaves_the_run_alone(tmp_path):
     proc = bedload("analyze", str(run), "--out", str(tmp_path / "a"), "--from", "0.1")
     assert proc.returncode == 0, proc.stderr
     assert "t = 0.1 .. 0.3 s" in proc.stdout and "q* = " in proc.stdout
-    for name in ("profiles.csv", "modes.csv", "layers.csv", "collisions.csv", "claims.csv",
+    for name in ("profiles.csv", "modes.csv", "segments.csv", "collisions.csv", "claims.csv",
                  "measurements.csv", "transport.json", "analysis.json",
                  "figures/fig4_modes.png", "figures/fig11_collisions.svg"):
         assert (tmp_path / "a" / name).is_file(), name

@@ -35,10 +35,11 @@ def test_five_cases_are_run_analysed_and_aggregated(five):
         assert row.formula_mpm >= 0 and row.seeds == 1
     for case in CASES:
         profile = pd.read_csv(five / "profiles" / "native" / f"{case}.csv")
-        assert {"y_d", "n", "n_err", "u_p", "p_saltation_err", "seeds"} <= set(profile.columns)
+        assert {"y_over_d", "number_density", "number_density_err", "up_over_ustar",
+                "p_saltation_err", "seeds"} <= set(profile.columns)
     layers = pd.read_csv(five / "layers.csv")
     assert len(layers) == 5 * 4 * 2
-    claims = pd.read_csv(five / "claims.csv")
+    claims = pd.read_csv(five / "sweep_claims.csv")
     assert set(claims["engine"]) == {"native"}
     trend = claims[claims["id"] == "fig2_moving_layer_trend"].iloc[0]
     assert trend["cases_measured"] == "0.05 0.25 0.5 1.5 3"

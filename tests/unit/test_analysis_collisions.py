@@ -21,14 +21,14 @@ def test_the_kernel_count_gives_the_exact_frequency_and_free_path(tmp_path):
     result = write_result(tmp_path / "r", scene(), t,
                           tracks(2, t.size, collisions=counts, **moving_pair(t)))
     a = analyze(result, t_from=0.0)
-    c = a.collisions.set_index("y_d")
+    c = a.collisions.set_index("y_over_d")
     assert a.collision_method == "kernel" and set(c["method"]) == {"kernel"}
     steps = t.size - 1
     starts = counts[0, 1:].sum()
     assert c.loc[2.25, "starts"] == starts
     assert c.loc[2.25, "collision_frequency"] == pytest.approx(starts / (steps * FRAME))
-    assert c.loc[2.25, "free_path"] == pytest.approx(0.2 * steps * FRAME / D / starts)
-    assert c.loc[4.25, "collision_frequency"] == 0.0 and np.isnan(c.loc[4.25, "free_path"])
+    assert c.loc[2.25, "free_path_over_d"] == pytest.approx(0.2 * steps * FRAME / D / starts)
+    assert c.loc[4.25, "collision_frequency"] == 0.0 and np.isnan(c.loc[4.25, "free_path_over_d"])
 
 
 def test_contacts_of_the_saved_frames_give_their_starts(tmp_path):
@@ -43,7 +43,7 @@ def test_contacts_of_the_saved_frames_give_their_starts(tmp_path):
                           tracks(2, t.size, ncontact=ncontact, touched=ncontact > 0,
                                  **moving_pair(t)), contacts=contacts)
     a = analyze(result, t_from=0.0)
-    c = a.collisions.set_index("y_d")
+    c = a.collisions.set_index("y_over_d")
     assert a.collision_method == "contacts"
     assert c.loc[2.25, "starts"] == 3 and c.loc[4.25, "starts"] == 3
     assert "lower bound" in a.record()["collisions"]["meaning"]
@@ -57,4 +57,4 @@ def test_without_contacts_the_touched_flag_gives_a_lower_bound(tmp_path):
                           tracks(2, t.size, touched=touched, **moving_pair(t)))
     a = analyze(result, t_from=0.0)
     assert a.collision_method == "touched"
-    assert a.collisions.set_index("y_d").loc[2.25, "starts"] == 3  # ncontact is 0 throughout
+    assert a.collisions.set_index("y_over_d").loc[2.25, "starts"] == 3  # ncontact is 0 throughout

@@ -11,7 +11,7 @@ from bedload.analysis.compare import (compare_profiles, compare_scalars, compare
 
 
 def table(y, **columns):
-    return pd.DataFrame(dict(y_d=y, **columns))
+    return pd.DataFrame(dict(y_over_d=y, **columns))
 
 
 def test_z_scores_and_summary_on_known_inputs():
@@ -20,7 +20,7 @@ def test_z_scores_and_summary_on_known_inputs():
     b = table([0.75, 1.25, 1.75, 2.25], n=[1.0, 3.0, 1.0, 5.0], n_err=[0.3, 0.0, 0.1, 0.1])
     assert error_columns(a) == ["n"]
     bins = compare_profiles(a, b)
-    assert list(bins["y_d"]) == [0.75, 1.25, 1.75]  # bins both tables hold
+    assert list(bins["y_over_d"]) == [0.75, 1.25, 1.75]  # bins both tables hold
     row = bins.iloc[0]
     assert row["diff"] == 1.0 and row["err"] == pytest.approx(0.5)
     assert row["z"] == pytest.approx(2.0)

@@ -33,7 +33,7 @@ def grains(t, which):
         saltation=hops(t, 1.0 * D, lambda tau: -G_EFF),
         suspension=dict(x_unwrapped=1.5 * t, y=(10 + 2 * np.sin(w * t)) * D,
                         vx=np.full(t.size, 1.5), vy=2 * D * w * np.cos(w * t)),
-        sheet=dict(x_unwrapped=0.05 * t, y=(-1 + 0.2 * np.abs(np.sin(w * t))) * D,
+        sheetflow=dict(x_unwrapped=0.05 * t, y=(-1 + 0.2 * np.abs(np.sin(w * t))) * D,
                    vx=np.full(t.size, 0.05), vy=0.2 * D * w * np.cos(w * t),
                    touched=np.ones(t.size, bool)),
         rest=dict(y=np.full(t.size, -3.0 * D), touched=np.ones(t.size, bool)),
@@ -57,7 +57,7 @@ def test_a_parabola_is_saltation(tmp_path):
 
 def test_each_motion_gets_its_mode(tmp_path):
     t = times(1.0)
-    which = ["saltation", "suspension", "sheet", "rest", "transition"]
+    which = ["saltation", "suspension", "sheetflow", "rest", "transition"]
     a = analyze(write_result(tmp_path / "r", scene(), t, grains(t, which)), t_from=0.0)
     modes = a.trajectories.step_mode[:, 1:]
     assert np.all(modes[1] == SUSPENSION)
@@ -72,14 +72,14 @@ def test_each_motion_gets_its_mode(tmp_path):
 def test_layers_of_separate_modes_are_whole_and_pure(tmp_path):
     t = times(1.0)
     a = analyze(write_result(tmp_path / "r", scene(), t,
-                             grains(t, ["saltation", "suspension", "sheet", "rest"])),
+                             grains(t, ["saltation", "suspension", "sheetflow", "rest"])),
                 t_from=0.0)
-    layers = a.layers.set_index(["mode", "layer"])
-    for mode, (lo, hi) in dict(suspension=(8.0, 12.0), sheet=(-1.0, -0.8)).items():
+    layers = a.layers.set_index(["mode", "definition"])
+    for mode, (lo, hi) in dict(suspension=(8.0, 12.0), sheetflow=(-1.0, -0.8)).items():
         whole, pure = layers.loc[(mode, "whole")], layers.loc[(mode, "pure")]
-        assert whole["thickness_d"] == pure["thickness_d"] > 0
-        assert whole["bottom_d"] <= lo and whole["top_d"] >= hi
-        assert whole["top_d"] - whole["bottom_d"] <= hi - lo + 1.0
-    assert layers.loc[("transition", "whole"), "thickness_d"] == 0.0
+        assert whole["thickness_over_d"] == pure["thickness_over_d"] > 0
+        assert whole["bottom_over_d"] <= lo and whole["top_over_d"] >= hi
+        assert whole["top_over_d"] - whole["bottom_over_d"] <= hi - lo + 1.0
+    assert layers.loc[("transition", "whole"), "thickness_over_d"] == 0.0
     assert a.measurements.set_index("quantity").loc["coexist_saltation_suspension",
                                                     "value"] == 0.0

@@ -33,18 +33,18 @@ def strip_area(half):
 def test_a_uniform_lattice_gives_the_exact_number_density_and_solid_fraction(tmp_path):
     sc, result = lattice(tmp_path)
     p = analyze(result, t_from=0.0).profiles
-    rows = np.isclose((p["y_d"] - 0.25) % 1.0, 0.0)
-    assert np.allclose(p.loc[rows, "n"], COLUMNS / (COLUMNS * 0.5), rtol=1e-12)
-    assert np.allclose(p.loc[~rows, "n"], 0.0)
-    assert (p["n"] * 0.5 * COLUMNS).sum() == pytest.approx(COLUMNS * ROWS.size, rel=1e-12)
-    assert np.allclose(p.loc[rows, "phi"], COLUMNS * strip_area(0.25) / (COLUMNS * 0.5),
-                       rtol=1e-6)
+    rows = np.isclose((p["y_over_d"] - 0.25) % 1.0, 0.0)
+    n, phi = p["number_density"], p["solid_fraction"]
+    assert np.allclose(n[rows], COLUMNS / (COLUMNS * 0.5), rtol=1e-12)
+    assert np.allclose(n[~rows], 0.0)
+    assert (n * 0.5 * COLUMNS).sum() == pytest.approx(COLUMNS * ROWS.size, rel=1e-12)
+    assert np.allclose(phi[rows], COLUMNS * strip_area(0.25) / (COLUMNS * 0.5), rtol=1e-6)
     between = COLUMNS * (math.pi / 4 - strip_area(0.25)) / 2 / (COLUMNS * 0.5)
-    inner = ~rows & (p["y_d"] > ROWS[0]) & (p["y_d"] < ROWS[-1] + 0.25)
-    assert np.allclose(p.loc[inner, "phi"], 2 * between, rtol=1e-6)  # a disk above, one below
-    assert (p["phi"] * 0.5 * COLUMNS).sum() == pytest.approx(ROWS.size * COLUMNS * math.pi / 4,
-                                                             rel=1e-9)
-    assert np.allclose(p.loc[rows, "n_err"], 0.0)
+    inner = ~rows & (p["y_over_d"] > ROWS[0]) & (p["y_over_d"] < ROWS[-1] + 0.25)
+    assert np.allclose(phi[inner], 2 * between, rtol=1e-6)  # a disk above, one below
+    area = ROWS.size * COLUMNS * math.pi / 4
+    assert (p["solid_fraction"] * 0.5 * COLUMNS).sum() == pytest.approx(area, rel=1e-9)
+    assert np.allclose(p.loc[rows, "number_density_err"], 0.0)
 
 
 def test_velocity_and_drag_profiles_are_exact_and_integrate_to_q_star(tmp_path):
@@ -52,18 +52,20 @@ def test_velocity_and_drag_profiles_are_exact_and_integrate_to_q_star(tmp_path):
                          fdy=lambda y: 2e-4 + 0 * y)
     a = analyze(result, t_from=0.0)
     p = a.profiles
-    rows = p["n"] > 0
+    rows = p["number_density"] > 0
+    n = p.loc[rows, "number_density"]
     u_star = sc.shear_velocity
-    assert np.allclose(p.loc[rows, "u_p"], 40.0 * p.loc[rows, "y_d"] * D / u_star, rtol=1e-12)
-    assert np.allclose(p.loc[rows, "fdx_mean"], 1e-3 / sc.weight, rtol=1e-12)
-    assert np.allclose(p.loc[rows, "fdy_density"], p.loc[rows, "n"] * 2e-4 / sc.weight)
+    assert np.allclose(p.loc[rows, "up_over_ustar"], 40.0 * p.loc[rows, "y_over_d"] * D / u_star,
+                       rtol=1e-12)
+    assert np.allclose(p.loc[rows, "fdx_mean"], 1e-3, rtol=1e-12)
+    assert np.allclose(p.loc[rows, "fdy_density"], n * 2e-4)
     assert np.allclose(p.loc[rows, "fdx_std"], 0.0, atol=1e-9)
     # the paper's route to q*: the integral of n u_p over the depth is the flux
-    area_flux = (p.loc[rows, "n"] * p.loc[rows, "u_p"] * u_star * 0.5 * COLUMNS).sum()
+    area_flux = (n * p.loc[rows, "up_over_ustar"] * u_star * 0.5 * COLUMNS).sum()
     q_profile = math.pi / 6 * D**3 * area_flux / (sc.width * D) / q_scale(a.sample)
     assert q_profile == pytest.approx(a.transport["q_star"], rel=1e-9)
-    above = p["y_d"] > 1.0
-    assert np.all(p.loc[above, "U"] > 0) and np.all(np.diff(p.loc[above, "U"]) > 0)
+    above = p.loc[p["y_over_d"] > 1.0, "U_over_ustar"]
+    assert np.all(above > 0) and np.all(np.diff(above) > 0)
 
 
 def test_drag_spread_is_the_standard_deviation(tmp_path):
@@ -72,7 +74,6 @@ def test_drag_spread_is_the_standard_deviation(tmp_path):
     sign = np.where(np.arange(t.size) % 2 == 0, 1.0, -1.0)[None, :]
     result = write_result(tmp_path / "r", sc, t, tracks(1, t.size, y=2.25 * D, fdx=3e-4 * sign,
                                                            fdy=0.0 * sign))
-    p = analyze(result, t_from=0.0).profiles.set_index("y_d")
+    p = analyze(result, t_from=0.0).profiles.set_index("y_over_d")
     mean = 3e-4 * sign.mean()
-    assert p.loc[2.25, "fdx_std"] == pytest.approx(np.sqrt(9e-8 - mean**2) / sc.weight,
-                                                   rel=1e-9)
+    assert p.loc[2.25, "fdx_std"] == pytest.approx(np.sqrt(9e-8 - mean**2), rel=1e-9)
