@@ -1,6 +1,6 @@
 """Empirical bed-load formulas q* = f(tau*), read from reference/transport_formulas.csv
-(bedload.data.transport_formulas_file), each with its source. Forms (t = tau*, a, tc, p
-from the file; q* = 0 at and below tc):
+(bedload.data.transport_formulas_file), each with its source. Forms (t = tau*; a,
+tc = tau_c and p = exponent from the file; q* = 0 at and below tc):
 
     excess          a (t - tc)^p                      Meyer-Peter & Mueller, Wong & Parker,
                                                       Fernandez Luque & van Beek
@@ -26,7 +26,7 @@ FORMS = {
 
 
 def table() -> pd.DataFrame:
-    """The formulas: id, name, form, a, tc, p, source."""
+    """The formulas: id, name, form, a, tau_c, exponent, source."""
     with data.transport_formulas_file().open() as fh:
         return pd.read_csv(fh)
 
@@ -36,7 +36,8 @@ def evaluate(shields) -> pd.DataFrame:
     row per tau*."""
     t = np.atleast_1d(np.asarray(shields, dtype=float))
     with np.errstate(divide="ignore", invalid="ignore"):
-        columns = {row.id: np.where(t > 0, FORMS[row.form](t, row.a, row.tc, row.p), 0.0)
+        columns = {row.id: np.where(t > 0, FORMS[row.form](t, row.a, row.tau_c,
+                                                          row.exponent), 0.0)
                    for row in table().itertuples()}
     return pd.DataFrame(columns, index=pd.Index(t, name="shields"))
 

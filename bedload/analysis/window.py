@@ -1,8 +1,8 @@
 """The time window an analysis averages over.
 
 Every paper case starts from a bed at rest, so the first part of the sheared run is the
-bed spinning up: with the shipped scenes, q* over 1-2 s is a quarter of its value after
-4 s at tau* = 0.25, and within its errors of it at tau* = 0.5 and 1.5 (docs/analysis.md).
+bed spinning up: with the shipped scenes, q* over 1-2 s is 60 % of its value after 4 s
+at tau* = 0.25, and within its errors of it at tau* = 0.5 and 1.5 (docs/analysis.md).
 Averages start after SPIN_UP_S, or after SPIN_UP_FRACTION of the run where the run is
 shorter than twice that, and end at the last saved frame; transport.json's `drift_z`
 tells whether the window is steady.
