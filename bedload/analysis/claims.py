@@ -480,7 +480,8 @@ def _verdict(margin):
 def evaluate(measurements: pd.DataFrame, claims: pd.DataFrame | None = None) -> pd.DataFrame:
     """Judge the claims on measurements (quantity, case, value, err, for one code; several
     cases for the trend claims). A claim is evaluated where at least one measured case
-    lies in its range (two for a trend); returns claims.csv's rows."""
+    lies in its range (two for a trend; the others are left out); returns claims.csv's
+    rows."""
     claims = table() if claims is None else claims
     rows = []
     for claim in claims.itertuples(index=False):
@@ -492,11 +493,7 @@ def evaluate(measurements: pd.DataFrame, claims: pd.DataFrame | None = None) -> 
         row = dict(claim._asdict(), measured=np.nan, measured_err=np.nan, margin=np.nan,
                    cases_measured=" ".join(f"{c:g}" for c in m["case"]))
         if len(m) < (2 if trend else 1):
-            if not len(m):
-                continue
-            row.update(verdict="not measured", note="a trend needs two cases at least")
-            rows.append(row)
-            continue
+            continue  # a trend needs two of its cases; one run alone judges no trend
         values, errors = m["value"].to_numpy(), np.nan_to_num(m["err"].to_numpy())
         if trend:
             values = np.diff(values)

@@ -8,6 +8,7 @@ renders it, loads every image and logs no error.
 from __future__ import annotations
 
 import json
+import shutil
 
 import matplotlib
 
@@ -129,7 +130,12 @@ def _analysis(out, run_dir, q_star, err, crossings, crossings_err, holds):
 def test_report_reads_the_contract_of_analysis_crosscheck_and_bench(campaign, tmp_path):
     """Constructed outputs of `bedload analyze`, `crosscheck` and `bench --json` in the
     layout docs/report.md fixes: the page shows their values where it should."""
-    runs = campaign / "sensitivity"
+    # the campaign's runs without the analyses `bedload analyze` wrote into them: the
+    # constructed analyses below stand in for them
+    runs = tmp_path / "runs"
+    for name in ("paper", "flow-origin-offset-+0.5-d"):
+        shutil.copytree(campaign / "sensitivity" / name, runs / name,
+                        ignore=shutil.ignore_patterns("analysis"))
     base, variant = runs / "paper", runs / "flow-origin-offset-+0.5-d"
     _analysis(tmp_path / "a-base", base, 12.3456, 0.42, 12.9, 0.5, True)
     _analysis(tmp_path / "a-variant", variant, 15.0, 0.5, 30.0, 0.5, False)

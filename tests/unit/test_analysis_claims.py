@@ -48,9 +48,9 @@ def test_verdicts(comparison, case, value, tolerance, values, errors, verdict):
 
 def test_a_trend_needs_two_cases_and_a_case_outside_the_range_is_left_out():
     one = measured("q", [1.0], [0.1])
-    assert claims.evaluate(one, claim(comparison="increasing")).iloc[0]["verdict"] == \
-        "not measured"
+    assert claims.evaluate(one, claim(comparison="increasing")).empty
     assert claims.evaluate(one, claim(case="1.50")).empty
+    assert claims.evaluate(one, claim()).iloc[0]["holds"]
 
 
 def test_formulas_from_the_data_file():
