@@ -2,7 +2,8 @@
 checkout are linked into it as bedload/reference and bedload/templates), found through
 importlib.resources, so a wheel, an editable install and a checkout find them alike.
 
-    reference/scenes/*.toml   the paper's five cases and the verification scenes
+    reference/scenes/*.toml            the paper's five cases and the verification scenes
+    reference/crosscheck_tolerances.toml  the tolerances of `bedload crosscheck`, with reasons
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from .errors import SceneError
 
 REFERENCE = files("bedload") / "reference"
 SCENES = REFERENCE / "scenes"
+CROSSCHECK_TOLERANCES = "crosscheck_tolerances.toml"
 
 
 def scene_names() -> list[str]:
@@ -37,3 +39,8 @@ def resolve_scene(argument) -> Path:
     if path.is_file() or stem not in scene_names():
         return path  # load_scene says so if it is missing
     return Path(str(scene_path(stem)))
+
+
+def crosscheck_tolerances():
+    """The tolerances of `bedload crosscheck`, each with its reason (bedload.crosscheck)."""
+    return REFERENCE / CROSSCHECK_TOLERANCES

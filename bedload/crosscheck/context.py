@@ -1,0 +1,204 @@
+"""What a suite works with: its runs (every code through the public `bedload.run`), the
+tolerances, and the places its records, tables, figures and stability cells go."""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from ..engines import equivalence, run
+from ..errors import BedloadError, BlowUpError, EngineError, UnstableError
+from ..results import Result, open_result
+from ..scene import Scene
+from .tolerances import NATIVE, Tolerances, judge
+
+# YADE and LIGGGHTS run as subprocesses: this many at a time beside the native runs,
+# which step in this process
+ENGINE_WORKERS = 2
+
+
+@dataclass
+class Job:
+    name: str  # the scene's name within its suite
+    scene: Scene
+    code: str
+    force: bool = False  # run past the stability limit (suite 5)
+
+
+@dataclass
+class Outcome:
+    """How one run ended: "finished", "blown-up" (BlowUpError), "failed" (EngineError:
+    an engine crashed or its state went non-finite) or "refused" (UnstableError)."""
+
+    name: str
+    code: str
+    scene: Scene
+    status: str
+    result: Result | None
+    error: str
+    wall_s: float
+    run_dir: Path
+
+    @property
+    def finished(self) -> bool:
+        return self.status == "finished"
+
+
+def _execute(job: Job, run_dir: Path) -> Outcome:
+    start = time.perf_counter()
+    status, result, error = "finished", None, ""
+    try:
+        result = run(job.scene, engine=job.code, out=run_dir, force=job.force, overwrite=True)
+    except BlowUpError as exc:
+        status, error = "blown-up", str(exc)
+    except UnstableError as exc:
+        status, error = "refused", str(exc)
+    except EngineError as exc:
+        status, error = "failed", str(exc)
+    if result is None and (run_dir / "meta.json").is_file():
+        result = open_result(run_dir)  # what a stopped run wrote before it stopped
+    return Outcome(job.name, job.code, job.scene, status, result, error.splitlines()[0]
+                   if error else "", time.perf_counter() - start, run_dir)
+
+
+@dataclass
+class Context:
+    out: Path
+    codes: tuple  # native first: the reference of every cross-code comparison
+    quick: bool
+    tolerances: Tolerances
+    suite: str = ""
+    records: list = field(default_factory=list)
+    cells: list = field(default_factory=list)
+    gaps: list = field(default_factory=list)
+    runs: list = field(default_factory=list)
+    files: dict = field(default_factory=dict)
+    _tables: dict = field(default_factory=dict)  # equivalence tables by (code, scene hash)
+
+    @property
+    def engines(self) -> tuple:
+        return tuple(c for c in self.codes if c != NATIVE)
+
+    @property
+    def dir(self) -> Path:
+        path = self.out / self.suite
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
+    # -- runs ------------------------------------------------------------------------
+    def run(self, jobs: list[Job]) -> dict:
+        """Run the jobs (engines in parallel subprocesses, the native model here);
+        returns {(name, code): Outcome}. A run that blows up, is refused or fails is an
+        Outcome too: the suites classify, they do not crash."""
+        root = self.out / "runs" / self.suite
+        outcomes = {}
+        with ThreadPoolExecutor(max_workers=ENGINE_WORKERS) as pool:
+            pending = {(j.name, j.code): pool.submit(_execute, j, root / j.name / j.code)
+                       for j in jobs if j.code != NATIVE}
+            for j in jobs:
+                if j.code == NATIVE:
+                    outcomes[j.name, j.code] = _execute(j, root / j.name / j.code)
+            for key, future in pending.items():
+                outcomes[key] = future.result()
+        for o in outcomes.values():
+            meta = o.result.meta if o.result is not None else {}
+            self.runs.append(dict(suite=self.suite, scene=o.name, code=o.code,
+                                  scene_hash=o.scene.hash, dt=o.scene.time.dt,
+                                  n_particles=o.scene.n_particles, status=o.status,
+                                  error=o.error, wall_s=o.wall_s,
+                                  engine_version=meta.get("engine_version"),
+                                  run_dir=str(o.run_dir.relative_to(self.out))))
+        return outcomes
+
+    def jobs(self, name: str, scene: Scene, codes=None, force: bool = False) -> list[Job]:
+        return [Job(name, scene, code, force) for code in (codes or self.codes)]
+
+    # -- records ---------------------------------------------------------------------
+    def equivalence(self, code: str, scene: Scene) -> dict | None:
+        """The engine's equivalence table resolved for the scene; None for the model."""
+        if code == NATIVE:
+            return None
+        key = (code, scene.hash)
+        if key not in self._tables:
+            self._tables[key] = equivalence(code, scene)
+        return self._tables[key]
+
+    def compare(self, tolerance: str, *, test: str, case: str, quantity: str, code: str,
+                scene: Scene, value: float, reference: float, reference_kind: str = "exact",
+                norm: float | None = None, scale: float | None = None,
+                dt_error: float | None = None, unit: str = "", note: str = "",
+                law: str = "scene", **extra):
+        """Judge `value` of `code` against `reference` with the named tolerance and keep
+        the record. law: "scene" (the reference is the scene's law: rows of the
+        equivalence table may explain a difference) or "own" (the exact result of the
+        law the code integrates)."""
+        tol = self.tolerances[tolerance]
+        verdict = judge(tol, float(value), float(reference), self.equivalence(code, scene),
+                        norm=norm, scale=scale, dt_error=dt_error, own_law=law == "own")
+        notes = "; ".join(n for n in (note, verdict.pop("judge_note")) if n)
+        record = dict(suite=self.suite, test=test, case=case, quantity=quantity, code=code,
+                      value=float(value), reference=float(reference),
+                      reference_kind=reference_kind, unit=unit or tol.unit, law=law,
+                      dt=scene.time.dt, scene_hash=scene.hash, note=notes, **verdict, **extra)
+        self.records.append(record)
+        return record
+
+    def report(self, *, test: str, case: str, quantity: str, code: str, scene: Scene,
+               value: float, reference: float | None = None, reference_kind: str = "native",
+               rows=(), unit: str = "", note: str = "", **extra):
+        """A record with no tolerance: a value shown beside the others (status
+        "reported"), with the rows of the equivalence table it depends on."""
+        from .tolerances import not_exact
+        law = not_exact(self.equivalence(code, scene), rows)
+        record = dict(suite=self.suite, test=test, case=case, quantity=quantity, code=code,
+                      value=float(value),
+                      reference=None if reference is None else float(reference),
+                      reference_kind=reference_kind, unit=unit, law="scene", dt=scene.time.dt,
+                      scene_hash=scene.hash, note=note, error=None, tolerance=None,
+                      tolerance_name=None, error_kind=None, status="reported",
+                      explained_by=[r["row"] for r in law], rows_detail=law, dt_error=None,
+                      **extra)
+        self.records.append(record)
+        return record
+
+    def cell(self, **fields):
+        """One cell of the stiffness and time-step map (suite 5)."""
+        self.cells.append(dict(suite=self.suite, **fields))
+
+    def gap(self, test: str, what: str, why: str):
+        """A comparison the issue asks for that cannot be made, and why."""
+        self.gaps.append(dict(suite=self.suite, test=test, what=what, why=why))
+
+    # -- files -----------------------------------------------------------------------
+    def table(self, name: str, frame: pd.DataFrame) -> Path:
+        path = self.dir / f"{name}.csv"
+        frame.to_csv(path, index=False)
+        self.files.setdefault(self.suite, []).append(str(path.relative_to(self.out)))
+        return path
+
+    def figure(self, fig, name: str) -> list[Path]:
+        """Save a matplotlib figure as PNG and SVG in the suite's folder."""
+        import matplotlib.pyplot as plt
+        paths = []
+        for ext in ("png", "svg"):
+            path = self.dir / f"{name}.{ext}"
+            fig.savefig(path, dpi=110)
+            paths.append(path)
+            self.files.setdefault(self.suite, []).append(str(path.relative_to(self.out)))
+        plt.close(fig)
+        return paths
+
+
+def require_native(codes) -> tuple:
+    """The codes to run, native first (it is the reference and settles suite 3's
+    packing); an unknown name is a BedloadError."""
+    known = (NATIVE, "yade", "liggghts")
+    codes = [c.strip() for c in codes if c.strip()]
+    for c in codes:
+        if c not in known:
+            raise BedloadError(f"unknown code '{c}' (choose from {', '.join(known)})")
+    return (NATIVE,) + tuple(dict.fromkeys(c for c in codes if c != NATIVE))

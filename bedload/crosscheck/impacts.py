@@ -1,0 +1,478 @@
+"""Suite 1, impacts: the benchmarks of Chung & Ooi (2011) adapted to the linear
+spring-dashpot with Coulomb friction (bedload.crosscheck.impact_theory), each in every
+code against its exact result.
+
+Many impacts share one scene: each is a unit of two bodies (a grain and its target,
+fixed or free) in its own cell of a wide periodic domain, without gravity or fluid,
+its line of centres turned by the golden angle from the last unit's (so every code meets
+every direction and sign), touching at a known time (`phase` of a step after N_FREE
+free steps). Frames and contacts are saved at every step.
+
+Tests: normal impacts of a pair and onto a fixed grain (force-time history, peak force,
+contact duration, restitution); restitution swept through eta_n (both normal rules);
+oblique impacts at one speed over 5-85 degrees and at one normal speed with growing
+tangential speed (tangential restitution, rebound spin, rebound angle of the contact
+point: exact in gross sliding; the sticking range and its threshold); normal impacts with
+spin; a pair spinning the same way and a counter-rotating pair (contact points moving
+together: nothing changes, a sign-convention test).
+
+Each code is compared with the exact result of its own law: the engines clip the total
+normal force ("clip" rule) and integrate their own rotational inertia (LIGGGHTS: 2/5 m
+r^2 of its data-file density, `bedload.engines.liggghts.inertia`); where that differs from
+the scene's law, a second record compares with the scene's law and names the row of the
+equivalence table that explains the difference.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pandas as pd
+
+from ..engines import liggghts, yade
+from ..engines.common import plan
+from ..scene import Scene
+from ..stability import contact_duration, restitution
+from . import figures
+from .impact_theory import (Pair, normal_force, oscillator, peak_force, rebound,
+                            rebound_angle, sliding_threshold)
+from .tolerances import NATIVE
+from .variants import ENGINE_EQUIVALENT
+
+NUMBER = 1
+NAME = "impacts"
+TITLE = "Impacts (Chung & Ooi 2011, linear spring-dashpot with Coulomb friction)"
+
+D = 0.005  # m, the paper's grain diameter
+DT = 2e-8  # s: ~500 steps per contact of Table 1 (t_c = 9.5e-6 s for a pair)
+SPEED = 0.2  # m/s, the speed of the oblique sweep (the normal speed of the others)
+N_FREE = 10  # free steps before the touch
+CELL = 4.0  # d per unit
+GOLDEN = math.pi * (3.0 - math.sqrt(5.0))  # rad between the lines of centres of two units
+PHASES = (0.125, 0.375, 0.625, 0.875)  # where in its step a normal impact touches
+ENGINE_RULE = ENGINE_EQUIVALENT["contact.normal_rule"]  # what both engines do
+E_SWEEP = (0.1, 0.3, 0.5, 0.7, 0.9, 0.99)  # restitution of the fixed unit, "paper" rule
+E_SWEEP_QUICK = (0.1, 0.5, 0.99)
+SLIDE_MARGIN = 1.05  # a unit is tested as sliding from this factor above the threshold
+HEAVY = 1000.0  # the issue's heavier target, in grain masses
+
+
+@dataclass(frozen=True)
+class Unit:
+    test: str
+    case: str
+    target: str  # "fixed" or "pair"
+    vn: float  # m/s, approach along the line of centres
+    vt: float = 0.0  # m/s, tangential velocity of the grain relative to the target
+    w_g: float = 0.0  # rad/s, spins of grain and target
+    w_b: float = 0.0
+    phase: float = 0.5
+
+
+def _units(quick: bool, mu_sweep: bool) -> list[Unit]:
+    """The units of one batch scene: the normal impacts (Table 1 friction only), the
+    oblique sweep, constant normal speed with growing tangential speed, spin, and the
+    spinning pairs."""
+    step = 10 if quick else 5
+    out = []
+    if not mu_sweep:
+        for k, phase in enumerate(PHASES[::2] if quick else PHASES):
+            out += [Unit("normal", f"fixed#{k}", "fixed", SPEED, phase=phase),
+                    Unit("normal", f"pair#{k}", "pair", SPEED, phase=phase)]
+    for angle in range(5, 90, step):
+        a = math.radians(angle)
+        out.append(Unit("oblique", f"{angle}deg", "fixed", SPEED * math.cos(a),
+                        SPEED * math.sin(a)))
+    ratios = (0.5, 2.0, 8.0) if quick else (0.25, 0.5, 1.0, 2.0, 3.0, 5.0, 8.0, 12.0)
+    for r in ratios:
+        out.append(Unit("tangential", f"vt/vn={r:g}", "fixed", 0.5 * SPEED, r * 0.5 * SPEED))
+    spins = (-4.0, -1.0, 1.0, 4.0) if quick else (-8.0, -4.0, -2.0, -1.0, 1.0, 2.0, 4.0, 8.0)
+    for r in spins:
+        out.append(Unit("spin", f"R w/vn={r:g}", "fixed", SPEED, w_g=r * SPEED / (0.5 * D)))
+    if not mu_sweep:
+        for r in (1.0, 4.0):
+            w = r * SPEED / (0.5 * D)
+            out += [Unit("pair-spin", f"R w/vn={r:g}", "pair", SPEED, w_g=w, w_b=w),
+                    Unit("counter-rotating", f"R w/vn={r:g}", "pair", SPEED, w_g=w, w_b=-w)]
+    return out
+
+
+def _restitution_units(quick: bool) -> list[Unit]:
+    """Grains onto fixed grains (Chung & Ooi's test 3 is against a wall): the pair of the
+    same eta_n would sit at zeta sqrt(2), below e = 0.01 at the sweep's end."""
+    phases = PHASES[::2] if quick else PHASES
+    return [Unit("restitution", f"fixed#{k}", "fixed", SPEED, phase=phase)
+            for k, phase in enumerate(phases)]
+
+
+def _layout(units: list[Unit], dt: float) -> tuple[list[dict], float]:
+    """Bodies (grain then target per unit) and the domain width."""
+    bodies = []
+    for k, u in enumerate(units):
+        centre = np.array([(k + 0.5) * CELL * D, 0.01])
+        n = np.array([math.cos(k * GOLDEN), math.sin(k * GOLDEN)])
+        t = np.array([-n[1], n[0]])
+        gap = u.vn * dt * (N_FREE + u.phase)
+        grain = centre + 0.5 * (D + gap) * n
+        target = centre - 0.5 * (D + gap) * n
+        v_rel = -u.vn * n + u.vt * t
+        share = 1.0 if u.target == "fixed" else 0.5
+        v_g, v_b = share * v_rel, (share - 1.0) * v_rel
+        bodies.append(dict(x=float(grain[0]), y=float(grain[1]), vx=float(v_g[0]),
+                           vy=float(v_g[1]), omega=u.w_g))
+        if u.target == "fixed":
+            bodies.append(dict(x=float(target[0]), y=float(target[1]), fixed=True))
+        else:
+            bodies.append(dict(x=float(target[0]), y=float(target[1]), vx=float(v_b[0]),
+                               vy=float(v_b[1]), omega=u.w_b))
+    return bodies, len(units) * CELL * D
+
+
+def base_scene(units: list[Unit], dt: float, mu: float = 0.5, eta_n: float = 0.4,
+               rule: str = "paper") -> Scene:
+    """An impact scene: Table 1 contacts without caps (the law of Chung & Ooi's tests;
+    Table 1's caps would not bind at these speeds), no gravity, no fluid, frames and
+    contacts at every step, long enough for every unit to touch and part."""
+    bodies, width = _layout(units, dt)
+    probe = Scene.from_dict({
+        "fluid": {"enabled": False}, "turbulence": {"enabled": False},
+        "run": {"gravity": 0.0}, "domain": {"width": width},
+        "contact": {"mu": mu, "eta_n": eta_n, "normal_rule": rule,
+                    "en_max": math.inf, "es_max": math.inf},
+        "time": {"dt": dt, "duration": dt}, "output": {"every": dt, "contacts": True},
+        "body": bodies})
+    c = probe.contact
+    longest = max(contact_duration(*oscillator(c.kn, c.eta_n, m)[:2], r)
+                  for m in (probe.mass, 0.5 * probe.mass) for r in ("paper", "clip"))
+    duration = (N_FREE + 1) * dt + 1.3 * longest + 20 * dt
+    return probe.replace(**{"time.duration": round(duration / dt) * dt})
+
+
+# -- measurement ------------------------------------------------------------------------
+def _arrays(result):
+    """Frame columns as (frames, bodies) arrays, in time order."""
+    f = result.frames.sort_values(["t", "id"])
+    n = int(f["id"].max()) + 1
+    cols = {k: f[k].to_numpy().reshape(-1, n) for k in
+            ("t", "x_unwrapped", "y", "vx", "vy", "omega", "ncontact")}
+    cols["t"] = cols["t"][:, 0]
+    return cols
+
+
+def measure(result, units: list[Unit]) -> list[dict | None]:
+    """For each unit, what the code did: relative normal and tangential velocity
+    before and after in the frame of the mid-contact line of centres, the angle that line
+    turned through while in contact, spins, the time the surfaces parted and the normal
+    force at every frame. None where the unit did
+    not touch or had not parted by the end."""
+    a = _arrays(result)
+    times = a["t"]
+    contacts = result.contacts
+    step = result.scene.time.dt
+    out = []
+    for k, u in enumerate(units):
+        g, b = 2 * k, 2 * k + 1
+        touching = np.flatnonzero(a["ncontact"][:, g] > 0)
+        if touching.size == 0 or a["ncontact"][-1, g] > 0:
+            out.append(None)
+            continue
+
+        def centres(row):
+            return np.array([a["x_unwrapped"][row, g] - a["x_unwrapped"][row, b],
+                             a["y"][row, g] - a["y"][row, b]])
+
+        ends = [centres(r) / np.linalg.norm(centres(r)) for r in (touching[0], touching[-1])]
+        n = (ends[0] + ends[1]) / np.linalg.norm(ends[0] + ends[1])
+        turn = float(abs(math.atan2(ends[0][0] * ends[1][1] - ends[0][1] * ends[1][0],
+                                    ends[0] @ ends[1])))
+        t = np.array([-n[1], n[0]])
+        dv = [np.array([a["vx"][r, g] - a["vx"][r, b], a["vy"][r, g] - a["vy"][r, b]])
+              for r in (0, -1)]
+        vn1 = float(dv[1] @ n)
+        w_g1, w_b1 = float(a["omega"][-1, g]), float(a["omega"][-1, b])
+        rows = contacts[((contacts["i"] == g) & (contacts["j"] == b))
+                        | ((contacts["i"] == b) & (contacts["j"] == g))]
+        force = np.zeros(times.size)
+        force[np.rint(rows["t"].to_numpy() / step).astype(int)] = rows["fn"].to_numpy()
+        out.append(dict(vn0=float(-dv[0] @ n), vt0=float(dv[0] @ t), vn1=vn1, turn=turn,
+                        vt1=float(dv[1] @ t), w_g1=w_g1, w_b1=w_b1,
+                        slip1=float(dv[1] @ t) - 0.5 * D * (w_g1 + w_b1),
+                        t_part=float(times[-1] - (np.linalg.norm(centres(-1)) - D) / vn1),
+                        peak=float(force.max()), force=force, times=times))
+    return out
+
+
+# -- each code's own law --------------------------------------------------------------
+def own_inertia(code: str, scene: Scene) -> float:
+    """The rotational inertia the code integrates for the scene."""
+    if code == NATIVE:
+        return scene.inertia
+    return (liggghts if code == "liggghts" else yade).inertia(plan(scene))
+
+
+def own_rule(code: str, scene: Scene) -> str:
+    return scene.contact.normal_rule if code == NATIVE else ENGINE_RULE
+
+
+def laws(code: str, scene: Scene, inertia: bool = True) -> list[tuple]:
+    """(law, normal rule, rotational inertia): "own", the law the code integrates, and
+    where that differs from the scene's (in the normal rule, or in the inertia when
+    `inertia`), "scene", the scene's law."""
+    own = ("own", own_rule(code, scene), own_inertia(code, scene))
+    differs = own[1] != scene.contact.normal_rule or \
+        (inertia and abs(own[2] / scene.inertia - 1.0) > 1e-12)
+    return [own] + ([("scene", scene.contact.normal_rule, scene.inertia)] if differs else [])
+
+
+def target_pair(target: str, scene: Scene, inertia: float) -> Pair:
+    m = scene.mass
+    if target == "fixed":
+        return Pair(m, inertia, math.inf, math.inf, 0.5 * D)
+    return Pair(m, inertia, m, inertia, 0.5 * D)
+
+
+def _zeta(scene: Scene, m_star: float) -> float:
+    return oscillator(scene.contact.kn, scene.contact.eta_n, m_star)[1]
+
+
+def step_error(scene: Scene, m_star: float) -> float:
+    """What a step-wise contact gets wrong of the rebound speed, relative to the approach
+    speed: the dashpot impulse of the part of a step before the touch (and after the
+    release) that the step counts, eta_n v_n dt / m* = 2 zeta omega_0 dt, plus the
+    leapfrog's second-order error over the oscillation, (omega_0 dt)^2."""
+    omega, zeta, _ = oscillator(scene.contact.kn, scene.contact.eta_n, m_star)
+    h = omega * scene.time.dt
+    return 2.0 * zeta * h + h * h
+
+
+def sliding_error(scene: Scene, m_star: float, turn: float) -> float:
+    """What the closed form of gross sliding leaves out, relative to the friction impulse
+    mu J_n: the step error of J_n (step_error), and the turn of the line of centres
+    while in contact (the closed form holds for a fixed normal): a normal impulse tilted
+    by up to `turn` puts up to turn J_n along the tangent, turn / mu of mu J_n."""
+    return step_error(scene, m_star) + turn / scene.contact.mu
+
+
+def t_touch(unit: Unit, scene: Scene) -> float:
+    """When the surfaces meet: the free flight of the start gap (exact in both schemes)."""
+    return scene.time.dt * (N_FREE + unit.phase)
+
+
+# -- comparisons ------------------------------------------------------------------------
+def _compare_normal(ctx, scene, unit, m, code, history: bool, note: str = ""):
+    c = scene.contact
+    m_star = target_pair(unit.target, scene, scene.inertia).m_star
+    omega, zeta, _ = oscillator(c.kn, c.eta_n, m_star)
+    omega_dt = omega * scene.time.dt
+    for law, rule, _ in laws(code, scene, inertia=False):
+        common = dict(test=unit.test, case=unit.case, code=code, scene=scene, law=law,
+                      rule=rule, zeta=zeta, phase=unit.phase, note=note)
+        ctx.compare("impacts.restitution", quantity="restitution", value=m["vn1"] / m["vn0"],
+                    reference=restitution(zeta, rule), scale=step_error(scene, m_star),
+                    **common)
+        t_c = contact_duration(omega, zeta, rule)
+        ctx.compare("impacts.contact_duration", quantity="contact duration",
+                    value=m["t_part"] - t_touch(unit, scene), reference=t_c, unit="s",
+                    scale=omega_dt, **common)
+        if history:
+            ctx.compare("impacts.peak_force", quantity="peak force", value=m["peak"],
+                        reference=peak_force(c.kn, c.eta_n, m_star, unit.vn), unit="N",
+                        scale=omega_dt, **common)
+            error, shift = history_error(m["times"] - t_touch(unit, scene), m["force"],
+                                         c.kn, c.eta_n, m_star, unit.vn, rule, t_c,
+                                         scene.time.dt)
+            ctx.compare("impacts.force_history", quantity="force history (rms / peak)",
+                        value=error, reference=0.0, scale=omega_dt,
+                        alignment_dt=shift / scene.time.dt, **common)
+
+
+def history_error(t, force, kn, eta_n, m_star, vn, rule, t_c, dt) -> tuple[float, float]:
+    """rms over the contact of (F_code - F_exact) / F_peak, with the exact curve shifted
+    by the part of a step (within +-1.5 dt) that fits best: each code saves the force of
+    a step at its own instant within it. `t` from the touch. Returns (error, shift)."""
+    window = (t >= -2.0 * dt) & (t <= t_c + 2.0 * dt)
+    f_peak = peak_force(kn, eta_n, m_star, vn)
+    best = (math.inf, 0.0)
+    for shift in np.linspace(-1.5 * dt, 1.5 * dt, 61):
+        exact = normal_force(t[window] - shift, kn, eta_n, m_star, vn, rule, t_c)
+        best = min(best, (math.sqrt(np.mean((force[window] - exact) ** 2)) / f_peak,
+                          float(shift)))
+    return best
+
+
+def _compare_tangential(ctx, scene, unit, m, code):
+    """The friction impulse against its Coulomb bound; in gross sliding (and with no
+    slip at all) tangential restitution, spin and the rebound angle of the contact point,
+    each judged by the error of the change it undergoes."""
+    c = scene.contact
+    for law, rule, inertia in laws(code, scene):
+        pair = target_pair(unit.target, scene, inertia)
+        e = restitution(_zeta(scene, pair.m_star), rule)
+        s0 = unit.vt - pair.radius * (unit.w_g + unit.w_b)
+        threshold = sliding_threshold(pair, c.mu, e, c.kn, c.ks)
+        common = dict(test=unit.test, case=unit.case, code=code, scene=scene, rule=rule,
+                      k2=pair.k2, mu=c.mu, slip_ratio=abs(s0) / unit.vn, threshold=threshold)
+        if s0 == 0.0:  # the contact points move together: nothing may change
+            for quantity, value in (("tangential velocity change / vn", m["vt1"] - m["vt0"]),
+                                    ("spin change R / vn", 0.5 * D * (m["w_g1"] - unit.w_g))):
+                ctx.compare("impacts.no_slip", quantity=quantity, value=value / unit.vn,
+                            reference=0.0, law=law, **common)
+            continue
+        if abs(s0) < SLIDE_MARGIN * threshold * unit.vn:
+            continue  # sticking: no closed form (see _sticking)
+        # the exact result for the approach the code met: its velocities resolved on the
+        # mid-contact line of centres
+        vn, vt = m["vn0"], m["vt0"]
+        ex = rebound(pair, vn, vt, unit.w_g, unit.w_b, c.mu, e)
+        scale = dict(scale=sliding_error(scene, pair.m_star, m["turn"]))
+        if unit.vt:
+            ctx.compare("impacts.sliding", quantity="tangential restitution e_t",
+                        value=m["vt1"] / vt, reference=ex["vt"] / vt,
+                        norm=ex["vt"] / vt - 1.0, law=law, **scale, **common)
+        else:
+            ctx.compare("impacts.sliding", quantity="tangential velocity / vn",
+                        value=m["vt1"] / vn, reference=ex["vt"] / vn,
+                        norm=ex["vt"] / vn, law=law, **scale, **common)
+        ctx.compare("impacts.sliding", quantity="rebound spin R w' / vn",
+                    value=0.5 * D * m["w_g1"] / vn, reference=0.5 * D * ex["w_g"] / vn,
+                    norm=0.5 * D * (ex["w_g"] - unit.w_g) / vn, law=law, **scale, **common)
+        angle = rebound_angle(ex["slip"], ex["vn"])
+        ctx.compare("impacts.sliding", quantity="rebound angle of the contact point",
+                    value=rebound_angle(m["slip1"], m["vn1"]), reference=angle,
+                    norm=angle - rebound_angle(vt - pair.radius * (unit.w_g + unit.w_b), vn),
+                    unit="deg", law=law, **scale, **common)
+
+
+def impulse_ratio(m: dict, pair: Pair, mu: float) -> float:
+    """|J_t| / (mu J_n) from the measured velocity changes."""
+    jn = pair.m_star * (m["vn0"] + m["vn1"])
+    return abs(m["vt1"] - m["vt0"]) * pair.m_star / (mu * jn)
+
+
+def _sticking(ctx, scene, units, measured, code, step_deg):
+    """The sticking range of the oblique sweep: each sticking impact's impulse ratio
+    beside the native model's, and the angle from which every impact of the sweep slides
+    (|J_t| reaches mu J_n) against the predicted threshold, tan theta = s0/vn."""
+    tol = ctx.tolerances["impacts.sliding"]
+    c = scene.contact
+    pair = target_pair("fixed", scene, own_inertia(code, scene))
+    e = restitution(_zeta(scene, pair.m_star), own_rule(code, scene))
+    threshold = sliding_threshold(pair, c.mu, e, c.kn, c.ks)
+    sweep = [(float(u.case.removesuffix("deg")), impulse_ratio(m, pair, c.mu),
+              tol.limit(sliding_error(scene, pair.m_star, m["turn"])))
+             for u, m in zip(units, measured) if u.test == "oblique" and m is not None]
+    for angle, ratio, _ in sweep:
+        if math.tan(math.radians(angle)) < SLIDE_MARGIN * threshold:
+            ctx.report(test="oblique", case=f"{angle:g}deg", quantity="|J_t| / (mu J_n), "
+                       "sticking", code=code, scene=scene, value=ratio, k2=pair.k2, mu=c.mu,
+                       rows=("slip_rule", "inertia"))
+    first = None
+    for angle, ratio, limit in reversed(sweep):
+        if abs(ratio - 1.0) > limit:
+            break
+        first = angle
+    if first is None:
+        ctx.gap("oblique", f"sliding threshold, {code}, mu = {c.mu:g}",
+                "no angle of the sweep reached gross sliding")
+        return
+    ctx.compare("impacts.sliding_threshold", test="oblique", case=f"mu={c.mu:g}",
+                quantity="first angle of gross sliding", code=code, scene=scene,
+                value=first, reference=math.degrees(math.atan(threshold)), scale=step_deg,
+                unit="deg", law="own", k2=pair.k2, mu=c.mu)
+
+
+# -- the suite ----------------------------------------------------------------------------
+def _eta_for(e_target: float, scene: Scene) -> float:
+    """eta_n giving the fixed unit the restitution e_target under the "paper" rule,
+    found by bisection on bedload.stability.restitution."""
+    lo, hi = 0.0, 1.0 - 1e-12
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if restitution(mid, "paper") > e_target else (lo, mid)
+    zeta = 0.5 * (lo + hi)
+    return 2.0 * zeta * math.sqrt(scene.mass * scene.contact.kn)
+
+
+def scenes(quick: bool) -> dict:
+    """{name: (scene, units, codes-or-None)}: None runs every code; a "paper" sweep
+    scene runs natively only (the engines' input is the "clip" scene's)."""
+    out = {}
+    for mu, sweep in ((0.5, False), (0.1, True)):
+        units = _units(quick, sweep)
+        out[f"batch-mu{mu:g}"] = (base_scene(units, DT, mu=mu), units, None)
+    units = _restitution_units(quick)
+    probe = base_scene(units, DT)
+    for e in (E_SWEEP_QUICK if quick else E_SWEEP):
+        eta = _eta_for(e, probe)
+        for rule in ("clip", "paper"):
+            scene = base_scene(units, DT, eta_n=eta, rule=rule)
+            out[f"restitution-e{e:g}-{rule}"] = (scene, units,
+                                                  None if rule == "clip" else (NATIVE,))
+    return out
+
+
+def run(ctx, cases=None):
+    every = scenes(ctx.quick)
+    wanted = set(cases or every)
+    wanted |= {n.replace("-paper", "-clip") for n in wanted}  # the engines' runs of it
+    plan_ = {n: v for n, v in every.items() if n in wanted}
+    jobs = []
+    for name, (scene, units, codes) in plan_.items():
+        jobs += ctx.jobs(name, scene, codes)
+    outcomes = ctx.run(jobs)
+    rows = []
+    for name, (scene, units, codes) in plan_.items():
+        for code in ctx.codes:
+            # an engine's run of a "paper" sweep scene is the "clip" scene's run
+            key = (name, code) if (name, code) in outcomes else \
+                (name.replace("-paper", "-clip"), code)
+            outcome = outcomes[key]
+            if not outcome.finished:
+                ctx.gap("impacts", f"{name} in {code}", f"the run {outcome.status}: "
+                        f"{outcome.error}")
+                continue
+            measured = measure(outcome.result, units)
+            note = "" if key[0] == name else "the engine's run of the clip scene (its input " \
+                "is the same: the engines have no other rule)"
+            for unit, m in zip(units, measured):
+                if m is None:
+                    ctx.gap(unit.test, f"{unit.case} in {code} ({name})",
+                            "the unit did not touch or had not parted by the end")
+                    continue
+                rows.append(dict(scene=name, code=code, test=unit.test, case=unit.case,
+                                 target=unit.target, **{k: v for k, v in m.items()
+                                                        if k not in ("force", "times")}))
+                if unit.test in ("normal", "restitution"):
+                    _compare_normal(ctx, scene, unit, m, code, unit.test == "normal", note)
+                else:
+                    _compare_tangential(ctx, scene, unit, m, code)
+            if name.startswith("batch"):
+                _sticking(ctx, scene, units, measured, code, 10 if ctx.quick else 5)
+    _heavy_gap(ctx, every["batch-mu0.5"][0])
+    table = pd.DataFrame(rows)
+    ctx.table("impacts", table)
+    figures.impacts(ctx, plan_, outcomes, table)
+
+
+def _heavy_gap(ctx, scene):
+    """A grain onto a free grain HEAVY times heavier: the scene has one density for all
+    grains, so the heavy grain cannot be written; the fixed grain (its limit) stands in.
+    The closed forms say how far apart the two are."""
+    c = scene.contact
+    m = scene.mass
+    heavy = m * HEAVY / (1.0 + HEAVY)
+    e_fixed = restitution(oscillator(c.kn, c.eta_n, m)[1], "paper")
+    e_heavy = restitution(oscillator(c.kn, c.eta_n, heavy)[1], "paper")
+    t_fixed = contact_duration(*oscillator(c.kn, c.eta_n, m)[:2], "paper")
+    t_heavy = contact_duration(*oscillator(c.kn, c.eta_n, heavy)[:2], "paper")
+    ctx.gap("heavy", f"a grain onto a free grain {HEAVY:g} times heavier",
+            f"the scene format has one particles.density for every grain (no per-body mass "
+            f"or density), so the fixed grain (infinite mass) is used; the closed forms put "
+            f"the heavy target's restitution {e_heavy - e_fixed:+.2e} and contact duration "
+            f"{t_heavy / t_fixed - 1.0:+.2e} (relative) from the fixed one's")
+
+
+def cases(quick: bool = False) -> list[str]:
+    return list(scenes(quick))

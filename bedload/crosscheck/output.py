@@ -1,0 +1,119 @@
+"""What a cross-check leaves in its --out DIR, and the table it prints.
+
+    summary.json   SCHEMA below; the validation report reads it
+    records.csv    every comparison (one row per record)
+    runs.csv       every run: suite, scene, code, status, wall time, run directory
+    cells.csv      the stiffness and time-step map (suite 5)
+    <suite>/       the suite's tables (CSV) and figures (PNG and SVG)
+    runs/          the run directories (bedload.results format)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+from datetime import datetime, timezone
+
+import pandas as pd
+
+from ..results import atomic_write_json
+
+SCHEMA = "bedload-crosscheck/1"
+STATUSES = ("pass", "fail", "reported")
+
+
+def _clean(value):
+    """JSON has no inf or NaN: they are written as null."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if hasattr(value, "item"):  # numpy scalars
+        return _clean(value.item())
+    return value
+
+
+def summary(ctx, registry, timings: dict, wall_s: float, version: str) -> dict:
+    records = [_clean(r) for r in ctx.records]
+    cells = [_clean(c) for c in ctx.cells]
+    failed_cells = [c for c in cells if c.get("status") == "fail"]
+    suites = {}
+    for name, seconds in timings.items():
+        own = [r for r in records if r["suite"] == name]
+        suites[name] = dict(
+            number=registry[name].NUMBER, title=registry[name].TITLE, wall_s=seconds,
+            counts={s: sum(r["status"] == s for r in own) for s in STATUSES},
+            cells=sum(c["suite"] == name for c in cells),
+            passed=not any(r["status"] == "fail" for r in own)
+            and not any(c["suite"] == name for c in failed_cells),
+            codes=sorted({r["code"] for r in own} | {c["code"] for c in cells
+                                                     if c["suite"] == name}),
+            files=ctx.files.get(name, []))
+    versions = {}
+    for r in ctx.runs:
+        if r["engine_version"]:
+            versions.setdefault(r["code"], r["engine_version"])
+    return dict(
+        schema=SCHEMA, bedload_version=version,
+        created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        machine=dict(node=platform.node(), processor=platform.machine(),
+                     python=platform.python_version()),
+        quick=ctx.quick, codes=list(ctx.codes), engine_versions=versions,
+        tolerances=ctx.tolerances.source, wall_s=wall_s,
+        passed=all(s["passed"] for s in suites.values()),
+        counts={s: sum(r["status"] == s for r in records) for s in STATUSES},
+        suites=suites, records=records, cells=cells, gaps=ctx.gaps,
+        runs=[_clean(r) for r in ctx.runs],
+        tolerance_reasons={name: dict(value=t.value, error=t.error, scaled_by=t.scaled_by,
+                                      row=t.row, rows=list(t.rows), reason=t.reason)
+                           for name, t in ctx.tolerances.entries.items()})
+
+
+def write(ctx, summary: dict):
+    atomic_write_json(ctx.out / "summary.json", summary)
+    flat = [{k: (";".join(v) if k == "explained_by" else v) for k, v in r.items()
+             if k != "rows_detail"} for r in summary["records"]]
+    pd.DataFrame(flat).to_csv(ctx.out / "records.csv", index=False)
+    pd.DataFrame(summary["runs"]).to_csv(ctx.out / "runs.csv", index=False)
+    if summary["cells"]:
+        pd.DataFrame(summary["cells"]).to_csv(ctx.out / "cells.csv", index=False)
+
+
+def table(summary: dict) -> str:
+    """One line per suite, test, quantity and code: cases, the worst error against its
+    tolerance, the status (fail > reported > pass) and the rows named."""
+    records = pd.DataFrame(summary["records"])
+    lines = []
+    if len(records):
+        records["ratio"] = records["error"].astype(float) / records["tolerance"].astype(float)
+        rank = {"pass": 0, "reported": 1, "fail": 2}
+        head = f"{'suite':<15}{'test':<17}{'quantity':<38}{'code':<9}{'law':<6}{'n':>4}" \
+               f"{'worst err/tol':>14}  status    rows"
+        lines.append(head)
+        keys = ["suite", "test", "quantity", "code", "law"]
+        for key, group in records.groupby(keys, sort=False):
+            worst = group["status"].map(rank).max()
+            status = {v: k for k, v in rank.items()}[worst]
+            ratio = group["ratio"].max()
+            rows = sorted({r for rs in group["explained_by"] for r in rs})
+            lines.append(f"{key[0]:<15}{key[1][:16]:<17}{key[2][:37]:<38}{key[3]:<9}"
+                         f"{key[4]:<6}{len(group):>4}"
+                         f"{'' if pd.isna(ratio) else f'{ratio:14.3g}':>14}"
+                         f"  {status:<9} {','.join(rows)}")
+    if summary["cells"]:
+        cells = pd.DataFrame(summary["cells"])
+        lines.append("")
+        lines.append(f"stiffness and time step: {len(cells)} cells, "
+                     + ", ".join(f"{k} {v}" for k, v in cells["observed"].value_counts().items())
+                     + f"; against bedload check: "
+                     + ", ".join(f"{k} {v}" for k, v in cells["agreement"].value_counts().items()))
+    for g in summary["gaps"]:
+        lines.append(f"gap [{g['suite']}/{g['test']}] {g['what']}: {g['why']}")
+    counts = summary["counts"]
+    lines.append(f"{counts['pass']} passed, {counts['fail']} failed, {counts['reported']} "
+                 f"reported; {'PASSED' if summary['passed'] else 'FAILED'} in "
+                 f"{summary['wall_s']:.0f} s")
+    return "\n".join(lines)

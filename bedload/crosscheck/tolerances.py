@@ -1,0 +1,158 @@
+"""The tolerances of the cross-check, read from their one data file
+(`bedload.data.crosscheck_tolerances()`), and the judgement of one comparison.
+
+Each entry names how its error is measured and why the tolerance is what it is:
+
+    value      the tolerance
+    error      "relative" |code - reference| / |reference|, "absolute" |code - reference|,
+               "normalised" |code - reference| / a scale the suite gives (e.g. the
+               change the quantity undergoes in the impact), or "bound": the reference
+               is an upper bound, max(0, code - reference) / |reference|
+    scaled_by  optional: the tolerance is value times a number of the case (e.g.
+               "omega_dt", the contact's omega_0 dt)
+    row        optional: the row of the engines' equivalence table whose approximation
+               the tolerance allows for (named in the output where that row is not exact)
+    rows       optional: rows the quantity depends on through the law itself; where one of
+               them is not exact for the engine and scene, a difference beyond the
+               tolerance is reported and explained by those rows, not failed
+    reason     the physics or numerics behind the value
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+
+from ..errors import BedloadError
+
+ERRORS = ("relative", "absolute", "normalised", "bound")
+KEYS = {"value", "error", "scaled_by", "row", "rows", "reason", "unit"}
+ROWS = ("normal_spring", "spring_caps", "no_tension", "slip_rule", "inertia", "added_mass",
+        "buoyancy", "drag_law", "log_law_flow", "turbulence", "periodicity",
+        "planar_constraint", "fixed_row", "integrator", "contact_output")
+NATIVE = "native"
+
+
+class ToleranceError(BedloadError):
+    """The tolerance file is malformed, or a suite asked for an entry it lacks."""
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    name: str
+    value: float
+    error: str
+    reason: str
+    scaled_by: str | None = None
+    row: str | None = None
+    rows: tuple = ()
+    unit: str = ""
+
+    def limit(self, scale: float | None = None) -> float:
+        if self.scaled_by is None:
+            return self.value
+        if scale is None:
+            raise ToleranceError(f"tolerance '{self.name}' is scaled by {self.scaled_by}; "
+                                 f"the suite gave no value for it")
+        return self.value * scale
+
+    def measure(self, value: float, reference: float, norm: float | None = None) -> float:
+        diff = abs(value - reference)
+        if self.error == "bound":
+            return max(0.0, value - reference) / abs(reference)
+        if self.error == "absolute":
+            return diff
+        if self.error == "relative":
+            return diff / abs(reference) if reference != 0 else (0.0 if diff == 0 else math.inf)
+        if norm is None or norm == 0:
+            raise ToleranceError(f"tolerance '{self.name}' is normalised; the suite gave no "
+                                 f"scale")
+        return diff / abs(norm)
+
+
+@dataclass
+class Tolerances:
+    entries: dict = field(default_factory=dict)
+    source: str = ""
+
+    def __getitem__(self, name: str) -> Tolerance:
+        try:
+            return self.entries[name]
+        except KeyError:
+            raise ToleranceError(f"no tolerance '{name}' in {self.source}") from None
+
+
+def _entry(name: str, table: dict) -> Tolerance:
+    unknown = set(table) - KEYS
+    if unknown:
+        raise ToleranceError(f"tolerance '{name}': unknown key(s) {', '.join(sorted(unknown))}")
+    for key in ("value", "error", "reason"):
+        if key not in table:
+            raise ToleranceError(f"tolerance '{name}': '{key}' is required")
+    if table["error"] not in ERRORS:
+        raise ToleranceError(f"tolerance '{name}': error must be one of {', '.join(ERRORS)}")
+    rows = tuple(table.get("rows", ()))
+    for row in rows + ((table["row"],) if "row" in table else ()):
+        if row not in ROWS:
+            raise ToleranceError(f"tolerance '{name}': '{row}' is not a row of the "
+                                 f"equivalence table")
+    value = float(table["value"])
+    if not value >= 0:
+        raise ToleranceError(f"tolerance '{name}': value must be >= 0")
+    return Tolerance(name=name, value=value, error=table["error"], reason=table["reason"],
+                     scaled_by=table.get("scaled_by"), row=table.get("row"), rows=rows,
+                     unit=table.get("unit", ""))
+
+
+def load(path=None) -> Tolerances:
+    """The tolerances of `path` (default: the shipped file), keyed "suite.quantity"."""
+    from ..data import crosscheck_tolerances
+    path = crosscheck_tolerances() if path is None else path
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ToleranceError(f"cannot read the tolerances {path}: {exc}") from None
+    entries = {}
+    for suite, table in data.items():
+        for key, entry in table.items():
+            entries[f"{suite}.{key}"] = _entry(f"{suite}.{key}", entry)
+    return Tolerances(entries, source=str(getattr(path, "name", path)))
+
+
+def not_exact(table: dict | None, rows) -> list[dict]:
+    """The rows of an equivalence table (resolved for a scene) that are neither exact nor
+    unused: {row, treatment, how} each."""
+    if table is None:
+        return []
+    return [dict(row=r, treatment=table[r]["treatment"], how=table[r]["how"]) for r in rows
+            if r in table and table[r]["treatment"] not in ("exact", "unused")]
+
+
+def judge(tol: Tolerance, value: float, reference: float, table: dict | None,
+          norm: float | None = None, scale: float | None = None,
+          dt_error: float | None = None, own_law: bool = False) -> dict:
+    """The verdict of one comparison: error, tolerance, status and the rows that explain
+    a difference. `table` is the engine's equivalence table resolved for the scene (None
+    for the native model, which is the model). `own_law`: the reference is the exact
+    result of the code's own law, so no row of the law can explain a difference."""
+    error = tol.measure(value, reference, norm)
+    limit = tol.limit(scale)
+    law = [] if own_law else not_exact(table, tol.rows)
+    allowed = not_exact(table, [tol.row] if tol.row else [])
+    within = error <= limit
+    note = ""
+    if dt_error is not None and dt_error > limit:
+        within = False
+        note = (f"the time-step error {dt_error:.3g} (from a dt halving) exceeds the "
+                f"tolerance {limit:.3g}")
+    if within:
+        status = "pass"
+    elif law:
+        status = "reported"
+    else:
+        status = "fail"
+    named = [] if status == "pass" else law + allowed  # a difference to explain
+    return dict(error=float(error), tolerance=float(limit), tolerance_name=tol.name,
+                error_kind=tol.error, status=status, explained_by=[r["row"] for r in named],
+                rows_detail=named, dt_error=dt_error, judge_note=note)
