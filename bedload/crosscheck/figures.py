@@ -136,3 +136,29 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
                      fontsize=10)
         fig.tight_layout()
         ctx.figure(fig, f"oblique_mu{c.mu:g}")
+
+
+def packing(ctx, plan, energies):
+    """Kinetic energy and top speed of the loose grains against time, every code, one
+    panel per law."""
+    from ..constants import REST_SPEED
+    fig, axes = plt.subplots(2, len(plan), figsize=(6 * len(plan), 6), squeeze=False,
+                             sharex=True)
+    for col, name in enumerate(plan):
+        for code in ctx.codes:
+            e = energies.get((name, code))
+            if e is None:
+                continue
+            style = dict(color=COLOURS.get(code, "k"), label=code, lw=1)
+            axes[0, col].semilogy(e["t"], e["ke"].clip(lower=1e-30), **style)
+            axes[1, col].semilogy(e["t"], e["vmax"].clip(lower=1e-16), **style)
+        axes[1, col].axhline(REST_SPEED, color="k", ls=":", lw=0.8, label="rest speed")
+        axes[0, col].set_title(name, fontsize=9)
+        axes[0, col].set_ylabel("kinetic energy (J)")
+        axes[1, col].set_ylabel("max speed (m/s)")
+        axes[1, col].set_xlabel("t (s); packing for t < 0, quiet after")
+        for ax in axes[:, col]:
+            ax.axvline(0.0, color="k", lw=0.5, ls="--")
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    ctx.figure(fig, "energy")

@@ -1,0 +1,216 @@
+"""Suite 2, packing stability: the paper's bed packed in still water from the same
+initial lattice and seed in every code (bedload.build.initial_bodies gives every code
+the same bodies), then left alone for a quiet interval with no flow.
+
+Per code: the kinetic-energy history (result.energy), the time to rest (the last frame
+with a loose grain faster than bedload.constants.REST_SPEED), the maximum and mean speed
+of the loose grains over the quiet interval, their drift over it, the solid fraction of
+the packed bed and its mean coordination number (ncontact of the loose grains). The
+quiet interval is the "sheared" stage of a scene with tau* = 0, so no flow acts.
+
+What is judged against what:
+* the settled bed is at rest in every code: speeds below REST_SPEED, a drift below
+  REST_SPEED times the quiet interval, at rest before the packing ends (bounds);
+* the packing's geometry: a 5-wide periodic bed packs as a hexagonal crystal, so the
+  solid fraction agrees between codes to the bed's elastic compression, and the
+  contacts between rows (each grain rests on two) count exactly 4 - 2 columns / N per
+  grain;
+* the path to rest (time to rest, energy history, the weak contacts within a row, which
+  a row of columns grains in a width of columns diameters may or may not close): the
+  packing is chaotic, so the round-off by which the engines' total normal spring differs
+  from the incremental one grows through the first collisions into different paths. These
+  are compared with the native model and, beyond their tolerance, reported with the rows
+  of the equivalence table that make the paths differ.
+
+Run for both laws (bedload.crosscheck.variants): the engine-equivalent one and (full
+configuration) the model's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from ..constants import REST_SPEED
+from ..scene import Scene
+from . import figures
+from .variants import variant
+
+NUMBER = 2
+NAME = "packing"
+TITLE = "Packing stability (same lattice and seed, still water, then a quiet interval)"
+
+DT = 2e-6  # s: half the bed's critical step with Table 1 (bedload check: 3.65e-6 s)
+FULL = dict(layers=14, packing=0.3, quiet=0.05, variants=("engine-equivalent", "model"))
+QUICK = dict(layers=4, packing=0.15, quiet=0.02, variants=("engine-equivalent",))
+EVERY = 1e-3  # s between frames
+ROW_SPLIT = 0.25  # d: contacts whose centres differ less than this in y lie within a row
+
+
+def bed_scene(quick: bool) -> Scene:
+    """The paper's bed (Table 1, 5 columns) packed in still water: tau* = 0, no
+    turbulence; the quiet interval is its sheared stage."""
+    cfg = QUICK if quick else FULL
+    return Scene().replace(**{
+        "bed.layers": cfg["layers"], "fluid.shields": 0.0, "turbulence.enabled": False,
+        "time.dt": DT, "time.packing": cfg["packing"], "time.duration": cfg["quiet"],
+        "output.every": EVERY, "output.contacts": True})
+
+
+def scenes(quick: bool) -> dict:
+    base = bed_scene(quick)
+    return {f"bed-{v}": variant(base, v) for v in (QUICK if quick else FULL)["variants"]}
+
+
+def cases(quick: bool = False) -> list[str]:
+    return list(scenes(quick))
+
+
+def band_area(yc, radius: float, lo: float, hi: float):
+    """Area of each disk (centres yc) between the heights lo and hi."""
+    def below(h):
+        u = np.clip((h - np.asarray(yc, dtype=float)) / radius, -1.0, 1.0)
+        return radius**2 * (np.arcsin(u) + u * np.sqrt(1.0 - u * u) + 0.5 * math.pi)
+    return below(hi) - below(lo)
+
+
+def solid_fraction(frame: pd.DataFrame, scene: Scene) -> float:
+    """Area fraction of the grains between the centre line of the fixed row and the mean
+    centre elevation of the top layer (its columns - 1 highest grains)."""
+    r = 0.5 * scene.particles.diameter
+    lo = frame.loc[frame["fixed"], "y"].mean()
+    hi = frame.loc[~frame["fixed"], "y"].nlargest(scene.bed.columns - 1).mean()
+    return float(band_area(frame["y"], r, lo, hi).sum() / (scene.width * (hi - lo)))
+
+
+def hexagonal_fraction(scene: Scene) -> float:
+    """The same measure on the hexagonal packing of the bed, each row sqrt(3)/2 d above
+    the last (the top row holds columns - 1 grains)."""
+    d, cols, layers = scene.particles.diameter, scene.bed.columns, scene.bed.layers
+    y = [row * d * math.sqrt(3.0) / 2.0 for row in range(layers + 1)
+         for _ in range(cols - 1 if row == layers else cols)]
+    fixed = np.arange(len(y)) < cols
+    frame = pd.DataFrame(dict(y=y, fixed=fixed))
+    return solid_fraction(frame, scene)
+
+
+def compression(scene: Scene) -> float:
+    """Vertical strain of the bed under its own submerged weight: the bottom contacts
+    carry the bed's weight per column on two contacts at 30 degrees from the vertical;
+    the overlap grows linearly up the bed, so the mean strain is half the bottom
+    overlap over the row spacing sqrt(3)/2 d."""
+    per_contact = scene.n_loose * scene.weight / scene.bed.columns / (2.0 * math.cos(math.pi / 6))
+    overlap = per_contact / scene.contact.kn
+    return 0.5 * overlap / (math.sqrt(3.0) / 2.0 * scene.particles.diameter)
+
+
+def lattice_coordination(scene: Scene) -> float:
+    """Contacts between rows per loose grain in the hexagonal packing: every loose grain
+    rests on two below; the first row's lower contacts are with fixed grains, counted
+    once."""
+    n, cols = scene.n_loose, scene.bed.columns
+    return (4.0 * n - 2.0 * cols) / n
+
+
+def between_rows(contacts: pd.DataFrame, frame: pd.DataFrame, scene: Scene) -> float:
+    """Contacts between rows per loose grain (a contact with a fixed grain counts once)."""
+    y = frame.set_index("id")["y"]
+    fixed = frame.set_index("id")["fixed"]
+    dy = (y.loc[contacts["i"]].to_numpy() - y.loc[contacts["j"]].to_numpy())
+    rows = contacts[np.abs(dy) > ROW_SPLIT * scene.particles.diameter]
+    count = (~fixed.loc[rows["i"]].to_numpy()).sum() + (~fixed.loc[rows["j"]].to_numpy()).sum()
+    return float(count / scene.n_loose)
+
+
+def measures(result, scene: Scene) -> dict:
+    """The suite's quantities of one run."""
+    e = result.energy
+    f = result.frames
+    above = e.loc[e["vmax"] >= REST_SPEED, "t"]
+    t_rest = float(above.max()) + EVERY if len(above) else float(e["t"].min())
+    quiet = f[(f["t"] >= 0.0) & ~f["fixed"]]
+    speed = np.hypot(quiet["vx"], quiet["vy"])
+    by_id = quiet.sort_values("t").groupby("id")
+    dx = by_id["x_unwrapped"].last() - by_id["x_unwrapped"].first()
+    dy = by_id["y"].last() - by_id["y"].first()
+    packed = f[f["t"] == 0.0]
+    loose = packed[~packed["fixed"]]
+    contacts = result.contacts
+    return dict(t_rest=t_rest + scene.time.packing, vmax_quiet=float(speed.max()),
+                vmean_quiet=float(speed.mean()), drift=float(np.hypot(dx, dy).max()),
+                solid_fraction=solid_fraction(packed, scene),
+                coordination=float(loose["ncontact"].mean()),
+                between_rows=between_rows(contacts[contacts["t"] == 0.0], packed, scene),
+                coordination_quiet=float(quiet["ncontact"].mean()))
+
+
+def history_difference(energy: pd.DataFrame, reference: pd.DataFrame) -> float:
+    """max |KE - KE_native| over the frames of both, over the native run's peak KE."""
+    both = energy.merge(reference, on="t", suffixes=("", "_ref"))
+    return float((both["ke"] - both["ke_ref"]).abs().max() / reference["ke"].max())
+
+
+def run(ctx, cases=None):
+    plan = {n: s for n, s in scenes(ctx.quick).items() if not cases or n in cases}
+    outcomes = ctx.run([j for n, s in plan.items() for j in ctx.jobs(n, s)])
+    rows, energies = [], {}
+    for name, scene in plan.items():
+        values = {}
+        for code in ctx.codes:
+            o = outcomes[name, code]
+            if not o.finished:
+                ctx.gap("packing", f"{name} in {code}", f"the run {o.status}: {o.error}")
+                continue
+            values[code] = measures(o.result, scene)
+            energies[name, code] = o.result.energy
+            if code != "native" and (name, "native") in energies:
+                values[code]["ke_history"] = history_difference(
+                    o.result.energy, energies[name, "native"])
+            rows.append(dict(scene=name, code=code, **values[code]))
+        _compare(ctx, name, scene, values)
+    ctx.table("packing", pd.DataFrame(rows))
+    figures.packing(ctx, plan, energies)
+
+
+def _compare(ctx, name, scene, values):
+    quiet = scene.time.duration
+    hex_phi = hexagonal_fraction(scene)
+    strain = compression(scene)
+    for code, v in values.items():
+        common = dict(test=name, case="quiet interval", code=code, scene=scene)
+        ctx.compare("packing.at_rest", quantity="max speed of the settled bed",
+                    value=v["vmax_quiet"], reference=REST_SPEED, unit="m/s", **common)
+        ctx.compare("packing.at_rest", quantity="mean speed of the settled bed",
+                    value=v["vmean_quiet"], reference=REST_SPEED, unit="m/s", **common)
+        ctx.compare("packing.drift", quantity="drift over the quiet interval",
+                    value=v["drift"], reference=REST_SPEED * quiet, unit="m", **common)
+        ctx.compare("packing.packing_time", quantity="time to rest (within the packing)",
+                    value=v["t_rest"],
+                    reference=scene.time.packing, unit="s",
+                    **dict(common, case="packing"))
+        ctx.report(quantity="solid fraction against the hexagonal packing",
+                   value=v["solid_fraction"], reference=hex_phi,
+                   reference_kind="hexagonal lattice", **dict(common, case="packed"))
+        ctx.compare("packing.lattice_contacts", quantity="contacts between rows per grain",
+                    value=v["between_rows"], reference=lattice_coordination(scene),
+                    reference_kind="hexagonal lattice", scale=1.0 / scene.n_loose,
+                    **dict(common, case="packed"))
+        if code == "native":
+            continue
+        ref = values.get("native")
+        if ref is None:
+            continue
+        common = dict(test=name, code=code, scene=scene, reference_kind="native")
+        ctx.compare("packing.time_to_rest", quantity="time to rest", case="packing",
+                    value=v["t_rest"], reference=ref["t_rest"], unit="s", scale=EVERY,
+                    **common)
+        ctx.compare("packing.solid_fraction", quantity="solid fraction", case="packed",
+                    value=v["solid_fraction"], reference=ref["solid_fraction"],
+                    scale=strain * hex_phi, **common)
+        ctx.compare("packing.coordination", quantity="mean coordination number",
+                    case="packed", value=v["coordination"], reference=ref["coordination"],
+                    scale=2.0 / scene.n_loose, **common)
+        ctx.compare("packing.ke_history", quantity="kinetic-energy history (max diff / peak)",
+                    case="packing", value=v["ke_history"], reference=0.0, **common)
