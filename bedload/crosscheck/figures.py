@@ -162,3 +162,35 @@ def packing(ctx, plan, energies):
             ax.legend(fontsize=7)
     fig.tight_layout()
     ctx.figure(fig, "energy")
+
+
+def contact_forces(ctx, plan, forces, planes: pd.DataFrame):
+    """The distribution of contact normal forces per code, and the force through each
+    plane against the weight above it."""
+    fig, axes = plt.subplots(2, len(plan), figsize=(6 * len(plan), 7), squeeze=False)
+    for col, name in enumerate(plan):
+        ax = axes[0, col]
+        series = [(c, forces[name, c]) for c in ctx.codes if (name, c) in forces]
+        if series:
+            top = max(s.max() for _, s in series)
+            bins = np.linspace(0.0, top * 1.02, 30)
+            for code, s in series:
+                ax.hist(s, bins=bins, histtype="step", color=COLOURS.get(code, "k"),
+                        label=f"{code} ({s.size} contacts)")
+        ax.set_xlabel("time-averaged contact normal force (N)")
+        ax.set_ylabel("contacts")
+        ax.set_title(name, fontsize=9)
+        ax.legend(fontsize=7)
+        ax = axes[1, col]
+        for code in ctx.codes:
+            p = planes[(planes["scene"] == name) & (planes["code"] == code)] \
+                if len(planes) else planes
+            if len(p):
+                ax.plot(p["plane"], p["force"] / p["weight_above"], ls="none", mfc="none",
+                        **_style(code))
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.set_xlabel("plane above row k (0: the fixed row)")
+        ax.set_ylabel("force through the plane / weight above")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    ctx.figure(fig, "contact_forces")
