@@ -95,6 +95,11 @@ def cmd_warmup(args):
     return main(args)
 
 
+def cmd_crosscheck(args):
+    from .crosscheck.runner import main
+    return main(args)
+
+
 def cmd_demo(args):
     from .demo import demo
     for path in demo(Path(args.out), duration=args.duration, overwrite=args.overwrite):
@@ -155,6 +160,18 @@ def parser():
     d.add_argument("--duration", type=float, default=1.0, help="s of sheared flow")
     d.add_argument("--overwrite", action="store_true", default=True, help=argparse.SUPPRESS)
     d.set_defaults(func=cmd_demo)
+
+    x = sub.add_parser("crosscheck", help="the same setups in native, YADE and LIGGGHTS, "
+                       "against exact results and each other; exit 1 outside a tolerance")
+    x.add_argument("targets", nargs="*", metavar="SUITE|SCENE",
+                   help="suites (name or number) or scenes of a suite (--list); default all")
+    x.add_argument("--engines", default="native,yade,liggghts",
+                   help="codes to run, comma-separated (native always runs: the reference)")
+    x.add_argument("--quick", action="store_true", help="the short configuration (CI)")
+    x.add_argument("--out", default="crosscheck", help="directory for summary.json, tables, "
+                   "figures and runs")
+    x.add_argument("--list", action="store_true", help="list the suites and their scenes")
+    x.set_defaults(func=cmd_crosscheck)
     return p
 
 

@@ -134,14 +134,7 @@ def run(ctx, cases=None):
     forces = {}
     for name, scene in plan.items():
         relax = scene.time.duration
-        done = {}
-        for code in ctx.codes:
-            o = outcomes[name, code]
-            if not o.finished:
-                ctx.gap("contact_forces", f"{name} in {code}", f"the run {o.status}: {o.error}")
-                continue
-            f, c = window(o.result, relax)
-            done[code] = (f, c)
+        done = {code: window(o.result, relax) for code, o in ctx.finished(outcomes, name)}
         if NATIVE not in done:
             continue
         row = rows_of(frame, scene.particles.diameter)

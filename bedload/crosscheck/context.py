@@ -27,6 +27,7 @@ class Job:
     scene: Scene
     code: str
     force: bool = False  # run past the stability limit (suite 5)
+    timeout: float | None = None  # s, an engine's time limit (None: the engine's default)
 
 
 @dataclass
@@ -52,7 +53,9 @@ def _execute(job: Job, run_dir: Path) -> Outcome:
     start = time.perf_counter()
     status, result, error = "finished", None, ""
     try:
-        result = run(job.scene, engine=job.code, out=run_dir, force=job.force, overwrite=True)
+        limit = {} if job.code == NATIVE or job.timeout is None else dict(timeout=job.timeout)
+        result = run(job.scene, engine=job.code, out=run_dir, force=job.force, overwrite=True,
+                     **limit)
     except BlowUpError as exc:
         status, error = "blown-up", str(exc)
     except UnstableError as exc:
@@ -114,8 +117,21 @@ class Context:
                                   run_dir=str(o.run_dir.relative_to(self.out))))
         return outcomes
 
-    def jobs(self, name: str, scene: Scene, codes=None, force: bool = False) -> list[Job]:
-        return [Job(name, scene, code, force) for code in (codes or self.codes)]
+    def finished(self, outcomes: dict, name: str):
+        """(code, Outcome) of each code's finished run of scene `name`; a run that did not
+        finish is recorded as a gap."""
+        for code in self.codes:
+            o = outcomes.get((name, code))
+            if o is None:
+                continue
+            if o.finished:
+                yield code, o
+            else:
+                self.gap(self.suite, f"{name} in {code}", f"the run {o.status}: {o.error}")
+
+    def jobs(self, name: str, scene: Scene, codes=None, force: bool = False,
+             timeout: float | None = None) -> list[Job]:
+        return [Job(name, scene, code, force, timeout) for code in (codes or self.codes)]
 
     # -- records ---------------------------------------------------------------------
     def equivalence(self, code: str, scene: Scene) -> dict | None:

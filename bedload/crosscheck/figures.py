@@ -194,3 +194,34 @@ def contact_forces(ctx, plan, forces, planes: pd.DataFrame):
         ax.legend(fontsize=7)
     fig.tight_layout()
     ctx.figure(fig, "contact_forces")
+
+
+def stiffness(ctx, cells: pd.DataFrame):
+    """The kn x dt map of each code: what the run did (colour) and whether bedload check
+    predicted it (hollow: the check disagrees), against the predicted limit dt = dt_crit."""
+    grid = cells[cells["fraction"].notna()] if len(cells) else cells
+    if grid.empty:
+        return
+    colour = {"stable": "tab:green", "inaccurate": "tab:orange", "blew-up": "tab:red",
+              "not-run": "0.7"}
+    codes = [c for c in ctx.codes if c in set(grid["code"])]
+    fig, axes = plt.subplots(1, len(codes), figsize=(4.5 * len(codes), 4), squeeze=False,
+                             sharey=True)
+    for ax, code in zip(axes[0], codes):
+        g = grid[grid["code"] == code]
+        for observed, rows in g.groupby("observed"):
+            agree = rows["agreement"].isin(("agree",))
+            ax.scatter(rows.loc[agree, "kn"], rows.loc[agree, "dt_over_crit"], s=120,
+                       color=colour.get(observed, "k"), label=observed, marker="s")
+            ax.scatter(rows.loc[~agree, "kn"], rows.loc[~agree, "dt_over_crit"], s=120,
+                       facecolors="none", edgecolors=colour.get(observed, "k"), marker="s",
+                       label=f"{observed}, check disagrees")
+        ax.axhline(1.0, color="k", lw=0.8, ls="--", label="dt = dt_crit (bedload check)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("kn (N/m)")
+        ax.set_title(code, fontsize=9)
+        ax.legend(fontsize=6)
+    axes[0, 0].set_ylabel("dt / dt_crit")
+    fig.tight_layout()
+    ctx.figure(fig, "stiffness_map")

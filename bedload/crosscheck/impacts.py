@@ -397,63 +397,117 @@ def _eta_for(e_target: float, scene: Scene) -> float:
 
 def scenes(quick: bool) -> dict:
     """{name: (scene, units, codes-or-None)}: None runs every code; a "paper" sweep
-    scene runs natively only (the engines' input is the "clip" scene's)."""
+    scene runs natively only (the engines' input is the "clip" scene's). Without
+    `quick`, each scene has a twin at dt/2 ("NAME@dt/2") for the time-step error."""
     out = {}
-    for mu, sweep in ((0.5, False), (0.1, True)):
-        units = _units(quick, sweep)
-        out[f"batch-mu{mu:g}"] = (base_scene(units, DT, mu=mu), units, None)
-    units = _restitution_units(quick)
-    probe = base_scene(units, DT)
-    for e in (E_SWEEP_QUICK if quick else E_SWEEP):
-        eta = _eta_for(e, probe)
-        for rule in ("clip", "paper"):
-            scene = base_scene(units, DT, eta_n=eta, rule=rule)
-            out[f"restitution-e{e:g}-{rule}"] = (scene, units,
-                                                  None if rule == "clip" else (NATIVE,))
+    for dt in (DT,) if quick else (DT, 0.5 * DT):
+        tag = "" if dt == DT else HALF
+        for mu, sweep in ((0.5, False), (0.1, True)):
+            units = _units(quick, sweep)
+            out[f"batch-mu{mu:g}{tag}"] = (base_scene(units, dt, mu=mu), units, None)
+        units = _restitution_units(quick)
+        probe = base_scene(units, dt)
+        for e in (E_SWEEP_QUICK if quick else E_SWEEP):
+            eta = _eta_for(e, probe)
+            for rule in ("clip", "paper"):
+                scene = base_scene(units, dt, eta_n=eta, rule=rule)
+                out[f"restitution-e{e:g}-{rule}{tag}"] = (
+                    scene, units, None if rule == "clip" else (NATIVE,))
     return out
+
+
+HALF = "@dt/2"
+
+
+class _Values:
+    """Stands in for the Context while the dt/2 twin is compared: keeps each value."""
+
+    def __init__(self, ctx):
+        self.tolerances, self.codes, self.quick = ctx.tolerances, ctx.codes, ctx.quick
+        self.values = {}
+
+    def compare(self, tolerance, **kw):
+        self.values[_key(kw)] = kw["value"]
+
+    def report(self, **kw):
+        pass
+
+    def gap(self, *args):
+        pass
+
+
+class _WithDtError:
+    """The Context, with each comparison given the time-step error 2 |q(dt) - q(dt/2)|
+    (first order in dt, as the touch within a step makes it) from the twin's values."""
+
+    def __init__(self, ctx, twin: dict):
+        self._ctx, self._twin = ctx, twin
+
+    def __getattr__(self, name):
+        return getattr(self._ctx, name)
+
+    def compare(self, tolerance, **kw):
+        half = self._twin.get(_key(kw))
+        if half is not None:
+            kw["dt_error"] = 2.0 * abs(kw["value"] - half)
+        return self._ctx.compare(tolerance, **kw)
+
+
+def _key(kw):
+    return (kw["test"], kw["case"], kw["quantity"], kw["code"], kw.get("law", "scene"))
 
 
 def run(ctx, cases=None):
     every = scenes(ctx.quick)
-    wanted = set(cases or every)
+    wanted = set(cases or [n for n in every if not n.endswith(HALF)])
     wanted |= {n.replace("-paper", "-clip") for n in wanted}  # the engines' runs of it
+    wanted |= {n + HALF for n in wanted if n + HALF in every}
     plan_ = {n: v for n, v in every.items() if n in wanted}
     jobs = []
     for name, (scene, units, codes) in plan_.items():
         jobs += ctx.jobs(name, scene, codes)
     outcomes = ctx.run(jobs)
     rows = []
-    for name, (scene, units, codes) in plan_.items():
-        for code in ctx.codes:
-            # an engine's run of a "paper" sweep scene is the "clip" scene's run
-            key = (name, code) if (name, code) in outcomes else \
-                (name.replace("-paper", "-clip"), code)
-            outcome = outcomes[key]
-            if not outcome.finished:
-                ctx.gap("impacts", f"{name} in {code}", f"the run {outcome.status}: "
-                        f"{outcome.error}")
-                continue
-            measured = measure(outcome.result, units)
-            note = "" if key[0] == name else "the engine's run of the clip scene (its input " \
-                "is the same: the engines have no other rule)"
-            for unit, m in zip(units, measured):
-                if m is None:
-                    ctx.gap(unit.test, f"{unit.case} in {code} ({name})",
-                            "the unit did not touch or had not parted by the end")
-                    continue
-                rows.append(dict(scene=name, code=code, test=unit.test, case=unit.case,
-                                 target=unit.target, **{k: v for k, v in m.items()
-                                                        if k not in ("force", "times")}))
-                if unit.test in ("normal", "restitution"):
-                    _compare_normal(ctx, scene, unit, m, code, unit.test == "normal", note)
-                else:
-                    _compare_tangential(ctx, scene, unit, m, code)
-            if name.startswith("batch"):
-                _sticking(ctx, scene, units, measured, code, 10 if ctx.quick else 5)
-    _heavy_gap(ctx, every["batch-mu0.5"][0])
+    for name in [n for n in plan_ if not n.endswith(HALF)]:
+        twin = _Values(ctx)
+        if name + HALF in plan_:
+            _compare_scene(twin, name + HALF, plan_, outcomes, [])
+        _compare_scene(_WithDtError(ctx, twin.values), name, plan_, outcomes, rows)
+    if "batch-mu0.5" in plan_:
+        _heavy_gap(ctx, plan_["batch-mu0.5"][0])
     table = pd.DataFrame(rows)
     ctx.table("impacts", table)
     figures.impacts(ctx, plan_, outcomes, table)
+
+
+def _compare_scene(ctx, name, plan_, outcomes, rows):
+    scene, units, _ = plan_[name]
+    for code in ctx.codes:
+        # an engine's run of a "paper" sweep scene is the "clip" scene's run
+        key = (name, code) if (name, code) in outcomes else \
+            (name.replace("-paper", "-clip"), code)
+        outcome = outcomes[key]
+        if not outcome.finished:
+            ctx.gap("impacts", f"{name} in {code}", f"the run {outcome.status}: "
+                    f"{outcome.error}")
+            continue
+        measured = measure(outcome.result, units)
+        note = "" if key[0] == name else "the engine's run of the clip scene (its input " \
+            "is the same: the engines have no other rule)"
+        for unit, m in zip(units, measured):
+            if m is None:
+                ctx.gap(unit.test, f"{unit.case} in {code} ({name})",
+                        "the unit did not touch or had not parted by the end")
+                continue
+            rows.append(dict(scene=name, code=code, test=unit.test, case=unit.case,
+                             target=unit.target, **{k: v for k, v in m.items()
+                                                    if k not in ("force", "times")}))
+            if unit.test in ("normal", "restitution"):
+                _compare_normal(ctx, scene, unit, m, code, unit.test == "normal", note)
+            else:
+                _compare_tangential(ctx, scene, unit, m, code)
+        if name.startswith("batch"):
+            _sticking(ctx, scene, units, measured, code, 10 if ctx.quick else 5)
 
 
 def _heavy_gap(ctx, scene):
@@ -475,4 +529,4 @@ def _heavy_gap(ctx, scene):
 
 
 def cases(quick: bool = False) -> list[str]:
-    return list(scenes(quick))
+    return [n for n in scenes(quick) if not n.endswith(HALF)]

@@ -158,11 +158,7 @@ def run(ctx, cases=None):
     rows, energies = [], {}
     for name, scene in plan.items():
         values = {}
-        for code in ctx.codes:
-            o = outcomes[name, code]
-            if not o.finished:
-                ctx.gap("packing", f"{name} in {code}", f"the run {o.status}: {o.error}")
-                continue
+        for code, o in ctx.finished(outcomes, name):
             values[code] = measures(o.result, scene)
             energies[name, code] = o.result.energy
             if code != "native" and (name, "native") in energies:

@@ -18,7 +18,7 @@ from . import output
 from .context import Context, require_native
 from .tolerances import load
 
-SUITE_MODULES = ("impacts", "packing", "contact_forces")
+SUITE_MODULES = ("impacts", "packing", "contact_forces", "stiffness")
 
 
 def suites() -> dict:
