@@ -17,11 +17,9 @@ _NO_FLUID = {"fluid.enabled": False, "turbulence.enabled": False}
 SPECIALISATIONS = {
     "paper (packing in still water, then sheared with turbulence)": {},
     "sheared without turbulence": {"turbulence.enabled": False},
-    "engine-equivalent in still water (no caps; bedload crosscheck)": {
-        "fluid.shields": 0.0, "turbulence.enabled": False, "contact.en_max": math.inf,
-        "contact.es_max": math.inf},
-    "engine-equivalent sheared (no caps)": {"contact.en_max": math.inf,
-                                            "contact.es_max": math.inf},
+    # its packing stage is also the kernel of still water without caps
+    "engine-equivalent, sheared (no caps; bedload crosscheck)": {
+        "contact.en_max": math.inf, "contact.es_max": math.inf},
     "dry packing": _NO_FLUID,
     "dry packing without caps": {**_NO_FLUID, "contact.en_max": math.inf,
                                  "contact.es_max": math.inf},
