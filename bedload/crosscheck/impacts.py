@@ -420,14 +420,16 @@ HALF = "@dt/2"
 
 
 class _Values:
-    """Stands in for the Context while the dt/2 twin is compared: keeps each value."""
+    """Stands in for the Context while the dt/2 twin is compared: keeps each signed
+    error (against the twin's own exact result: the start gap, and so the line of
+    centres at the touch, changes with dt)."""
 
     def __init__(self, ctx):
         self.tolerances, self.codes, self.quick = ctx.tolerances, ctx.codes, ctx.quick
         self.values = {}
 
     def compare(self, tolerance, **kw):
-        self.values[_key(kw)] = kw["value"]
+        self.values[_key(kw)] = _deviation(self.tolerances[tolerance], kw)
 
     def report(self, **kw):
         pass
@@ -437,8 +439,9 @@ class _Values:
 
 
 class _WithDtError:
-    """The Context, with each comparison given the time-step error 2 |q(dt) - q(dt/2)|
-    (first order in dt, as the touch within a step makes it) from the twin's values."""
+    """The Context, with each comparison given the time-step error 2 |err(dt) -
+    err(dt/2)| (first order in dt, as the touch within a step makes it) from the twin's
+    signed errors."""
 
     def __init__(self, ctx, twin: dict):
         self._ctx, self._twin = ctx, twin
@@ -449,12 +452,16 @@ class _WithDtError:
     def compare(self, tolerance, **kw):
         half = self._twin.get(_key(kw))
         if half is not None:
-            kw["dt_error"] = 2.0 * abs(kw["value"] - half)
+            kw["dt_error"] = 2.0 * abs(_deviation(self._ctx.tolerances[tolerance], kw) - half)
         return self._ctx.compare(tolerance, **kw)
 
 
 def _key(kw):
     return (kw["test"], kw["case"], kw["quantity"], kw["code"], kw.get("law", "scene"))
+
+
+def _deviation(tol, kw) -> float:
+    return tol.deviation(kw["value"], kw["reference"], kw.get("norm"))
 
 
 def run(ctx, cases=None):

@@ -57,18 +57,23 @@ class Tolerance:
                                  f"the suite gave no value for it")
         return self.value * scale
 
-    def measure(self, value: float, reference: float, norm: float | None = None) -> float:
-        diff = abs(value - reference)
-        if self.error == "bound":
-            return max(0.0, value - reference) / abs(reference)
+    def deviation(self, value: float, reference: float, norm: float | None = None) -> float:
+        """The signed error, in the units of the tolerance."""
+        diff = value - reference
         if self.error == "absolute":
             return diff
-        if self.error == "relative":
-            return diff / abs(reference) if reference != 0 else (0.0 if diff == 0 else math.inf)
+        if self.error in ("relative", "bound"):
+            return diff / abs(reference) if reference != 0 else (0.0 if diff == 0 else
+                                                                 math.copysign(math.inf, diff))
         if norm is None or norm == 0:
             raise ToleranceError(f"tolerance '{self.name}' is normalised; the suite gave no "
                                  f"scale")
         return diff / abs(norm)
+
+    def measure(self, value: float, reference: float, norm: float | None = None) -> float:
+        """The error judged: |deviation|, or for a bound only what exceeds it."""
+        dev = self.deviation(value, reference, norm)
+        return max(0.0, dev) if self.error == "bound" else abs(dev)
 
 
 @dataclass
