@@ -26,10 +26,10 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
     """Force-time history of the normal impacts, restitution against zeta, and the
     oblique sweeps (e_t, rebound spin, rebound angle) against the exact sliding curves."""
     from . import impact_theory as th
-    from .impacts import (D, laws, measure, normal_force, oscillator, t_touch,
-                          target_pair)
-    if "batch-mu0.5" in plan:
-        scene, units, _ = plan["batch-mu0.5"]
+    from .impacts import (D, LOW_BATCH, MAIN_BATCH, laws, measure, normal_force,
+                          oscillator, t_touch, target_pair)
+    if MAIN_BATCH in plan:
+        scene, units, _ = plan[MAIN_BATCH]
         c = scene.contact
         fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
         for ax, target in zip(axes, ("fixed", "pair")):
@@ -45,7 +45,7 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
                                                contact_duration(omega, zeta, rule)) / f_peak,
                         "k", ls=ls, lw=1, label=f"exact, {rule} rule")
             for code in ctx.codes:
-                o = outcomes.get(("batch-mu0.5", code))
+                o = outcomes.get((MAIN_BATCH, code))
                 if o is None or not o.finished:
                     continue
                 m = measure(o.result, units)[k]
@@ -86,7 +86,7 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
         fig.tight_layout()
         ctx.figure(fig, "restitution")
 
-    for name in ("batch-mu0.1", "batch-mu0.5"):
+    for name in (LOW_BATCH, MAIN_BATCH):
         if name not in plan or table.empty:
             continue
         scene, units, _ = plan[name]

@@ -45,7 +45,8 @@ NUMBER = 1
 NAME = "impacts"
 TITLE = "Impacts (Chung & Ooi 2011, linear spring-dashpot with Coulomb friction)"
 
-D = 0.005  # m, the paper's grain diameter
+TABLE1 = Scene()  # the paper's grain and contact constants
+D = TABLE1.particles.diameter
 DT = 2e-8  # s: ~500 steps per contact of Table 1 (t_c = 9.5e-6 s for a pair)
 SPEED = 0.2  # m/s, the speed of the oblique sweep (the normal speed of the others)
 N_FREE = 10  # free steps before the touch
@@ -57,6 +58,9 @@ E_SWEEP = (0.1, 0.3, 0.5, 0.7, 0.9, 0.99)  # restitution of the fixed unit, "pap
 E_SWEEP_QUICK = (0.1, 0.5, 0.99)
 SLIDE_MARGIN = 1.05  # a unit is tested as sliding from this factor above the threshold
 HEAVY = 1000.0  # the issue's heavier target, in grain masses
+MU_LOW = 0.1  # a low friction widens the range of gross sliding, as in Chung & Ooi's tests
+MAIN_BATCH = f"batch-mu{TABLE1.contact.mu:g}"  # Table 1's friction: the normal impacts too
+LOW_BATCH = f"batch-mu{MU_LOW:g}"
 
 
 @dataclass(frozen=True)
@@ -130,8 +134,8 @@ def _layout(units: list[Unit], dt: float) -> tuple[list[dict], float]:
     return bodies, len(units) * CELL * D
 
 
-def base_scene(units: list[Unit], dt: float, mu: float = 0.5, eta_n: float = 0.4,
-               rule: str = "paper") -> Scene:
+def base_scene(units: list[Unit], dt: float, mu: float = TABLE1.contact.mu,
+               eta_n: float = TABLE1.contact.eta_n, rule: str = "paper") -> Scene:
     """An impact scene: Table 1 contacts without caps (the law of Chung & Ooi's tests;
     Table 1's caps would not bind at these speeds), no gravity, no fluid, frames and
     contacts at every step, long enough for every unit to touch and part."""
@@ -338,11 +342,16 @@ def _compare_tangential(ctx, scene, unit, m, code):
         ctx.compare("impacts.sliding", quantity="rebound spin R w' / vn",
                     value=0.5 * D * m["w_g1"] / vn, reference=0.5 * D * ex["w_g"] / vn,
                     norm=0.5 * D * (ex["w_g"] - unit.w_g) / vn, law=law, **scale, **common)
-        angle = rebound_angle(ex["slip"], ex["vn"])
-        ctx.compare("impacts.sliding", quantity="rebound angle of the contact point",
-                    value=rebound_angle(m["slip1"], m["vn1"]), reference=angle,
-                    norm=angle - rebound_angle(vt - pair.radius * (unit.w_g + unit.w_b), vn),
-                    unit="deg", law=law, **scale, **common)
+        # the angle's error follows from those of the slip and of the rebound speed
+        s0 = vt - pair.radius * (unit.w_g + unit.w_b)
+        d_slip = scale["scale"] * abs(ex["slip"] - s0)
+        d_vn = step_error(scene, pair.m_star) * vn
+        spread = math.degrees((abs(ex["vn"]) * d_slip + abs(ex["slip"]) * d_vn)
+                              / (ex["slip"] ** 2 + ex["vn"] ** 2))
+        ctx.compare("impacts.rebound_angle", quantity="rebound angle of the contact point",
+                    value=rebound_angle(m["slip1"], m["vn1"]),
+                    reference=rebound_angle(ex["slip"], ex["vn"]), scale=spread, unit="deg",
+                    law=law, **common)
 
 
 def impulse_ratio(m: dict, pair: Pair, mu: float) -> float:
@@ -352,9 +361,10 @@ def impulse_ratio(m: dict, pair: Pair, mu: float) -> float:
 
 
 def _sticking(ctx, scene, units, measured, code, step_deg):
-    """The sticking range of the oblique sweep: each sticking impact's impulse ratio
-    beside the native model's, and the angle from which every impact of the sweep slides
-    (|J_t| reaches mu J_n) against the predicted threshold, tan theta = s0/vn."""
+    """The sticking range of the oblique sweep: each sticking impact's impulse ratio, and
+    the angle from which every impact of the sweep slides (|J_t| reaches mu J_n), which
+    lies at most one step of the sweep above the predicted threshold tan theta = s0/vn
+    (below it, the tangential spring's rebound may still give |J_t| = mu J_n)."""
     tol = ctx.tolerances["impacts.sliding"]
     c = scene.contact
     pair = target_pair("fixed", scene, own_inertia(code, scene))
@@ -377,10 +387,11 @@ def _sticking(ctx, scene, units, measured, code, step_deg):
         ctx.gap("oblique", f"sliding threshold, {code}, mu = {c.mu:g}",
                 "no angle of the sweep reached gross sliding")
         return
+    predicted = math.degrees(math.atan(threshold))
     ctx.compare("impacts.sliding_threshold", test="oblique", case=f"mu={c.mu:g}",
                 quantity="first angle of gross sliding", code=code, scene=scene,
-                value=first, reference=math.degrees(math.atan(threshold)), scale=step_deg,
-                unit="deg", law="own", k2=pair.k2, mu=c.mu)
+                value=first, reference=predicted + step_deg, unit="deg", law="own",
+                k2=pair.k2, mu=c.mu, predicted=predicted)
 
 
 # -- the suite ----------------------------------------------------------------------------
@@ -398,13 +409,14 @@ def _eta_for(e_target: float, scene: Scene) -> float:
 def scenes(quick: bool) -> dict:
     """{name: (scene, units, codes-or-None)}: None runs every code; a "paper" sweep
     scene runs natively only (the engines' input is the "clip" scene's). Without
-    `quick`, each scene has a twin at dt/2 ("NAME@dt/2") for the time-step error."""
+    `quick`, each scene has a twin at dt/2 ("NAME@half-dt") for the time-step error."""
     out = {}
     for dt in (DT,) if quick else (DT, 0.5 * DT):
         tag = "" if dt == DT else HALF
-        for mu, sweep in ((0.5, False), (0.1, True)):
+        for name, mu, sweep in ((MAIN_BATCH, TABLE1.contact.mu, False),
+                                (LOW_BATCH, MU_LOW, True)):
             units = _units(quick, sweep)
-            out[f"batch-mu{mu:g}{tag}"] = (base_scene(units, dt, mu=mu), units, None)
+            out[name + tag] = (base_scene(units, dt, mu=mu), units, None)
         units = _restitution_units(quick)
         probe = base_scene(units, dt)
         for e in (E_SWEEP_QUICK if quick else E_SWEEP):
@@ -416,7 +428,7 @@ def scenes(quick: bool) -> dict:
     return out
 
 
-HALF = "@dt/2"
+HALF = "@half-dt"
 
 
 class _Values:
@@ -480,8 +492,8 @@ def run(ctx, cases=None):
         if name + HALF in plan_:
             _compare_scene(twin, name + HALF, plan_, outcomes, [])
         _compare_scene(_WithDtError(ctx, twin.values), name, plan_, outcomes, rows)
-    if "batch-mu0.5" in plan_:
-        _heavy_gap(ctx, plan_["batch-mu0.5"][0])
+    if MAIN_BATCH in plan_:
+        _heavy_gap(ctx, plan_[MAIN_BATCH][0])
     table = pd.DataFrame(rows)
     ctx.table("impacts", table)
     figures.impacts(ctx, plan_, outcomes, table)

@@ -88,7 +88,11 @@ def table(summary: dict) -> str:
     records = pd.DataFrame(summary["records"])
     lines = []
     if len(records):
-        records["ratio"] = records["error"].astype(float) / records["tolerance"].astype(float)
+        error, tol = records["error"].astype(float), records["tolerance"].astype(float)
+        # a zero tolerance (a bound, an exact count): 0 where met, inf where not
+        records["ratio"] = (error / tol.where(tol > 0)).fillna(
+            error.where(tol.notna() & (error > 0)) * float("inf")).fillna(0.0)
+        records.loc[records["tolerance"].isna(), "ratio"] = float("nan")
         rank = {"pass": 0, "reported": 1, "fail": 2}
         head = f"{'suite':<15}{'test':<17}{'quantity':<38}{'code':<9}{'law':<6}{'n':>4}" \
                f"{'worst err/tol':>14}  status    rows"

@@ -4,8 +4,12 @@ step, beside what `bedload check` (bedload.stability.verdict) predicts for the s
 The map: a small dry bed (3 columns, 3 layers, a fixed row; the engine-equivalent law,
 so that every code integrates the law the check assumes) packed under gravity with kn
 from 1e5 to 1e9 N/m and dt as fractions and multiples of the check's critical step.
-eta_n and eta_s grow with sqrt(kn) so that every cell keeps Table 1's damping ratio:
-the cells then differ only in stiffness and step. Beside it, the paper's own cases: its
+eta_n (and eta_s, in Table 1's ratio) give every cell the pair damping ratio MAP_ZETA, so
+the cells differ only in stiffness and step, and a bed whose step is sound comes to rest
+within the packing on any path: at Table 1's damping ratio (0.007, e = 0.98) a grain left
+hopping on the surface can keep a bed from rest for longer, which says nothing about the
+step (seen in YADE at 0.9 dt_crit and kn = 1e5, 1e6: 0.087 and 0.014 m/s at the end).
+Beside it, the paper's own cases: its
 printed dt = 2e-5 s forced on the paper bed, kn 100 times Table 1's, and sheared beds up
 to tau* = 5.
 
@@ -42,7 +46,7 @@ NUMBER = 5
 NAME = "stiffness"
 TITLE = "Stiffness and time step (kn x dt map, the paper's dt forced, kn 100 x, tau* to 5)"
 
-TABLE1_KN = 9.45e6  # N/m (Table 1)
+MAP_ZETA = 0.1  # damping ratio of a pair in the map's cells (e = 0.73)
 KN_FULL = (1e5, 1e6, 1e7, 1e8, 1e9)
 KN_QUICK = (1e5, 1e7)
 FRACTIONS_FULL = (0.5, 0.9, 1.1, 2.0)  # dt / dt_crit
@@ -68,13 +72,13 @@ def small_bed(**changes) -> Scene:
 
 def map_scene(kn: float, fraction: float) -> Scene:
     """The map's cell: the dry small bed with the engine-equivalent law, kn (ks in Table
-    1's ratio), Table 1's damping ratio, dt = fraction x the check's dt_crit."""
+    1's ratio), the pair damping ratio MAP_ZETA, dt = fraction x the check's dt_crit."""
     t1 = Scene().contact
-    root = math.sqrt(kn / TABLE1_KN)
-    base = engine_equivalent(small_bed(**{
-        "fluid.enabled": False, "turbulence.enabled": False, "contact.kn": kn,
-        "contact.ks": kn * t1.ks / t1.kn, "contact.eta_n": t1.eta_n * root,
-        "contact.eta_s": t1.eta_s * root}))
+    dry = small_bed(**{"fluid.enabled": False, "turbulence.enabled": False})
+    eta_n = 2.0 * MAP_ZETA * math.sqrt(0.5 * dry.mass * kn)
+    base = engine_equivalent(dry.replace(**{
+        "contact.kn": kn, "contact.ks": kn * t1.ks / t1.kn, "contact.eta_n": eta_n,
+        "contact.eta_s": eta_n * t1.eta_s / t1.eta_n}))
     dt_crit = float(verdict(base)[1]["dt_crit"])
     return base.replace(**{"time.dt": fraction * dt_crit})
 

@@ -125,10 +125,9 @@ def test_map_cells_sit_at_their_fraction_of_the_checks_step():
     for kn in (1e5, 1e9):
         scene = stiffness.map_scene(kn, 2.0)
         assert scene.time.dt / verdict(scene)[1]["dt_crit"] == pytest.approx(2.0, rel=1e-9)
-        # Table 1's damping ratio at every kn
-        t1 = Scene()
-        zeta = scene.contact.eta_n / math.sqrt(scene.contact.kn)
-        assert zeta == pytest.approx(t1.contact.eta_n / math.sqrt(t1.contact.kn))
+        # one damping ratio at every kn
+        zeta = scene.contact.eta_n / (2 * math.sqrt(0.5 * scene.mass * scene.contact.kn))
+        assert zeta == pytest.approx(stiffness.MAP_ZETA)
 
 
 # -- suites 2 and 3: geometry and statics -------------------------------------------
