@@ -8,7 +8,7 @@ eta_n (and eta_s, in Table 1's ratio) give every cell the pair damping ratio MAP
 the cells differ only in stiffness and step, and a bed whose step is sound comes to rest
 within the packing on any path: at Table 1's damping ratio (0.007, e = 0.98) a grain left
 hopping on the surface can keep a bed from rest for longer, which says nothing about the
-step (seen in YADE at 0.9 dt_crit and kn = 1e5, 1e6: 0.087 and 0.014 m/s at the end).
+step.
 Beside it, the paper's own cases: its
 printed dt = 2e-5 s forced on the paper bed, kn 100 times Table 1's, and sheared beds up
 to tau* = 5.
