@@ -20,7 +20,6 @@ difference beyond their tolerance is reported with the rows that make the relax 
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pandas as pd
@@ -39,7 +38,7 @@ TITLE = "Contact forces on one shared packing (written out, loaded in every code
 DT = 2e-6  # s, as suite 2
 EVERY = 2e-5  # s between saved frames of the relax: 10 steps, many per period of the bed
 FULL = dict(layers=14, packing=0.3, relax=0.01)
-QUICK = dict(layers=4, packing=0.15, relax=0.004)
+QUICK = dict(layers=4, packing=0.25, relax=0.004)
 QUANTILES = (0.1, 0.25, 0.5, 0.75, 0.9)
 ROW_GAP = 0.4  # d: a gap this large between sorted centre elevations starts a new row
 

@@ -26,7 +26,7 @@ equivalence table that explains the difference.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -137,8 +137,9 @@ def _layout(units: list[Unit], dt: float) -> tuple[list[dict], float]:
 def base_scene(units: list[Unit], dt: float, mu: float = TABLE1.contact.mu,
                eta_n: float = TABLE1.contact.eta_n, rule: str = "paper") -> Scene:
     """An impact scene: Table 1 contacts without caps (the law of Chung & Ooi's tests;
-    Table 1's caps would not bind at these speeds), no gravity, no fluid, frames and
-    contacts at every step, long enough for every unit to touch and part."""
+    Table 1's es_max = 3.5 N would bind in the sliding impacts at mu = 0.5, where mu e_n
+    reaches 4 N), no gravity, no fluid, frames and contacts at every step, long enough
+    for every unit to touch and part."""
     bodies, width = _layout(units, dt)
     probe = Scene.from_dict({
         "fluid": {"enabled": False}, "turbulence": {"enabled": False},

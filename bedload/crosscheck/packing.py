@@ -44,7 +44,7 @@ TITLE = "Packing stability (same lattice and seed, still water, then a quiet int
 
 DT = 2e-6  # s: half the bed's critical step with Table 1 (bedload check: 3.65e-6 s)
 FULL = dict(layers=14, packing=0.3, quiet=0.05, variants=("engine-equivalent", "model"))
-QUICK = dict(layers=4, packing=0.15, quiet=0.02, variants=("engine-equivalent",))
+QUICK = dict(layers=4, packing=0.25, quiet=0.02, variants=("engine-equivalent",))
 EVERY = 1e-3  # s between frames
 ROW_SPLIT = 0.25  # d: contacts whose centres differ less than this in y lie within a row
 
