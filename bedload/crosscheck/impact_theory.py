@@ -17,6 +17,7 @@ which gives (the issue's forms, for a fixed target, K^2 = I / (m R^2)):
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -78,23 +79,35 @@ def normal_force(t, kn: float, eta_n: float, m_star: float, vn: float, rule: str
     return np.where(inside, force, 0.0)
 
 
+@functools.lru_cache(maxsize=64)
 def t_release(kn: float, eta_n: float, m_star: float) -> float:
-    """Time of the first zero of kn xi + eta_n xi' after the peak (the "clip" release)."""
+    """Time of the first zero of kn xi + eta_n xi' after the peak (the "clip" release),
+    by bisection between the peak and the half period pi / omega_d (where xi = 0 and
+    the dashpot pulls)."""
     omega, zeta, omega_d = oscillator(kn, eta_n, m_star)
-    amp_s = (kn - eta_n * zeta * omega) / omega_d
-    # F ~ amp_s sin + eta_n cos: zero where tan(omega_d t) = -eta_n / amp_s, in (pi/2, pi]
-    return (math.pi - math.atan2(eta_n, amp_s)) / omega_d
+    lo, hi = _t_peak(kn, eta_n, m_star), math.pi / omega_d
+
+    def force(t):
+        return float(normal_force(t, kn, eta_n, m_star, 1.0, "paper", math.inf))
+
+    for _ in range(100):  # halves the interval past the resolution of a double
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if force(mid) > 0.0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _t_peak(kn: float, eta_n: float, m_star: float) -> float:
+    omega, zeta, omega_d = oscillator(kn, eta_n, m_star)
+    a = zeta * omega
+    amp_s, amp_c = (kn - eta_n * a) / omega_d, eta_n
+    # F ~ exp(-a t) (A sin + B cos): dF/dt = 0 where (omega_d A - a B) cos = (a A + omega_d B) sin
+    return math.atan2(omega_d * amp_s - a * amp_c, a * amp_s + omega_d * amp_c) / omega_d
 
 
 def peak_force(kn: float, eta_n: float, m_star: float, vn: float) -> float:
     """Largest normal force of the impact (the same for both normal rules)."""
-    omega, zeta, omega_d = oscillator(kn, eta_n, m_star)
-    a = zeta * omega
-    amp_s, amp_c = (kn - eta_n * a) / omega_d, eta_n
-    # dF/dt = 0: (omega_d A - a B) cos = (a A + omega_d B) sin
-    t_peak = math.atan2(omega_d * amp_s - a * amp_c, a * amp_s + omega_d * amp_c) / omega_d
-    return vn * math.exp(-a * t_peak) * (amp_s * math.sin(omega_d * t_peak)
-                                          + amp_c * math.cos(omega_d * t_peak))
+    t_peak = _t_peak(kn, eta_n, m_star)
+    return float(normal_force(t_peak, kn, eta_n, m_star, vn, "paper", math.inf))
 
 
 def rebound(pair: Pair, vn: float, vt: float, w_g: float, w_b: float, mu: float,
