@@ -2,9 +2,10 @@
 checkout are linked into it as bedload/reference and bedload/templates), found through
 importlib.resources, so a wheel, an editable install and a checkout find them alike.
 
-    reference/scenes/*.toml             the paper's five cases and the verification scenes
-    reference/transport_formulas.csv    empirical bed-load formulas (bedload.analysis.formulas)
-    reference/claims.csv                the paper's claims (bedload.analysis.claims)
+    reference/scenes/*.toml               the paper's five cases and the verification scenes
+    reference/transport_formulas.csv      empirical bed-load formulas (bedload.analysis.formulas)
+    reference/claims.csv                  the paper's claims (bedload.analysis.claims)
+    reference/crosscheck_tolerances.toml  the tolerances of `bedload crosscheck`, with reasons
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from .errors import SceneError
 
 REFERENCE = files("bedload") / "reference"
 SCENES = REFERENCE / "scenes"
+CROSSCHECK_TOLERANCES = "crosscheck_tolerances.toml"
 
 
 def scene_names() -> list[str]:
@@ -39,6 +41,11 @@ def resolve_scene(argument) -> Path:
     if path.is_file() or stem not in scene_names():
         return path  # load_scene says so if it is missing
     return Path(str(scene_path(stem)))
+
+
+def crosscheck_tolerances():
+    """The tolerances of `bedload crosscheck`, each with its reason (bedload.crosscheck)."""
+    return REFERENCE / CROSSCHECK_TOLERANCES
 
 
 def transport_formulas_file():
