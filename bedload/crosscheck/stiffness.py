@@ -17,7 +17,7 @@ Each run is classified
     blew-up     it stopped: BlowUpError (native, or an engine whose state went
                 non-finite) or EngineError (an engine crashed, or ran past its time
                 limit); or it finished with a speed or an overlap past the native model's
-                blow-up bounds (bedload.native.run.NativeModel.limits: an engine keeps
+                blow-up bounds (bedload.native.run.NativeModel.bounds: an engine keeps
                 stepping a diverged state as long as it stays finite);
     inaccurate  it finished, but a settling bed is not at rest at the end (a loose grain
                 faster than REST_SPEED), or a contact overlapped deeper than the energy
@@ -129,8 +129,8 @@ def overlap_bound(scene: Scene, v_max: float) -> float:
 def blow_up_bounds(scene: Scene) -> tuple[float, float]:
     """(deepest overlap, top speed) past which the native model stops a run."""
     from ..native.run import NativeModel
-    overlap, speed2, _ = NativeModel(scene).limits
-    return overlap, math.sqrt(speed2)
+    bounds = NativeModel(scene).bounds
+    return bounds.overlap, math.sqrt(bounds.speed2)
 
 
 def classify(status: str, error: str, result, scene: Scene,
