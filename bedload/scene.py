@@ -131,8 +131,11 @@ class Time:
 class Output:
     every: float = key(1.0e-3, "s", "time between saved frames", **POSITIVE)
     contacts: bool = key(False, "", "save the contacts (forces, overlaps) at every frame")
-    collisions: bool = key(False, "", "count the contacts each grain starts between frames "
+    collisions: bool = key(False, "", "count the impacts each grain begins between frames "
                            "(native model: frames column `collisions`)")
+    collision_gap: float = key(0.01, "d", "a contact is an impact where its grains had been "
+                               "apart by more than this gap since their last contact (not "
+                               "the ringing of a packed bed)", **NON_NEGATIVE)
 
 
 @dataclass(frozen=True)
@@ -474,6 +477,8 @@ INERT = (
           lambda s: not s.fluid.enabled, "with fluid.enabled = false", refused=False),
     Inert(("turbulence.renewal_time", "turbulence.renewal_scale"),
           lambda s: not s.turbulence.enabled, "with turbulence.enabled = false", refused=False),
+    Inert(("output.collision_gap",), lambda s: not s.output.collisions,
+          "with output.collisions = false", refused=False),
     Inert(("contact.ks", "contact.eta_s", "contact.es_max"), lambda s: s.contact.mu == 0,
           "with contact.mu = 0 (no tangential spring)", refused=False),
     Inert(("turbulence.enabled", "turbulence.renewal_time", "turbulence.renewal_scale",

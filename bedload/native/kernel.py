@@ -123,7 +123,7 @@ def _motion_culprit(status, y, vx, vy, invm):
 
 
 def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight, fluid, turb,
-           starts, bounds):
+           collisions, bounds):
     """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
     value, rebuild due). `work` (structures.Work) holds one row per pair in the
     threaded build, so that a grain's gather reads one cache line per pair."""
@@ -134,9 +134,12 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
     # unsigned pair indices: see ZERO, ONE
     pi, pj = pairs.i.view(np.uint64), pairs.j.view(np.uint64)
     en, es, act, fno, fso = pairs.e_n, pairs.e_s, pairs.active, pairs.f_n, pairs.f_s
+    apart = pairs.apart
     rows, gnx, gny, gov, live, frc = work.rows, work.nx, work.ny, work.overlap, work.live, \
         work.forces
     fresh = work.fresh
+    if collisions is not None:
+        starts = collisions.count
     d, dt, width = law.d, law.dt, law.width
     reb2 = 0.25 * law.skin * law.skin
     ov_limit, v2_limit, y_floor = bounds.overlap, bounds.speed2, bounds.floor
@@ -178,6 +181,8 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
             else:
                 if THREADED:
                     gov[p] = 0.0
+                if collisions is not None and dist2 > collisions.reach2:
+                    apart[p] = 1
                 if act[p]:  # surfaces apart: the joint opens and its history is dropped
                     act[p] = 0
                     en[p] = 0.0
@@ -199,10 +204,12 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
                 e_n, e_s, f_n, f_s = _contact_law(
                     overlap, nx, ny, vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j], en[p], es[p],
                     act[p], law, cap_n, friction, cap_s)
-                if starts is not None:  # a contact begins: counted for both grains
+                if collisions is not None:  # an impact begins: counted for both grains
+                    impact = not act[p] and apart[p]
+                    apart[p] = 0
                     if THREADED:
-                        fresh[p] = 1 - act[p]
-                    elif not act[p]:
+                        fresh[p] = impact
+                    elif impact:
                         starts[i] += 1
                         starts[j] += 1
                 act[p] = 1
@@ -233,7 +240,7 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
                 frc[q, 1] = 0.0
                 frc[q, 2] = 0.0
                 frc[q, 3] = 0.0
-                if starts is not None:
+                if collisions is not None:
                     fresh[q] = 0
         if worst > ov_limit:
             culprit, value = _overlap_culprit(x, y, pi, pj, m, width, d)
@@ -284,7 +291,7 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
                     tq += frc[p, 2]
                 if hit:
                     touched[i] = 1
-                if starts is not None:
+                if collisions is not None:
                     for k in range(rows.shape[1]):
                         starts[i] += fresh[rows[i, k] & ~ROLE]
             else:  # the sums of pass 2, cleared for the next step
@@ -341,7 +348,7 @@ def work_arrays(pairs, n, threaded):
 
 
 def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, weight, fluid, turb,
-             starts, bounds):
+             collisions, bounds):
     """Advance n_steps. Returns (status, steps done, culprit grain, value, pairs,
     rebuilds); the pair list is rebuilt between `_steps` calls once some grain has moved
     half the skin, and f_n, f_s of the pairs hold the forces of the last step."""
@@ -352,7 +359,7 @@ def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, weight, fl
         status, ran, culprit, value, rebuild = _steps(
             n_steps - done, t0 + done * law.dt, grains, pairs,
             work_arrays(pairs, n, THREADED), law, friction, cap_n, cap_s, weight, fluid,
-            turb, starts, bounds)
+            turb, collisions, bounds)
         done += ran
         if not rebuild:
             return status, done, culprit, value, pairs, rebuilds

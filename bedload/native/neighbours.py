@@ -16,7 +16,7 @@ from .structures import Pairs
 def empty_pairs() -> Pairs:
     """A list with no pairs: the first build's `old`."""
     i, f = np.zeros(0, np.int64), np.zeros(0)
-    return Pairs(i, i, f, f, np.zeros(0, np.uint8), f, f)
+    return Pairs(i, i, f, f, np.zeros(0, np.uint8), f, f, np.zeros(0, np.uint8))
 
 
 @njit(cache=True)
@@ -83,19 +83,21 @@ def build_pairs(x, y, inv_mass, width, cutoff, old):
         if npairs >= 0:
             break
         cap *= 2
+    # a pair new to the list was farther than the cut-off at the last build: apart
     new = Pairs(pi[:npairs].copy(), pj[:npairs].copy(), np.zeros(npairs), np.zeros(npairs),
-                np.zeros(npairs, np.uint8), np.zeros(npairs), np.zeros(npairs))
+                np.zeros(npairs, np.uint8), np.zeros(npairs), np.zeros(npairs),
+                np.ones(npairs, np.uint8))
     _carry_history(x.size, old, new)
     return new
 
 
 @njit(cache=True)
 def _carry_history(n, old, new):
-    """Copy the springs, forces and contact flag of every pair of `old` in contact to
-    the same pair (i, j) of `new`."""
+    """Copy the springs, forces and flags of every pair of `old` that is in contact, or
+    has not been apart since, to the same pair (i, j) of `new`."""
     live = 0
     for p in range(old.i.size):
-        if old.active[p]:
+        if old.active[p] or not old.apart[p]:
             live += 1
     if live == 0:
         return
@@ -103,7 +105,7 @@ def _carry_history(n, old, new):
     src = np.empty(live, np.int64)
     k = 0
     for p in range(old.i.size):
-        if old.active[p]:
+        if old.active[p] or not old.apart[p]:
             keys[k] = old.i[p] * n + old.j[p]
             src[k] = p
             k += 1
@@ -119,7 +121,8 @@ def _carry_history(n, old, new):
             new.e_s[q] = old.e_s[p]
             new.f_n[q] = old.f_n[p]
             new.f_s[q] = old.f_s[p]
-            new.active[q] = 1
+            new.active[q] = old.active[p]
+            new.apart[q] = old.apart[p]
 
 
 ROLE = np.uint32(1 << 31)  # set in a grain's row where the grain is the pair's j

@@ -26,7 +26,7 @@ from ..scene import Scene
 from ..stability import describe, require_stable, verdict
 from . import kernel
 from .neighbours import build_pairs, empty_pairs
-from .structures import Bounds, Friction, Fluid, Grains, Law, Pairs, Turbulence
+from .structures import Bounds, Collisions, Fluid, Friction, Grains, Law, Pairs, Turbulence
 from .rng import seed_key
 
 # OpenMP first: with the TBB build these machines carry, two threads on a 15,000-grain
@@ -71,8 +71,11 @@ class NativeModel:
         if scene.turbulence_on:
             self.turb = Turbulence(xi=np.zeros(n), zeta=np.zeros(n), t_next=np.full(n, -np.inf),
                                    counter=np.zeros(n, np.int64), key=seed_key(scene.run.seed))
-        # contact starts per grain since the last frame, counted where a scene asks
-        self.starts = np.zeros(n, np.int64) if scene.output.collisions else None
+        # impacts per grain since the last frame, counted where a scene asks
+        self.collisions = None
+        if scene.output.collisions:
+            reach = d * (1.0 + scene.output.collision_gap)
+            self.collisions = Collisions(np.zeros(n, np.int64), reach * reach)
         self.bounds = self._bounds()
         self.threads = threads
         self._advance = kernel.advance
@@ -108,7 +111,7 @@ class NativeModel:
     def advance(self, n_steps, t0, fluid, turb):
         status, done, culprit, value, self.pairs, rebuilds = self._advance(
             n_steps, t0, self.grains, self.pairs, self.law, self.friction, self.cap_n,
-            self.cap_s, self.weight, fluid, turb, self.starts, self.bounds)
+            self.cap_s, self.weight, fluid, turb, self.collisions, self.bounds)
         self.steps += done
         self.rebuilds += rebuilds
         return status, done, culprit, value
@@ -122,8 +125,8 @@ class NativeModel:
                    y_origin=np.nan if self.y_origin is None else self.y_origin)
         if self.turb is not None:  # the arrays; the key follows from the seed
             out.update({f"turb_{k}": a for k, a in self.turb._asdict().items() if k != "key"})
-        if self.starts is not None:
-            out["starts"] = self.starts
+        if self.collisions is not None:
+            out["collisions"] = self.collisions.count
         return out
 
     def restore(self, saved: dict) -> dict:
@@ -140,8 +143,8 @@ class NativeModel:
             for k, a in self.turb._asdict().items():
                 if k != "key":
                     a[:] = saved.pop(f"turb_{k}")
-        if self.starts is not None:
-            self.starts[:] = saved.pop("starts")
+        if self.collisions is not None:
+            self.collisions.count[:] = saved.pop("collisions")
         return saved
 
     # -- what a frame holds ------------------------------------------------------------
@@ -161,9 +164,9 @@ class NativeModel:
                     fixed=self.fixed.copy(), ncontact=ncontact, touched=g.touched.copy())
         if self.scene.fluid_on:
             cols.update(fdx=g.fdx.copy(), fdy=g.fdy.copy())
-        if self.starts is not None:
-            cols["collisions"] = self.starts.copy()
-            self.starts[:] = 0
+        if self.collisions is not None:
+            cols["collisions"] = self.collisions.count.copy()
+            self.collisions.count[:] = 0
         g.touched[:] = 0
         return cols
 

@@ -14,7 +14,6 @@ Legend of the short names left (paper notation where the paper has one):
     x_ref, y_ref where a grain was at the last pair-list build (rebuild after skin/2)
     fdx, fdy     the fluid force on a grain (eqs. 1, 2)
     xi, zeta     a grain's two standard normals of the turbulence (eq. 16)
-    starts       contacts a grain began since the last frame (output.collisions; else None)
 """
 
 from collections import namedtuple
@@ -23,9 +22,10 @@ from collections import namedtuple
 # fixed grain: its motion is data, not code); the flags and forces a frame records
 Grains = namedtuple("Grains", "x y vx vy omega image inv_mass inv_inertia touched fdx fdy "
                               "x_ref y_ref")
-# the pair list with each pair's history: springs, whether it is in contact, and the
-# forces of the last step (the contact output)
-Pairs = namedtuple("Pairs", "i j e_n e_s active f_n f_s")
+# the pair list with each pair's history: springs, whether it is in contact, the forces
+# of the last step (the contact output), and whether the pair has been apart by the
+# collision gap since its last contact (its next contact is an impact)
+Pairs = namedtuple("Pairs", "i j e_n e_s active f_n f_s apart")
 # where one pair list's step keeps its intermediate values: the unit normal and overlap
 # by pair (threaded) or by contact (serial, the contacts' pair indices in `live`); the
 # contact forces (x, y, torque, and threaded the overlap) in one row per pair (threaded)
@@ -44,5 +44,9 @@ Fluid = namedtuple("Fluid", "table y_lo inv_dy c_quad c_lin y0")
 # each grain's draw (xi, zeta), when it renews, its draw counter, and the run's key
 # (bedload.native.rng)
 Turbulence = namedtuple("Turbulence", "xi zeta t_next counter key")
+# the impacts each grain began since the last frame: contacts of pairs that had been
+# apart by more than a gap, as the square of the centre distance `reach2` that marks
+# it (output.collisions; None where a scene does not count)
+Collisions = namedtuple("Collisions", "count reach2")
 # the blow-up bounds: deepest overlap (m), squared speed (m2/s2), lowest elevation (m)
 Bounds = namedtuple("Bounds", "overlap speed2 floor")

@@ -1,6 +1,8 @@
-"""The native model's count of contact starts (output.collisions): each contact a grain
-begins is counted once, in the frame interval it begins in, for both of its grains, in
-the serial and the threaded build alike.
+"""The native model's count of impacts (output.collisions): each contact a grain begins
+after its pair had been apart by more than output.collision_gap d is counted once, in
+the frame interval it begins in, for both of its grains, in the serial and the threaded
+build alike; the ringing of a packed bed, whose contacts open and close by nanometres,
+is not.
 
 The reference is independent of the kernel's counter: the pairs in the contact output
 of consecutive frames. With frames closer than a contact lasts (Table 1 contacts last
@@ -11,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from helpers import D, explicit_scene
+from helpers import D, explicit_scene, shipped
 
 
 def _box(rng):
@@ -26,7 +28,7 @@ def _box(rng):
             loose.append(dict(x=float(p[0]), y=float(p[1]), vx=float(v[0]), vy=float(v[1])))
     return explicit_scene(walls + loose, **{
         "domain.width": width, "time.dt": 2e-7, "time.duration": 0.01, "output.every": 5e-6,
-        "output.contacts": True, "output.collisions": True})
+        "output.contacts": True, "output.collisions": True, "output.collision_gap": 0.0})
 
 
 def _starts_from_contacts(result, n):
@@ -45,7 +47,7 @@ def _starts_from_contacts(result, n):
     return counts
 
 
-def test_contact_starts_are_counted_once_per_grain(run_scene):
+def test_every_contact_start_is_counted_once_per_grain(run_scene):
     scene = _box(np.random.default_rng(5))
     serial = run_scene(scene)
     f = serial.frames.sort_values(["t", "id"])
@@ -61,3 +63,19 @@ def test_contact_starts_are_counted_once_per_grain(run_scene):
     one, two = run_scene(short).frames, run_scene(short, threads=2).frames
     assert one["collisions"].sum() > 0
     assert np.array_equal(one["collisions"].to_numpy(), two["collisions"].to_numpy())
+
+
+def test_a_ringing_bed_is_not_colliding(run_scene):
+    """Under a flow, the packed bed below the moving layer rings: its nearly unloaded
+    contacts open and close many times a millisecond by gaps far below any impact's."""
+    scene = shipped("paper_tau1.50").replace(**{
+        "time.packing": 0.1, "time.duration": 0.05, "output.every": 5e-3,
+        "output.collisions": True})
+    counted = {}
+    for gap in (0.0, scene.output.collision_gap):
+        f = run_scene(scene.replace(**{"output.collision_gap": gap})).frames
+        deep = f[(f["t"] > 0) & ~f["fixed"] & (f["y"] < -7 * D)]
+        counted[gap] = deep["collisions"].sum() / deep["id"].nunique() / 0.05
+    print(f"\n[ringing bed] contact starts per deep grain and second: {counted}")
+    assert counted[0.0] > 1000.0  # the bed rings ...
+    assert counted[scene.output.collision_gap] < 0.01 * counted[0.0]  # ... without impacts
