@@ -28,8 +28,9 @@ from functools import partial
 from pathlib import Path
 
 from . import data
+from .build import tiled
 from .engines import run
-from .scene import Body, Scene, load_scene
+from .scene import Scene, load_scene
 
 COLUMNS = ("case", "code", "n", "steps", "wall_s", "ns_per_particle_step",
            "state_bytes_per_particle", "peak_rss_mb", "threads")
@@ -60,16 +61,6 @@ def packed_bed(scene: Scene, workdir: Path):
     f = result.frames
     last = f[f["t"] == f["t"].max()].sort_values("id")
     return last["x"].to_numpy(), last["y"].to_numpy(), last["fixed"].to_numpy()
-
-
-def tiled(scene: Scene, bed, copies: int, **changes) -> Scene:
-    """An explicit-body scene of `copies` packed beds side by side, at rest."""
-    x, y, fixed = bed
-    width = scene.width
-    bodies = [Body(x=float(xi + k * width), y=float(yi), fixed=bool(fi))
-              for k in range(copies) for xi, yi, fi in zip(x, y, fixed)]
-    return scene.replace(**{"body": bodies, "domain.width": width * copies,
-                            "fluid.origin": 0.0, **changes})
 
 
 def cases(quick: bool):

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .constants import ROW_GAP
-from .scene import Scene
+from .scene import Body, Scene
 
 
 @dataclass
@@ -66,6 +66,17 @@ def _bed(scene: Scene) -> Bodies:
     zeros = np.zeros(n)
     return Bodies(np.array(xs), np.array(ys), zeros.copy(), zeros.copy(), zeros.copy(),
                   np.array(fixed, dtype=bool))
+
+
+def tiled(scene: Scene, bed, copies: int, **changes) -> Scene:
+    """An explicit-body scene of `copies` copies of a bed (x, y, fixed: a packed bed's
+    centres, y in flow coordinates) side by side, at rest, with `scene`'s physics."""
+    x, y, fixed = bed
+    width = scene.width
+    bodies = [Body(x=float(xi + k * width), y=float(yi), fixed=bool(fi))
+              for k in range(copies) for xi, yi, fi in zip(x, y, fixed)]
+    return scene.with_bodies(bodies, **{"domain.width": width * copies, "fluid.origin": 0.0,
+                                        **changes})
 
 
 def surface_origin(y: np.ndarray, fixed: np.ndarray, scene: Scene) -> float:

@@ -297,6 +297,21 @@ class Scene:
             data[section][key] = value
         return Scene.from_dict(data)
 
+    def with_bodies(self, bodies, **changes) -> "Scene":
+        """This scene's physics with explicit bodies in place of its bed (and `changes`):
+        the keys only a bed uses go back to their defaults, bed.columns too where
+        domain.width sets the width."""
+        data = self.to_dict()
+        for section, name in (k.split(".") for k in BED_ONLY_KEYS):
+            data[section][name] = _default(section, name)
+        data["body"] = [dataclasses.asdict(b) if isinstance(b, Body) else b for b in bodies]
+        for dotted, value in changes.items():
+            section, _, name = dotted.partition(".")
+            data[section][name] = value
+        if data["domain"]["width"] > 0:
+            data["bed"]["columns"] = _default("bed", "columns")
+        return Scene.from_dict(data)
+
     def save(self, path) -> Path:
         path = Path(path)
         path.write_text(self.to_toml())
@@ -463,10 +478,11 @@ class Inert:
 
 
 _FLUID_KEYS = tuple(f"fluid.{f.name}" for f in fields(Fluid) if f.name != "enabled")
+BED_ONLY_KEYS = ("bed.layers", "bed.fixed_row", "bed.jitter", "time.packing",
+                 "fluid.origin_offset")
 INERT = (
-    Inert(("bed.layers", "bed.fixed_row", "bed.jitter", "time.packing", "fluid.origin_offset"),
-          lambda s: s.explicit, "in an explicit-body scene, which builds no bed and has no "
-          "packing stage (its flow origin is fluid.origin)", refused=True),
+    Inert(BED_ONLY_KEYS, lambda s: s.explicit, "in an explicit-body scene, which builds no "
+          "bed and has no packing stage (its flow origin is fluid.origin)", refused=True),
     Inert(("bed.columns",), lambda s: s.explicit and s.domain.width > 0,
           "in an explicit-body scene with domain.width > 0 (that sets the width)", refused=True),
     Inert(("fluid.origin",), lambda s: not s.explicit,

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..bench import tiled
+from ..build import tiled
 from ..scene import Scene
 from . import figures
 from .context import Job
