@@ -225,3 +225,27 @@ def stiffness(ctx, cells: pd.DataFrame):
     axes[0, 0].set_ylabel("dt / dt_crit")
     fig.tight_layout()
     ctx.figure(fig, "stiffness_map")
+
+
+def sheared(ctx, analyses):
+    """Suite 4: the number density and the mean particle velocity of each code against
+    y/d, with their errors, one row of panels per law."""
+    laws = sorted({name for name, _ in analyses if name != "model-no-caps"})
+    if not laws:
+        return
+    fig, axes = plt.subplots(len(laws), 2, figsize=(10, 4 * len(laws)), squeeze=False)
+    for row, law in zip(axes, laws):
+        for code in ctx.codes:
+            a = analyses.get((law, code))
+            if a is None:
+                continue
+            p = a.profiles
+            for ax, column, label in ((row[0], "number_density", "n d^2"),
+                                      (row[1], "up_over_ustar", "u_p / u*")):
+                ax.errorbar(p[column], p["y_over_d"], xerr=p[f"{column}_err"], ms=3,
+                            lw=0.8, capsize=2, **_style(code))
+                ax.set_xlabel(label)
+        row[0].set_ylabel(f"y/d ({law})")
+        row[0].legend(fontsize=8)
+    fig.tight_layout()
+    ctx.figure(fig, "sheared_profiles")

@@ -18,7 +18,7 @@ from . import output
 from .context import Context, require_native
 from .tolerances import load
 
-SUITE_MODULES = ("impacts", "packing", "contact_forces", "stiffness")
+SUITE_MODULES = ("impacts", "packing", "contact_forces", "sheared", "stiffness")
 
 
 def suites() -> dict:

@@ -1,0 +1,168 @@
+"""Suite 4, sheared flow: one paper case (tau* = 1.5) in every code, from the same
+lattice, seed and forcing statistics, analysed by the one shared analysis
+(bedload.analysis) and compared bin by bin with the combined statistical errors
+(bedload.analysis.compare).
+
+The run is chaotic: codes agree when their q* and profiles are statistically
+indistinguishable (|z| <= 3 for q*, chi2/ndof of a profile within three standard
+deviations of the chi2 distribution of its ndof, 1 + 3 sqrt(2/ndof)), or differ where
+rows of the equivalence table say why. Run for the engine-equivalent law (the three
+codes integrate one law) and, in the full configuration, for the model's (the engines
+then follow it only where their table says exact), with a native run of the model
+without its caps beside it: how often each cap binds, and what the caps do to q*.
+
+The engines' collision profile comes from their contact output (starts between frames,
+a lower bound: bedload.analysis.collisions), the native model's from its impact count;
+the two are shown, not judged.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from ..analysis.compare import compare_profiles, compare_scalars, summarize
+from ..analysis.pipeline import analyze
+from ..data import scene_path
+from ..scene import load_scene
+from . import figures
+from .variants import variant
+
+NUMBER = 4
+NAME = "sheared"
+TITLE = "Sheared flow (one paper case in every code, compared bin by bin)"
+
+CASE = "paper_tau1.50"
+DT = 2e-6  # s: within every code's limit for the paper bed (bedload check: 3.65e-6 s)
+FULL = dict(layers=14, packing=0.3, duration=3.0, t_from=1.0,
+            variants=("engine-equivalent", "model"))
+QUICK = dict(layers=6, packing=0.15, duration=0.3, t_from=0.1,
+             variants=("engine-equivalent",))
+NO_CAPS = {"contact.en_max": math.inf, "contact.es_max": math.inf}
+PROFILES = ("number_density", "up_over_ustar", "fdx_mean", "fdy_mean", "fdx_std")
+TRANSPORT = (("q_star", "q* (flux)"), ("q_star_crossings", "q* (seam crossings)"))
+
+
+def case_scene(quick: bool):
+    cfg = QUICK if quick else FULL
+    return load_scene(scene_path(CASE)).replace(**{
+        "bed.layers": cfg["layers"], "time.dt": DT, "time.packing": cfg["packing"],
+        "time.duration": cfg["duration"], "output.contacts": True,
+        "output.collisions": True})
+
+
+def scenes(quick: bool) -> dict:
+    """{name: scene}: each law, and (full) the model without caps for the native model."""
+    base = case_scene(quick)
+    out = {v: variant(base, v) for v in (QUICK if quick else FULL)["variants"]}
+    if "model" in out:
+        out["model-no-caps"] = base.replace(**NO_CAPS)
+    return out
+
+
+def cases(quick: bool = False) -> list[str]:
+    return list(scenes(quick))
+
+
+def run(ctx, names):
+    cfg = QUICK if ctx.quick else FULL
+    plan = {n: s for n, s in scenes(ctx.quick).items() if names is None or n in names}
+    jobs = []
+    for name, scene in plan.items():
+        jobs += ctx.jobs(name, scene, codes=("native",) if name == "model-no-caps" else None)
+    outcomes = ctx.run(jobs)
+    analyses, rows = {}, []
+    for name, scene in plan.items():
+        for code, o in ctx.finished(outcomes, name):
+            a = analyses[name, code] = analyze(o.result, t_from=cfg["t_from"])
+            t = a.transport
+            rows.append(dict(scene=name, code=code, q_star=t["q_star"],
+                             q_star_err=t["q_star_err"], q_star_crossings=t["q_star_crossings"],
+                             q_star_crossings_err=t["q_star_crossings_err"],
+                             t_from=t["t_from"], t_to=t["t_to"], block_s=t["block_s"],
+                             collisions=a.collision_method, **cap_binding(o.result, scene)))
+        _compare(ctx, name, scene, analyses)
+    _caps(ctx, plan, analyses)
+    ctx.table("sheared", pd.DataFrame(rows))
+    bins = [dict(scene=n, code=c, **r) for (n, c), a in analyses.items() if c != "native"
+            and (n, "native") in analyses
+            for r in compare_profiles(a.profiles, analyses[n, "native"].profiles,
+                                      list(PROFILES)).to_dict("records")]
+    ctx.table("sheared_profiles", pd.DataFrame(bins))
+    figures.sheared(ctx, analyses)
+
+
+def cap_binding(result, scene) -> dict:
+    """The share of the contacts at saved frames of the sheared run whose normal or
+    tangential spring sits at its cap (native: its springs e_n, e_s; NaN elsewhere or
+    without a cap)."""
+    c = result.contacts
+    c = c[c["t"] >= 0]
+    out = dict(cap_n_binding=math.nan, cap_s_binding=math.nan)
+    if not len(c) or c["e_n"].isna().all():
+        return out
+    if scene.cap_n is not None:
+        out["cap_n_binding"] = float((c["e_n"] >= scene.cap_n * (1 - 1e-12)).mean())
+    if scene.cap_s is not None and scene.friction_on:
+        out["cap_s_binding"] = float((c["e_s"].abs() >= scene.cap_s * (1 - 1e-12)).mean())
+    return out
+
+
+def chi2_bound(ndof: int) -> float:
+    """chi2/ndof three standard deviations above its mean for ndof degrees of freedom."""
+    return 1.0 + 3.0 * math.sqrt(2.0 / ndof)
+
+
+def _compare(ctx, name, scene, analyses):
+    ref = analyses.get((name, "native"))
+    if ref is None:
+        return
+    for code in ctx.engines:
+        a = analyses.get((name, code))
+        if a is None:
+            continue
+        common = dict(test=name, case="tau* = 1.5", code=code, scene=scene,
+                      reference_kind="native")
+        for key, label in TRANSPORT:
+            z = compare_scalars(a.transport[key], a.transport[f"{key}_err"],
+                                ref.transport[key], ref.transport[f"{key}_err"])
+            ctx.compare("sheared.q_star", quantity=label, value=a.transport[key],
+                        reference=ref.transport[key], norm=z["err"], **common)
+        summary = summarize(compare_profiles(a.profiles, ref.profiles, list(PROFILES)))
+        for row in summary.itertuples():
+            if not row.ndof:
+                continue
+            ctx.compare("sheared.profile", quantity=f"{row.quantity}(y): chi2/ndof over "
+                        f"{row.ndof} bins (max |z| {row.max_abs_z:.2g} at y/d = "
+                        f"{row.y_max_z:g})", value=row.chi2_ndof,
+                        **dict(common, reference=chi2_bound(row.ndof),
+                               reference_kind="chi2 bound"))
+        ctx.report(quantity="collision frequency at its peak (1/s): native impacts, "
+                   f"{code} from its contact output ({a.collision_method})",
+                   value=float(np.nanmax(a.profiles["collision_frequency"])),
+                   reference=float(np.nanmax(ref.profiles["collision_frequency"])),
+                   rows=("contact_output",), **{k: v for k, v in common.items()
+                                               if k != "reference_kind"})
+
+
+def _caps(ctx, plan, analyses):
+    """The native model's caps: how often each binds, and q* with and without them."""
+    if "model" not in plan or ("model", "native") not in analyses:
+        return
+    scene = plan["model"]
+    with_caps = analyses["model", "native"].transport
+    common = dict(test="model", case="tau* = 1.5", code="native", scene=scene)
+    binding = cap_binding(analyses["model", "native"].result, scene)
+    for key, what in (("cap_n_binding", "normal (en_max)"), ("cap_s_binding",
+                                                              "tangential (es_max)")):
+        ctx.report(quantity=f"share of contacts at the {what} cap", value=binding[key],
+                   **common)
+    if ("model-no-caps", "native") in analyses:
+        without = analyses["model-no-caps", "native"].transport
+        z = compare_scalars(with_caps["q_star"], with_caps["q_star_err"],
+                            without["q_star"], without["q_star_err"])
+        ctx.report(quantity=f"q* with the caps against without them (z = {z['z']:.2g})",
+                   value=with_caps["q_star"], reference=without["q_star"],
+                   reference_kind="native without caps", rows=("spring_caps",), **common)
