@@ -101,6 +101,11 @@ def cmd_warmup(args):
     return main(args)
 
 
+def cmd_crosscheck(args):
+    from .crosscheck.runner import main
+    return main(args)
+
+
 def cmd_demo(args):
     from .demo import demo
     for path in demo(Path(args.out), duration=args.duration, overwrite=args.overwrite):
@@ -120,6 +125,17 @@ def cmd_validate(args):
     print(validate(out, campaign=args.campaign, quick=args.quick, only=args.only,
                    progress=lambda line: print(line, file=sys.stderr)))
     return 0
+
+
+def cmd_analyze(args):
+    from .analysis.pipeline import analyze_dir
+    return analyze_dir(args.run_dir, out=args.out, t_from=args.t_from,
+                       figures=not args.no_figures)
+
+
+def cmd_sweep(args):
+    from .sweep import main
+    return main(args)
 
 
 def parser():
@@ -196,6 +212,41 @@ def parser():
     v.add_argument("--only", action="append", metavar="STAGE",
                    help="run only this stage (repeatable), keeping the others' outputs")
     v.set_defaults(func=cmd_validate)
+    x = sub.add_parser("crosscheck", help="the same setups in native, YADE and LIGGGHTS, "
+                       "against exact results and each other; exit 1 outside a tolerance")
+    x.add_argument("targets", nargs="*", metavar="SUITE|SCENE",
+                   help="suites (name or number) or scenes of a suite (--list); default all")
+    x.add_argument("--engines", default="native,yade,liggghts",
+                   help="codes to run, comma-separated (native always runs: the reference)")
+    x.add_argument("--quick", action="store_true", help="the short configuration (CI)")
+    x.add_argument("--out", default="crosscheck", help="directory for summary.json, tables, "
+                   "figures and runs")
+    x.add_argument("--list", action="store_true", help="list the suites and their scenes")
+    x.set_defaults(func=cmd_crosscheck)
+
+    # -- analysis (bedload.analysis) and the sweep of the paper's cases (bedload.sweep) --
+    a = sub.add_parser("analyze", help="the paper's figures 2-11, q* and claims of a run")
+    a.add_argument("run_dir")
+    a.add_argument("--out", help="output directory (default RUN_DIR/analysis)")
+    a.add_argument("--from", dest="t_from", type=float,
+                   help="start of the averaging window, s (default: after the spin-up)")
+    a.add_argument("--no-figures", action="store_true", help="tables only")
+    a.set_defaults(func=cmd_analyze)
+
+    s = sub.add_parser("sweep", help="the paper's five cases, seeds and engines, analysed")
+    s.add_argument("--cases", nargs="+", help="shipped scenes (default: the five paper cases)")
+    s.add_argument("--seeds", type=int, default=2, help="seeds 1..N per case")
+    s.add_argument("--engines", default="native", help="comma-separated: native,yade,liggghts")
+    s.add_argument("--duration", type=float, help="s of sheared flow (default: the scene's)")
+    s.add_argument("--packing", type=float,
+                   help="s of packing (default: the scene's; shorter for a quick sweep)")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="another scene key for every run (repeatable)")
+    s.add_argument("--from", dest="t_from", type=float, help="start of each analysis, s")
+    s.add_argument("--jobs", type=int, default=1, help="local processes")
+    s.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler")
+    s.add_argument("--out", default="sweep", help="output directory (continued if there)")
+    s.set_defaults(func=cmd_sweep)
     return p
 
 

@@ -2,7 +2,10 @@
 checkout are linked into it as bedload/reference and bedload/templates), found through
 importlib.resources, so a wheel, an editable install and a checkout find them alike.
 
-    reference/scenes/*.toml   the paper's five cases and the verification scenes
+    reference/scenes/*.toml               the paper's five cases and the verification scenes
+    reference/transport_formulas.csv      empirical bed-load formulas (bedload.analysis.formulas)
+    reference/claims.csv                  the paper's claims (bedload.analysis.claims)
+    reference/crosscheck_tolerances.toml  the tolerances of `bedload crosscheck`, with reasons
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from .errors import SceneError
 
 REFERENCE = files("bedload") / "reference"
 SCENES = REFERENCE / "scenes"
+CROSSCHECK_TOLERANCES = "crosscheck_tolerances.toml"
 
 
 def scene_names() -> list[str]:
@@ -37,3 +41,18 @@ def resolve_scene(argument) -> Path:
     if path.is_file() or stem not in scene_names():
         return path  # load_scene says so if it is missing
     return Path(str(scene_path(stem)))
+
+
+def crosscheck_tolerances():
+    """The tolerances of `bedload crosscheck`, each with its reason (bedload.crosscheck)."""
+    return REFERENCE / CROSSCHECK_TOLERANCES
+
+
+def transport_formulas_file():
+    """reference/transport_formulas.csv: empirical bed-load formulas with their sources."""
+    return REFERENCE / "transport_formulas.csv"
+
+
+def claims_file():
+    """reference/claims.csv: the paper's checkable sentences as records."""
+    return REFERENCE / "claims.csv"

@@ -39,6 +39,10 @@ class InterruptedRun(BedloadError):
     exit_code = 130
 
 
+class AnalysisError(BedloadError):
+    """A result cannot be analysed as asked (no sheared frames, an empty time window)."""
+
+
 class ReportError(BedloadError):
     """The report or its campaign cannot be built: no inputs, a bad campaign file, an
     output it cannot write."""

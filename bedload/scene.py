@@ -131,8 +131,11 @@ class Time:
 class Output:
     every: float = key(1.0e-3, "s", "time between saved frames", **POSITIVE)
     contacts: bool = key(False, "", "save the contacts (forces, overlaps) at every frame")
-    collisions: bool = key(False, "", "count the contacts each grain starts between frames "
+    collisions: bool = key(False, "", "count the impacts each grain begins between frames "
                            "(native model: frames column `collisions`)")
+    collision_gap: float = key(0.01, "d", "a contact is an impact where its grains had been "
+                               "apart by more than this gap since their last contact (not "
+                               "the ringing of a packed bed)", **NON_NEGATIVE)
 
 
 @dataclass(frozen=True)
@@ -292,6 +295,21 @@ class Scene:
                 raise SceneError(f"unknown scene key '{dotted}'"
                                  f"{_suggest(section, list(SECTIONS) + ['body'])}")
             data[section][key] = value
+        return Scene.from_dict(data)
+
+    def with_bodies(self, bodies, **changes) -> "Scene":
+        """This scene's physics with explicit bodies in place of its bed (and `changes`):
+        the keys only a bed uses go back to their defaults, bed.columns too where
+        domain.width sets the width."""
+        data = self.to_dict()
+        for section, name in (k.split(".") for k in BED_ONLY_KEYS):
+            data[section][name] = _default(section, name)
+        data["body"] = [dataclasses.asdict(b) if isinstance(b, Body) else b for b in bodies]
+        for dotted, value in changes.items():
+            section, _, name = dotted.partition(".")
+            data[section][name] = value
+        if data["domain"]["width"] > 0:
+            data["bed"]["columns"] = _default("bed", "columns")
         return Scene.from_dict(data)
 
     def save(self, path) -> Path:
@@ -460,10 +478,11 @@ class Inert:
 
 
 _FLUID_KEYS = tuple(f"fluid.{f.name}" for f in fields(Fluid) if f.name != "enabled")
+BED_ONLY_KEYS = ("bed.layers", "bed.fixed_row", "bed.jitter", "time.packing",
+                 "fluid.origin_offset")
 INERT = (
-    Inert(("bed.layers", "bed.fixed_row", "bed.jitter", "time.packing", "fluid.origin_offset"),
-          lambda s: s.explicit, "in an explicit-body scene, which builds no bed and has no "
-          "packing stage (its flow origin is fluid.origin)", refused=True),
+    Inert(BED_ONLY_KEYS, lambda s: s.explicit, "in an explicit-body scene, which builds no "
+          "bed and has no packing stage (its flow origin is fluid.origin)", refused=True),
     Inert(("bed.columns",), lambda s: s.explicit and s.domain.width > 0,
           "in an explicit-body scene with domain.width > 0 (that sets the width)", refused=True),
     Inert(("fluid.origin",), lambda s: not s.explicit,
@@ -474,6 +493,8 @@ INERT = (
           lambda s: not s.fluid.enabled, "with fluid.enabled = false", refused=False),
     Inert(("turbulence.renewal_time", "turbulence.renewal_scale"),
           lambda s: not s.turbulence.enabled, "with turbulence.enabled = false", refused=False),
+    Inert(("output.collision_gap",), lambda s: not s.output.collisions,
+          "with output.collisions = false", refused=False),
     Inert(("contact.ks", "contact.eta_s", "contact.es_max"), lambda s: s.contact.mu == 0,
           "with contact.mu = 0 (no tangential spring)", refused=False),
     Inert(("turbulence.enabled", "turbulence.renewal_time", "turbulence.renewal_scale",

@@ -19,6 +19,9 @@ SPECIALISATIONS = {
     "paper (packing in still water, then sheared with turbulence)": {},
     "sheared without turbulence": {"turbulence.enabled": False},
     "paper, counting contact starts": {"output.collisions": True},
+    # its packing stage is also the kernel of still water without caps
+    "engine-equivalent, sheared (no caps; bedload crosscheck)": {
+        "contact.en_max": math.inf, "contact.es_max": math.inf},
     "dry packing": _NO_FLUID,
     "dry packing without caps": {**_NO_FLUID, "contact.en_max": math.inf,
                                  "contact.es_max": math.inf},
