@@ -122,13 +122,6 @@ EQUIVALENCE = {
             "the run's setup, so the first half kick is a whole leapfrog kick: positions "
             "and spins follow the native leapfrog; saved velocities are at t, the native "
             "model's half a step earlier"),
-    "contact_counts": dict(
-        treatment="exact",
-        how="ncontact and touched from compute contact/atom, kept one step by fix "
-            "contacts: a frame reports the contacts of its last step's forces and any "
-            "contact since the previous frame, as the native model; a contact counts while "
-            "the grains overlap (the native model: while its incremental spring e_n > 0, "
-            "see normal_spring)"),
     "contact_output": dict(
         treatment="exact",
         how="compute pair/gran/local: the total force on i; fn, fs split from the "

@@ -87,13 +87,6 @@ EQUIVALENCE = {
         treatment="exact",
         how="NewtonIntegrator (damping 0): leapfrog as the native model; saved velocities "
             "at t - dt/2"),
-    "contact_counts": dict(
-        treatment="exact",
-        how="ncontact: the real interactions after the step's contact loop (the contacts "
-            "of the frame's last step); touched: any real interaction at a step since the "
-            "previous frame, as the native model; a contact counts while the grains "
-            "overlap (the native model: while its incremental spring e_n > 0, see "
-            "normal_spring)"),
     "contact_output": dict(
         treatment="approximated",
         how="fs is the elastic part of the shear force only (the law does not store its "

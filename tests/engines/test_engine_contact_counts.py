@@ -9,7 +9,7 @@ engines' no-tension rule, sphere inertia, and no friction: the codes start a con
 tangential spring differently, which moves grains by 1e-12 m within a few steps, enough
 to flip a grazing contact), so over these few steps their positions stay within 1e-10 m
 of the native ones. One difference of the laws stays (the equivalence tables'
-normal_spring and contact_counts rows): the engines count a contact while the grains
+normal_spring row): the engines count a contact while the grains
 overlap, the native model while its incremental spring e_n > 0, which can reach zero a
 step before the overlap does. So `ncontact` is compared on the grains where the native
 count equals the number of overlapping pairs at the step counted (all but a few, the test
