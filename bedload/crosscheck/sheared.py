@@ -116,6 +116,16 @@ def chi2_bound(ndof: int) -> float:
 
 
 def _compare(ctx, name, scene, analyses):
+    for code in ctx.codes:  # each code's q* by its two measures (bedload.analysis.transport)
+        a = analyses.get((name, code))
+        if a is not None:
+            t = a.transport
+            z = compare_scalars(t["q_star_crossings"], t["q_star_crossings_err"],
+                                t["q_star"], t["q_star_err"])
+            ctx.compare("sheared.q_star", test=name, case="tau* = 1.5", code=code,
+                        scene=scene, quantity="q* by the seam crossings against the flux",
+                        value=t["q_star_crossings"], reference=t["q_star"], norm=z["err"],
+                        reference_kind="same run", law="own")
     ref = analyses.get((name, "native"))
     if ref is None:
         return
