@@ -31,7 +31,8 @@ def cmd_run(args):
         raise BedloadError("run needs a SCENE (or --resume RUN_DIR)")
     # only the options given: the engine refuses one it does not have
     options = {k: v for k, v in dict(resume=bool(args.resume) or None, threads=args.threads,
-                                     mpi=args.mpi, timeout=args.timeout).items() if v is not None}
+                                     mpi=args.mpi, timeout=args.timeout,
+                                     route=args.route).items() if v is not None}
     result = run(scene, engine=args.engine, out=out, force=args.force,
                  overwrite=args.overwrite, progress=True, **options)
     for fmt in args.export or []:
@@ -62,7 +63,9 @@ def cmd_check(args):
 def cmd_generate(args):
     from . import engines
     if args.explain:
-        print(engines.explain(args.engine, _scene(args.scene) if args.scene else None))
+        options = {"route": args.route} if args.route else {}
+        print(engines.explain(args.engine, _scene(args.scene) if args.scene else None,
+                              **options))
         return 0
     if not args.out:
         raise BedloadError("generate needs --out DIR (or --explain)")
@@ -153,6 +156,8 @@ def parser():
     r.add_argument("--threads", type=int, help="OpenMP threads (native, yade)")
     r.add_argument("--mpi", type=int, help="MPI ranks (liggghts)")
     r.add_argument("--timeout", type=float, help="time limit of an engine run, s (yade, liggghts)")
+    r.add_argument("--route", choices=("fix", "deck"),
+                   help="liggghts: the compiled fluid fix (default) or the stock deck")
     r.add_argument("--export", action="append", choices=("lammps", "vtk"),
                    help="also write a LAMMPS dump (OVITO) or VTK files (ParaView)")
     r.set_defaults(func=cmd_run)
@@ -165,6 +170,8 @@ def parser():
     g.add_argument("scene", nargs="?")
     g.add_argument("--engine", required=True, choices=("yade", "liggghts"))
     g.add_argument("--out", help="directory for the generated input")
+    g.add_argument("--route", choices=("fix", "deck"),
+                   help="liggghts --explain: the table of the fix route (default) or the deck")
     g.add_argument("--explain", action="store_true",
                    help="print how the engine treats each element of the model")
     g.set_defaults(func=cmd_generate)

@@ -28,7 +28,8 @@ from ..errors import BedloadError
 
 ERRORS = ("relative", "absolute", "normalised", "bound")
 KEYS = {"value", "error", "scaled_by", "row", "rows", "reason", "unit"}
-ROWS = ("normal_spring", "spring_caps", "no_tension", "slip_rule", "inertia", "added_mass",
+ROWS = ("normal_spring", "tangential_spring", "spring_caps", "no_tension", "slip_rule",
+        "inertia", "added_mass",
         "buoyancy", "drag_law", "log_law_flow", "turbulence", "periodicity",
         "planar_constraint", "fixed_row", "integrator", "contact_output")
 NATIVE = "native"

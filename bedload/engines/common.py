@@ -471,7 +471,7 @@ def resolve_rows(table: dict, scene: Scene):
     elif not scene.turbulence_on:
         unused.append(("turbulence", "turbulence.enabled = false"))
     if not scene.friction_on:
-        unused.append(("slip_rule", "contact.mu = 0"))
+        unused += [("slip_rule", "contact.mu = 0"), ("tangential_spring", "contact.mu = 0")]
     if not initial_bodies(scene).fixed.any():
         unused.append(("fixed_row", "no fixed grain"))
     for row, why in unused:

@@ -68,6 +68,14 @@ EQUIVALENCE = {
         how="limitForce on: the total normal force (spring + dashpot) is clipped at zero; "
             "exact for contact.normal_rule = \"clip\", while the paper's rule lets it turn "
             "tensile (raises the restitution, bedload.stability.restitution)"),
+    "tangential_spring": dict(
+        treatment="approximated",
+        how="tangential history: kt times the shear displacement, a 3-D vector projected "
+            "into the contact's tangent plane every step and started at zero on a new "
+            "contact; the native spring e_s is a scalar along t = (-n_y, n_x), which turns "
+            "with the contact by construction, and starts from the part of the last step "
+            "in contact: they differ by the projection's integration error and by each "
+            "contact's first step"),
     "slip_rule": dict(
         treatment="approximated",
         how="tangential history: Coulomb limit mu |F_n| on kt * shear with F_n the total "

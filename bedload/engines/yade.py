@@ -40,6 +40,14 @@ EQUIVALENCE = {
         how="the total normal force (spring + dashpot) is clipped at zero; exact for "
             "contact.normal_rule = \"clip\", while the paper's rule lets it turn tensile "
             "(raises the restitution, bedload.stability.restitution)"),
+    "tangential_spring": dict(
+        treatment="approximated",
+        how="incremental shear force ks * (tangential displacement), a 3-D vector rotated "
+            "with the contact every step and started at zero on a new contact; the "
+            "native spring e_s is a scalar along t = (-n_y, n_x), which turns with the "
+            "contact by construction, and starts from the part of the last step in "
+            "contact: they differ by the rotation's integration error and by each "
+            "contact's first step"),
     "slip_rule": dict(
         treatment="approximated",
         how="Coulomb limit tan(phi) |F_n| on the elastic shear force with F_n the total "
