@@ -26,7 +26,7 @@ from . import common
 from . import fluidfix
 from ..flow import GAMMA, RENEWAL, ROOT_1MG2, SU_PHI, SV_PHI, U_E
 from ..constants import A3
-from ..native.rng import seed_key
+from ..draws import seed_key
 
 NAME = "liggghts"
 TITLE = "LIGGGHTS"

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from . import common
-from ..native.rng import seed_key
+from ..draws import seed_key
 
 NAME = "yade"
 TITLE = "YADE"

@@ -1,4 +1,5 @@
-"""Counter-based normal deviates: draw k of grain i is a pure function of (seed, i, k).
+"""Counter-based normal deviates (bedload.draws): draw k of grain i is a pure function of
+(seed, i, k).
 
 The kernel draws its turbulence from it. Each grain keeps its own draw counter, so the
 draws do not depend on the order grains are visited in: the same scene and seed give
@@ -9,25 +10,14 @@ the standard way to turn a counter into 64 well-distributed bits.
 
 import math
 
-import numpy as np
 from numba import njit, uint64
 
-GOLDEN = 0x9E3779B97F4A7C15  # 2^64 / phi: the splitmix64 increment
-STREAM = 0xD1B54A32D192ED03  # an odd multiplier that separates the grains' streams
-
-
-def seed_key(seed: int) -> np.uint64:
-    """The run's key: the seed mixed once, so nearby seeds share no draws."""
-    z = (seed * GOLDEN + GOLDEN) & ((1 << 64) - 1)
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & ((1 << 64) - 1)
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & ((1 << 64) - 1)
-    return np.uint64(z ^ (z >> 31))
-
+from ..draws import GOLDEN, MIX_1, MIX_2, STREAM
 
 @njit(cache=True)
 def _mix(z):
-    z = (z ^ (z >> uint64(30))) * uint64(0xBF58476D1CE4E5B9)
-    z = (z ^ (z >> uint64(27))) * uint64(0x94D049BB133111EB)
+    z = (z ^ (z >> uint64(30))) * uint64(MIX_1)
+    z = (z ^ (z >> uint64(27))) * uint64(MIX_2)
     return z ^ (z >> uint64(31))
 
 

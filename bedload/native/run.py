@@ -16,10 +16,11 @@ import numpy as np
 
 from .._version import __version__
 from ..build import initial_bodies, surface_origin
-from ..errors import BedloadError, BlowUpError, InterruptedRun, RunDirError
 from ..constants import (A2, ENERGY_SLACK, NEZU_U, OVERLAP_LIMIT, SETTLED_SLACK,
                          SETTLED_SPEED, SETTLED_TIME, SKIN, SPEED_FACTOR, SPEED_FLOOR,
                          TURBULENT_SIGMAS)
+from ..draws import seed_key
+from ..errors import BedloadError, BlowUpError, InterruptedRun, RunDirError
 from ..flow import FlowTable, log_law
 from ..results import FLUSH_FRAMES, ResultWriter, energy_columns, open_result, packing_record
 from ..scene import Scene
@@ -27,7 +28,6 @@ from ..stability import describe, require_stable, verdict
 from . import kernel
 from .neighbours import build_pairs, empty_pairs
 from .structures import Bounds, Collisions, Fluid, Friction, Grains, Law, Pairs, Turbulence
-from .rng import seed_key
 
 # OpenMP first: with the TBB build these machines carry, two threads on a 15,000-grain
 # bed gave 1.05x; with OpenMP 1.9x (see README, bedload bench)
@@ -70,7 +70,7 @@ class NativeModel:
         self.turb = None
         if scene.turbulence_on:
             self.turb = Turbulence(xi=np.zeros(n), zeta=np.zeros(n), t_next=np.full(n, -np.inf),
-                                   counter=np.zeros(n, np.int64), key=seed_key(scene.run.seed))
+                                   counter=np.zeros(n, np.int64), key=np.uint64(seed_key(scene.run.seed)))
         # impacts per grain since the last frame, counted where a scene asks
         self.collisions = None
         if scene.output.collisions:
