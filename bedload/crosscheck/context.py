@@ -49,7 +49,9 @@ class Outcome:
         return self.status == "finished"
 
 
-def _execute(job: Job, run_dir: Path) -> Outcome:
+def execute(job: Job, run_dir: Path) -> Outcome:
+    """Run one job into run_dir; how it ended, as an Outcome (never raised: the suites,
+    and the campaign's extreme cases, classify a blow-up, they do not stop at it)."""
     start = time.perf_counter()
     status, result, error = "finished", None, ""
     try:
@@ -100,11 +102,11 @@ class Context:
         root = self.out / "runs" / self.suite
         outcomes = {}
         with ThreadPoolExecutor(max_workers=ENGINE_WORKERS) as pool:
-            pending = {(j.name, j.code): pool.submit(_execute, j, root / j.name / j.code)
+            pending = {(j.name, j.code): pool.submit(execute, j, root / j.name / j.code)
                        for j in jobs if j.code != NATIVE}
             for j in jobs:
                 if j.code == NATIVE:
-                    outcomes[j.name, j.code] = _execute(j, root / j.name / j.code)
+                    outcomes[j.name, j.code] = execute(j, root / j.name / j.code)
             for key, future in pending.items():
                 outcomes[key] = future.result()
         for o in outcomes.values():

@@ -81,31 +81,46 @@ def write(ctx, summary: dict):
         pd.DataFrame(summary["cells"]).to_csv(ctx.out / "cells.csv", index=False)
 
 
+RANK = {"pass": 0, "reported": 1, "fail": 2}  # a group's status is its worst record's
+WORST_KEYS = ("suite", "test", "quantity", "code", "law")
+
+
+def worst(records: pd.DataFrame, keys=WORST_KEYS) -> pd.DataFrame:
+    """One row per group of `keys` (the records of summary.json as a table): `n`, the
+    worst error over its tolerance (`ratio`: NaN where no record of the group has a
+    tolerance; a zero tolerance, a bound or an exact count, gives 0 where met and inf
+    where not), `status` (fail, then reported, then pass), the counts of each status and
+    the equivalence rows named (`rows`)."""
+    keys = list(keys)
+    if records.empty:
+        return pd.DataFrame(columns=keys + ["n", "ratio", "status", *STATUSES, "rows"])
+    error, tol = records["error"].astype(float), records["tolerance"].astype(float)
+    ratio = (error / tol.where(tol > 0)).fillna(
+        error.where(tol.notna() & (error > 0)) * float("inf")).fillna(0.0)
+    ratio[tol.isna()] = float("nan")
+    rows = []
+    for key, group in records.assign(ratio=ratio).groupby(keys, sort=False):
+        status = max(group["status"], key=RANK.get)
+        rows.append(dict(zip(keys, key), n=len(group), ratio=group["ratio"].max(),
+                         status=status, **{s: int((group["status"] == s).sum())
+                                           for s in STATUSES},
+                         rows=sorted({r for rs in group["explained_by"] for r in rs})))
+    return pd.DataFrame(rows)
+
+
 def table(summary: dict) -> str:
     """One line per suite, test, quantity and code: cases, the worst error against its
     tolerance, the status (fail > reported > pass) and the rows named."""
-    records = pd.DataFrame(summary["records"])
     lines = []
-    if len(records):
-        error, tol = records["error"].astype(float), records["tolerance"].astype(float)
-        # a zero tolerance (a bound, an exact count): 0 where met, inf where not
-        records["ratio"] = (error / tol.where(tol > 0)).fillna(
-            error.where(tol.notna() & (error > 0)) * float("inf")).fillna(0.0)
-        records.loc[records["tolerance"].isna(), "ratio"] = float("nan")
-        rank = {"pass": 0, "reported": 1, "fail": 2}
+    if summary["records"]:
         head = f"{'suite':<15}{'test':<17}{'quantity':<38}{'code':<9}{'law':<6}{'n':>4}" \
                f"{'worst err/tol':>14}  status    rows"
         lines.append(head)
-        keys = ["suite", "test", "quantity", "code", "law"]
-        for key, group in records.groupby(keys, sort=False):
-            worst = group["status"].map(rank).max()
-            status = {v: k for k, v in rank.items()}[worst]
-            ratio = group["ratio"].max()
-            rows = sorted({r for rs in group["explained_by"] for r in rs})
-            lines.append(f"{key[0]:<15}{key[1][:16]:<17}{key[2][:37]:<38}{key[3]:<9}"
-                         f"{key[4]:<6}{len(group):>4}"
-                         f"{'' if pd.isna(ratio) else f'{ratio:14.3g}':>14}"
-                         f"  {status:<9} {','.join(rows)}")
+        for g in worst(pd.DataFrame(summary["records"])).itertuples():
+            lines.append(f"{g.suite:<15}{g.test[:16]:<17}{g.quantity[:37]:<38}{g.code:<9}"
+                         f"{g.law:<6}{g.n:>4}"
+                         f"{'' if pd.isna(g.ratio) else f'{g.ratio:14.3g}':>14}"
+                         f"  {g.status:<9} {','.join(g.rows)}")
     if summary["cells"]:
         cells = pd.DataFrame(summary["cells"])
         lines.append("")

@@ -1,26 +1,27 @@
 """`bedload validate`: the validation campaign of validation/campaign.toml, stage by
 stage, then the report of everything it wrote.
 
-The stages are the campaign's own (stability, work-precision, sensitivity) and other
-`bedload` subcommands (sweep, crosscheck, bench, analyze), which run as child processes
-through the CLI by name; a subcommand this installation does not have is recorded as
-missing, and the report's sections say what it would have produced. Every stage's
-wall time, status and command go into campaign.json beside the outputs, rewritten after
-each stage, so a campaign stopped half-way reports what it finished.
+The stages are the campaign's own (stability, work-precision, sensitivity, and the
+analysis windows of the sweep's runs) and other `bedload` subcommands (sweep,
+crosscheck, bench), which run as child processes through the CLI as a user would type
+them. Every stage's wall time, status and command go into campaign.json beside the
+outputs, rewritten after each stage, so a campaign stopped half-way reports what it
+finished.
 
     OUT/campaign.json      stages, machine, commit, the campaign file's path
     OUT/scenes/NAME.toml   the campaign's scenes, resolved (the report checks each)
     OUT/extremes.csv       the extreme cases run past the check (their runs are not kept)
     OUT/work_precision/    work_precision.csv
-    OUT/sensitivity/NAME/  runs of the variants (and their analysis)
-    OUT/sweep/, OUT/crosscheck/, OUT/bench.json   what those commands wrote
+    OUT/sensitivity/NAME/  runs of the variants and their analysis
+    OUT/sweep/NAME/        each `bedload sweep` of the campaign; the first seed's runs
+                           analysed again over shorter windows (RUN/window-Ts/)
+    OUT/crosscheck/, OUT/bench.json   what those commands wrote
     OUT/logs/STAGE.log     each child process's output
     OUT/report.html
 """
 
 from __future__ import annotations
 
-import argparse
 import copy
 import datetime
 import json
@@ -32,18 +33,20 @@ import tomllib
 from importlib.resources import files
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from .. import data
+from ..analysis import analyze, write
+from ..crosscheck.context import Job, execute
+from ..crosscheck.stiffness import agreement, classify, time_limit
 from ..engines import run
 from ..errors import BedloadError, ReportError, SceneError
-from ..results import atomic_write, atomic_write_json
+from ..results import atomic_write, atomic_write_json, open_result
 from ..scene import Scene, load_scene
 from ..stability import verdict
 from . import work_precision as wp
 from .build import build_report
-from .inputs import CAMPAIGN, EXTREMES, SCENES
+from .inputs import CAMPAIGN, DEFAULT_ANALYSIS, EXTREMES, EXTREMES_COLUMNS, SCENES
 from .provenance import machine, source
 
 CAMPAIGN_FILE = files("bedload") / "validation" / "campaign.toml"
@@ -89,39 +92,27 @@ def _get(config: dict, dotted: str):
     return node
 
 
-def subcommands() -> set:
-    """The subcommands this installation's `bedload` has."""
-    from ..cli import parser
-    actions = [a for a in parser()._actions if isinstance(a, argparse._SubParsersAction)]
-    return set(actions[0].choices)
-
-
-def bedload_command(args: list, log: Path, stdout: Path | None = None):
-    """Run `bedload ARGS` as a child process; (status, reason). Its output goes to
-    `log`, or, where `stdout` is given, its standard output there and its errors to
-    `log`."""
-    name = args[0]
-    if name not in subcommands():
-        return "missing", f"this bedload has no `{name}` command"
+def bedload_command(args: list, log: Path, stdout: Path | None = None) -> int:
+    """Run `bedload ARGS` as a child process; its exit code. Its output goes to `log`,
+    or, where `stdout` is given, its standard output there and its errors to `log`."""
     log.parent.mkdir(parents=True, exist_ok=True)
     argv = [sys.executable, "-m", "bedload.cli", *[str(a) for a in args]]
     with open(log, "w") as err:
         if stdout is None:
-            code = subprocess.run(argv, stdout=err, stderr=subprocess.STDOUT,
+            return subprocess.run(argv, stdout=err, stderr=subprocess.STDOUT,
                                   stdin=subprocess.DEVNULL).returncode
-        else:
-            with open(stdout, "w") as out:
-                code = subprocess.run(argv, stdout=out, stderr=err,
-                                      stdin=subprocess.DEVNULL).returncode
-    if code != 0:
-        return "failed", f"exit code {code}; log {log}"
-    return "done", ""
+        with open(stdout, "w") as out:
+            return subprocess.run(argv, stdout=out, stderr=err,
+                                  stdin=subprocess.DEVNULL).returncode
 
 
-def analyze(run_dir: Path, log: Path):
-    """`bedload analyze RUN_DIR --out RUN_DIR/analysis` where this bedload has the
-    command (the report finds its outputs there); (status, reason)."""
-    return bedload_command(["analyze", run_dir, "--out", Path(run_dir) / "analysis"], log)
+def _failed(code: int, log: Path) -> str:
+    """A failed command in words: its exit code and the last line it wrote."""
+    try:
+        lines = [line for line in log.read_text().splitlines() if line.strip()]
+    except OSError:
+        lines = []
+    return f"exit code {code}" + (f": {lines[-1].strip()}" if lines else "") + f"; log {log}"
 
 
 def _command_line(args) -> str:
@@ -131,7 +122,8 @@ def _command_line(args) -> str:
 # -- the stages -------------------------------------------------------------------------
 def stage_stability(config, out: Path, progress):
     """The campaign's scenes written out (the report checks each), and the extreme cases
-    run forced: each code's outcome beside the check's verdict."""
+    run forced on the paper's bed: what each code did, classified and held against the
+    check as the cross-check's suite 5 does (bedload.crosscheck.stiffness)."""
     names = config.get("stability", {}).get("scenes") or data.scene_names()
     (out / SCENES).mkdir(parents=True, exist_ok=True)
     for name in names:
@@ -139,42 +131,36 @@ def stage_stability(config, out: Path, progress):
     rows = []
     with tempfile.TemporaryDirectory(prefix="bedload-extremes-") as tmp:
         for case in config.get("stability", {}).get("extreme", []):
-            scene = load_scene(data.scene_path(case["scene"])).replace(**case.get("set", {}))
+            # contacts recorded: an overlap deeper than the energy bound is an inaccuracy
+            scene = load_scene(data.scene_path(case["scene"])).replace(
+                **{**case.get("set", {}), "output.contacts": True})
             scene.save(out / SCENES / f"{_slug(case['name'])}.toml")
             ok, worst = verdict(scene)
             for code in case.get("codes", config["campaign"]["codes"]):
                 progress(f"stability: {case['name']} in {code}")
-                why = wp.unavailable(code)
-                outcome, detail = ("missing", why) if why else \
-                    _forced(scene, code, Path(tmp) / _slug(case["name"]) / code)
-                rows.append(dict(case=case["name"], code=code, dt=scene.time.dt,
-                                 dt_crit=worst["dt_crit"],
-                                 predicted="stable" if ok else "unstable",
-                                 outcome=outcome, detail=detail))
-    table = pd.DataFrame(rows, columns=["case", "code", "dt", "dt_crit", "predicted", "outcome",
-                                        "detail"]).to_csv(index=False).encode()
+                observed, reason = _forced(scene, code, Path(tmp) / _slug(case["name"]) / code)
+                rows.append(dict(case=case["name"], code=code, kn=scene.contact.kn,
+                                 dt=scene.time.dt, dt_crit=float(worst["dt_crit"]),
+                                 predicted="stable" if ok else "unstable", observed=observed,
+                                 agreement=agreement(ok, observed), reason=reason))
+    table = pd.DataFrame(rows, columns=list(EXTREMES_COLUMNS)).to_csv(index=False).encode()
     atomic_write(out / EXTREMES, lambda fh: fh.write(table))
     return "done", "", f"{len(names)} scenes, {len(rows)} extreme runs"
 
 
 def _forced(scene: Scene, code: str, target: Path):
-    """Run past the check: (outcome, detail), the outcome one of "stable" (it finished
-    and its bed came to rest in the packing), "inaccurate" (it finished, the bed did not
-    come to rest), "blew up", "failed"."""
-    try:
-        result = run(scene, engine=code, out=target, force=True, overwrite=True)
-    except BedloadError as exc:
-        first = str(exc).splitlines()[0]
-        return ("blew up" if "blow-up" in first or "not finite" in first else "failed"), first
-    loose = result.frames[~result.frames["fixed"]]
-    speed = float(np.hypot(loose["vx"], loose["vy"]).max()) if len(loose) else 0.0
-    packing = result.meta.get("packing")
-    if packing is None:
-        return "stable", f"finished; top speed {speed:.3g} m/s"
-    outcome = "stable" if packing["at_rest"] else "inaccurate"
-    return outcome, (f"finished; top speed {speed:.3g} m/s; after {packing['duration']:g} s "
-                     f"of packing the fastest grain moves at {packing['vmax_final']:.2g} m/s "
-                     f"(at rest below {packing['rest_speed']:g})")
+    """Run past the check: (observed, reason), observed "stable", "inaccurate",
+    "blew-up" (bedload.crosscheck.stiffness.classify) or "not-run" (the engine is not
+    installed here). An engine run the check calls unstable gets the suite's time limit:
+    a diverged state can slow an engine down without stopping it."""
+    why = wp.unavailable(code)
+    if why:
+        return "not-run", why
+    outcome = execute(Job(code, scene, code, force=True, timeout=time_limit(scene)), target)
+    sheared = scene.fluid_on and scene.fluid.shields > 0
+    observed, reason, _ = classify(outcome.status, outcome.error, outcome.result, scene,
+                                   settles=not sheared)
+    return observed, reason or f"finished in {outcome.wall_s:.3g} s"
 
 
 def _slug(name: str) -> str:
@@ -207,35 +193,86 @@ def stage_bench(config, out: Path, progress):
         (["--engines"] if table.get("engines") else []) + \
         [a for case in table.get("cases", []) for a in ("--case", case)]
     progress(_command_line(args))
-    status, reason = bedload_command(args, out / "logs" / "bench.log", stdout=out / "bench.json")
-    if status != "done":
+    log = out / "logs" / "bench.log"
+    code = bedload_command(args, log, stdout=out / "bench.json")
+    if code != 0:
         (out / "bench.json").unlink(missing_ok=True)
-    return status, reason, _command_line(args)
+        return "failed", _failed(code, log), _command_line(args)
+    return "done", "", _command_line(args)
 
 
 def stage_sweep(config, out: Path, progress):
-    t = config["sweep"]
-    args = ["sweep", "--cases", ",".join(t["cases"]), "--seeds", t["seeds"],
-            "--engines", ",".join(t.get("engines", config["campaign"]["codes"])),
-            "--duration", t["duration"], "--jobs", t.get("jobs", 2), "--out", out / "sweep"]
-    progress(_command_line(args))
-    return (*bedload_command(args, out / "logs" / "sweep.log"),
-            _command_line(args))
+    """Each [[sweep]] of the campaign, `bedload sweep` into OUT/sweep/NAME; then the
+    first seed's runs analysed again over the last `windows` seconds of each (the
+    standard error against the averaged duration, section 4)."""
+    statuses, notes, commands = [], [], []
+    for t in config["sweep"]:
+        target = out / "sweep" / t["name"]
+        args = ["sweep", "--cases", ",".join(t["cases"]), "--seeds", t["seeds"],
+                "--engines", ",".join(t.get("engines", config["campaign"]["codes"])),
+                "--duration", t["duration"], "--jobs", t.get("jobs", 2), "--out", target] + \
+            [a for key, value in t.get("set", {}).items() for a in ("--set", f"{key}={value}")]
+        if "packing" in t:
+            args += ["--packing", t["packing"]]
+        progress(_command_line(args))
+        commands.append(_command_line(args))
+        log = out / "logs" / f"sweep-{t['name']}.log"
+        code = bedload_command(args, log)
+        # 1: some runs did not finish (runs.csv says which); the others are analysed
+        status = {0: "done", 1: "partial"}.get(code, "failed")
+        statuses.append(status)
+        if status != "done":
+            notes.append(f"{t['name']}: {_failed(code, log)}")
+        if status != "failed":
+            _windows(target, t.get("windows", []), progress)
+    status = "done" if all(s == "done" for s in statuses) else \
+        "failed" if all(s == "failed" for s in statuses) else "partial"
+    return status, "; ".join(notes), " && ".join(commands)
+
+
+def window_dir(seconds: float) -> str:
+    return f"window-{seconds:g}s"
+
+
+def _windows(sweep_dir: Path, windows, progress):
+    """The finished runs of seed 1 analysed over their last `windows` seconds (tables
+    only), beside the sweep's own analysis: RUN/window-Ts/. A window as long as the
+    sweep's own, or longer, is left out."""
+    try:
+        runs = pd.read_csv(sweep_dir / "runs.csv")
+    except (OSError, ValueError):
+        return
+    for row in runs[(runs["status"] == "finished") & (runs["seed"] == 1)].itertuples():
+        run_dir = sweep_dir / row.run_dir
+        result = None
+        for seconds in windows:
+            if seconds >= row.t_to - row.t_from:
+                continue
+            progress(f"sweep: {row.run_dir} analysed over its last {seconds:g} s")
+            result = result or open_result(run_dir)
+            write(analyze(result, t_from=row.t_to - seconds), run_dir / window_dir(seconds),
+                  figures=False)
 
 
 def stage_crosscheck(config, out: Path, progress):
+    """`bedload crosscheck` of the campaign's suites or scenes. Exit code 1 is a
+    comparison that failed: the stage is done, the report shows which."""
     t = config["crosscheck"]
-    args = ["crosscheck", *t["suites"], "--engines",
+    args = ["crosscheck", *t.get("targets", []), "--engines",
             ",".join(t.get("engines", config["campaign"]["codes"]))] + \
         (["--quick"] if t.get("quick") else []) + ["--out", out / "crosscheck"]
     progress(_command_line(args))
-    return (*bedload_command(args, out / "logs" / "crosscheck.log"),
-            _command_line(args))
+    log = out / "logs" / "crosscheck.log"
+    code = bedload_command(args, log)
+    if code == 1 and (out / "crosscheck" / "summary.json").is_file():
+        return "done", "some comparisons fail (section 6)", _command_line(args)
+    return ("done", "", _command_line(args)) if code == 0 else \
+        ("failed", _failed(code, log), _command_line(args))
 
 
 def stage_sensitivity(config, out: Path, progress):
     """The paper's case and its variants (scene keys changed), run natively and analysed
-    (`bedload analyze`, where this bedload has it)."""
+    (bedload.analysis, as `bedload analyze` does, into RUN/analysis)."""
     t = config["sensitivity"]
     base = load_scene(data.scene_path(t["case"])).replace(**t.get("set", {}))
     notes, ran = [], 0
@@ -247,11 +284,9 @@ def stage_sensitivity(config, out: Path, progress):
             continue
         target = out / "sensitivity" / _slug(variant["name"])
         progress(f"sensitivity: {variant['name']}")
-        run(scene, out=target, overwrite=True)
+        result = run(scene, out=target, overwrite=True)
+        write(analyze(result), target / DEFAULT_ANALYSIS, figures=False)
         ran += 1
-        status, reason = analyze(target, out / "logs" / f"analyze-{_slug(variant['name'])}.log")
-        if status != "done":
-            notes.append(f"{variant['name']}: analysis {status} ({reason})")
     status = "done" if not notes else "partial"
     return status, "; ".join(notes), f"{ran} runs of {t['case']}"
 

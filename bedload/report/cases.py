@@ -49,6 +49,13 @@ def shown(path: Path, roots) -> str:
     return str(path)
 
 
+def label(path: Path) -> str:
+    """A run directory's short name: its folder and the one above (a sweep's
+    paper_tau1.50/seed1, the campaign's sensitivity/paper)."""
+    path = Path(path)
+    return f"{path.parent.name}/{path.name}" if path.parent.name else path.name
+
+
 def seed_mean(values, errors):
     """Mean over independent seeds and its error, sqrt(sum err^2) / n."""
     values = np.asarray(values, dtype=float)

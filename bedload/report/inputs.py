@@ -2,6 +2,9 @@
 outputs of `bedload run`, `analyze`, `sweep`, `crosscheck`, `bench --json` and of the
 campaign's own stages. The file names, keys and columns are the input contract of
 docs/report.md; a file that breaks it is named in the report, not fatal.
+
+A cross-check's own run directories (its runs/) are its business: the report shows them
+through its summary.json, not as runs of their own.
 """
 
 from __future__ import annotations
@@ -28,19 +31,29 @@ ANALYSIS_TABLES = {
     "profiles": ("profiles.csv", ("y_over_d",)),
     "modes": ("modes.csv", ("mode", "definition", "thickness_over_d")),
     "collisions": ("collisions.csv", ("y_over_d",)),
-    "claims": ("claims.csv", ("id", "case", "quantity", "measured", "holds")),
+    "claims": ("claims.csv", ("id", "case", "quantity", "measured", "verdict")),
 }
+VERDICTS = ("holds", "does not hold", "undecided", "not measured")  # of a claim
+SWEEP = "sweep.json"
+SWEEP_CLAIMS = "sweep_claims.csv"  # beside sweep.json: claims.csv's columns and `engine`
+SWEEP_CLAIMS_COLUMNS = ANALYSIS_TABLES["claims"][1] + ("engine",)
 CROSSCHECK = "summary.json"
-COMPARISON_KEYS = ("suite", "name", "quantity", "values", "pass")
-STIFFNESS_MAP = "stiffness_map.csv"  # crosscheck suite 5, beside its summary.json
-STIFFNESS_COLUMNS = ("code", "kn", "dt", "dt_crit", "predicted", "outcome")
+CROSSCHECK_SCHEMA = "bedload-crosscheck/1"  # bedload.crosscheck.output.SCHEMA
+CROSSCHECK_KEYS = ("suites", "records", "cells", "gaps")
+RECORD_KEYS = ("suite", "test", "case", "quantity", "code", "value", "reference", "error",
+               "tolerance", "status", "explained_by")
+CELL_KEYS = ("case", "code", "kn", "dt", "dt_crit", "dt_over_crit", "fraction", "predicted",
+             "observed", "agreement", "reason")
 BENCH = "bench.json"
 WORK_PRECISION = "work_precision.csv"
 WORK_PRECISION_COLUMNS = ("case", "quantity", "code", "dt", "wall_s", "error", "tolerance",
                           "status")
 EXTREMES = "extremes.csv"
-EXTREMES_COLUMNS = ("case", "code", "dt", "dt_crit", "predicted", "outcome", "detail")
+EXTREMES_COLUMNS = ("case", "code", "kn", "dt", "dt_crit", "predicted", "observed", "agreement",
+                    "reason")
 CAMPAIGN = "campaign.json"
+DEFAULT_ANALYSIS = "analysis"  # RUN_DIR/analysis: where `bedload analyze` writes
+CROSSCHECK_RUNS = "runs"  # a cross-check's run directories, beside its summary.json
 SCENES = "scenes"  # a campaign's resolved scenes, NAME.toml
 
 
@@ -55,13 +68,24 @@ class Analysis:
     collisions: pd.DataFrame | None = None
     claims: pd.DataFrame | None = None
 
+    @property
+    def span(self) -> float:
+        """s averaged (t_to - t_from of transport.json; 0 without one)."""
+        t = self.transport
+        return float(t["t_to"] - t["t_from"]) if t else 0.0
+
 
 @dataclass
 class Run:
     dir: Path
     meta: dict
     scene: Scene
-    analysis: Analysis | None = None
+    analysis: Analysis | None = None  # the run's analysis (see _link)
+    windows: list = field(default_factory=list)  # its other analyses: other windows
+
+    @property
+    def analyses(self) -> list:
+        return ([self.analysis] if self.analysis else []) + self.windows
 
     @property
     def code(self) -> str:
@@ -72,13 +96,25 @@ class Run:
 
 
 @dataclass
+class Crosscheck:
+    """What `bedload crosscheck` wrote in one directory: summary.json, with its records
+    and cells as tables."""
+
+    dir: Path
+    summary: dict
+    records: pd.DataFrame
+    cells: pd.DataFrame
+
+
+@dataclass
 class Inputs:
     roots: list
     runs: list = field(default_factory=list)
-    crosschecks: list = field(default_factory=list)  # (dir, summary dict)
+    crosschecks: list = field(default_factory=list)  # Crosscheck
+    sweeps: list = field(default_factory=list)  # (dir, sweep.json dict)
+    sweep_claims: pd.DataFrame | None = None
     bench: list = field(default_factory=list)  # records of bedload bench --json
     work_precision: pd.DataFrame | None = None
-    stiffness: pd.DataFrame | None = None
     extremes: pd.DataFrame | None = None
     scenes: dict = field(default_factory=dict)  # name -> Scene, from campaigns' scenes/
     campaigns: list = field(default_factory=list)  # (dir, campaign.json dict)
@@ -87,7 +123,14 @@ class Inputs:
     @property
     def empty(self) -> bool:
         return not (self.runs or self.crosschecks or self.bench or self.campaigns
-                    or self.work_precision is not None or self.extremes is not None)
+                    or self.sweeps or self.work_precision is not None
+                    or self.extremes is not None)
+
+    @property
+    def cells(self) -> pd.DataFrame | None:
+        """The stiffness and time-step cells of every cross-check (suite 5), or None."""
+        tables = [c.cells for c in self.crosschecks if len(c.cells)]
+        return pd.concat(tables, ignore_index=True) if tables else None
 
 
 def collect(paths) -> Inputs:
@@ -107,6 +150,8 @@ def collect(paths) -> Inputs:
             dirs[:] = sorted(d for d in dirs if not d.startswith(".")
                              and not ("meta.json" in files and d in STREAMS))
             _read_dir(here, set(files), found, analyses)
+            if found.crosschecks and found.crosschecks[-1].dir == here:
+                dirs[:] = [d for d in dirs if d != CROSSCHECK_RUNS]
     _link(analyses, found)
     found.runs.sort(key=lambda r: (r.scene.explicit, r.scene.fluid.shields, str(r.dir)))
     return found
@@ -132,19 +177,14 @@ def _read_dir(here: Path, files: set, found: Inputs, analyses: list):
     if TRANSPORT in files or any(name in files for name, _ in ANALYSIS_TABLES.values()):
         analyses.append(_read_analysis(here, files, found))
     if CROSSCHECK in files:
-        summary = _json(here / CROSSCHECK, found)
-        # a summary.json without comparisons is someone else's (`bedload demo` writes one)
-        if isinstance(summary, dict) and "comparisons" in summary:
-            bad = [c for c in summary["comparisons"] if not isinstance(c, dict)
-                   or any(k not in c for k in COMPARISON_KEYS)]
-            if bad:
-                found.problems.append(f"{here / CROSSCHECK}: {len(bad)} comparisons lack "
-                                      f"one of {', '.join(COMPARISON_KEYS)}")
-            summary["comparisons"] = [c for c in summary["comparisons"] if c not in bad]
-            found.crosschecks.append((here, summary))
-        if STIFFNESS_MAP in files:
-            found.stiffness = _concat(found.stiffness,
-                                      _csv(here / STIFFNESS_MAP, STIFFNESS_COLUMNS, found))
+        _read_crosscheck(here, found)
+    if SWEEP in files:
+        record = _json(here / SWEEP, found)
+        if isinstance(record, dict):
+            found.sweeps.append((here, record))
+        if SWEEP_CLAIMS in files:
+            found.sweep_claims = _concat(found.sweep_claims, _csv(
+                here / SWEEP_CLAIMS, SWEEP_CLAIMS_COLUMNS, found))
     if BENCH in files:
         _read_bench(here / BENCH, found)
     if WORK_PRECISION in files:
@@ -163,6 +203,32 @@ def _read_dir(here: Path, files: set, found: Inputs, analyses: list):
                     found.problems.append(f"{toml}: {exc}")
 
 
+def _read_crosscheck(here: Path, found: Inputs):
+    """summary.json of `bedload crosscheck` (schema CROSSCHECK_SCHEMA); a summary.json
+    with no schema is someone else's (`bedload demo` writes one)."""
+    path = here / CROSSCHECK
+    summary = _json(path, found)
+    if not isinstance(summary, dict) or "schema" not in summary:
+        return
+    if summary["schema"] != CROSSCHECK_SCHEMA:
+        found.problems.append(f"{path}: schema {summary['schema']}; this report reads "
+                              f"{CROSSCHECK_SCHEMA}")
+        return
+    if not _has(summary, CROSSCHECK_KEYS, path, found):
+        return
+    tables = []
+    for key, columns in (("records", RECORD_KEYS), ("cells", CELL_KEYS)):
+        rows = summary[key]
+        bad = sum(not isinstance(r, dict) or any(c not in r for c in columns) for r in rows)
+        if bad:
+            found.problems.append(f"{path}: {bad} of its {key} lack one of "
+                                  f"{', '.join(columns)}")
+            return
+        tables.append(pd.DataFrame(rows, columns=None if rows else list(columns)))
+    records, cells = tables
+    found.crosschecks.append(Crosscheck(here, summary, records, cells.assign(source=str(path))))
+
+
 def _read_analysis(here: Path, files: set, found: Inputs) -> Analysis:
     a = Analysis(here)
     if TRANSPORT in files:
@@ -177,8 +243,12 @@ def _read_analysis(here: Path, files: set, found: Inputs) -> Analysis:
 
 def _link(analyses: list, found: Inputs):
     """Each analysis to its run: the run directory itself, its parent (RUN/analysis/), or
-    the run named by transport.json's `run` (relative to the analysis directory)."""
+    the run named by transport.json's `run` (relative to the analysis directory). A run
+    analysed more than once (over other windows) has as its analysis the one in its own
+    directory or in RUN/analysis (where `bedload analyze` and the sweep write), else the
+    one that averages longest; the others are its windows (section 4)."""
     by_dir = {r.dir.resolve(): r for r in found.runs}
+    of_run = {}
     for a in analyses:
         named = (a.transport or {}).get("run")
         candidates = [a.dir, a.dir.parent] + ([a.dir / named] if named else [])
@@ -186,8 +256,12 @@ def _link(analyses: list, found: Inputs):
         if run is None:
             found.problems.append(f"{a.dir}: analysis outputs without their run directory "
                                   f"(give the run directory too, or `run` in {TRANSPORT})")
-        elif run.analysis is None or a.dir == run.dir:
-            run.analysis = a
+        else:
+            of_run.setdefault(id(run), (run, []))[1].append(a)
+    for run, found_analyses in of_run.values():
+        default = [a for a in found_analyses if a.dir in (run.dir, run.dir / DEFAULT_ANALYSIS)]
+        run.analysis = (default or sorted(found_analyses, key=lambda a: -a.span))[0]
+        run.windows = [a for a in found_analyses if a is not run.analysis]
 
 
 def _read_bench(path: Path, found: Inputs):

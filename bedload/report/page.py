@@ -39,6 +39,25 @@ class Figure:
 
 
 @dataclass
+class Heading:
+    """A sub-heading with an anchor of its own (a suite of the cross-check)."""
+
+    text: str
+    anchor: str
+    kind: str = "heading"
+
+
+@dataclass
+class Details:
+    """Blocks folded away under a one-line summary (a long table), opened by a click:
+    HTML's own <details>, no script."""
+
+    summary: str
+    blocks: list
+    kind: str = "details"
+
+
+@dataclass
 class Missing:
     """An input the section needs and does not have, with the command that makes it."""
 
@@ -60,7 +79,13 @@ class Section:
 
     @property
     def has_data(self) -> bool:
-        return any(b.kind in ("table", "figure") for b in self.blocks)
+        return holds_data(self.blocks)
+
+
+def holds_data(blocks) -> bool:
+    """Whether any of the blocks (or of the folded ones) is a table or a figure."""
+    return any(b.kind in ("table", "figure") or (b.kind == "details" and holds_data(b.blocks))
+               for b in blocks)
 
 
 @dataclass
@@ -73,7 +98,8 @@ class Check:
     tolerance: str
     errors: dict  # code -> text
     passed: bool | None  # None: not decided (a code failed to run)
-    anchor: str
+    anchor: str  # the section that shows it
+    href: str = ""  # a place within that section, where there is one
 
 
 def num(x, digits: int = 4) -> str:

@@ -1,13 +1,15 @@
 """The validation report (bedload.report): built from the short campaign (`bedload validate
---quick`), every section holds data or says which input is missing and the command that
-makes it; the page reads the input contract of docs/report.md (constructed analysis and
-cross-check outputs show up as given); it is self-contained; and a real headless browser
-renders it, loads every image and logs no error.
+--quick`, every producer run as a user runs it), every section holds data and none says
+an input is missing; the page reads the input contract of docs/report.md (constructed
+analysis and cross-check outputs in the producers' own layout and schema show up as
+given); it is self-contained; and a real headless browser renders it, loads every image
+and logs no error.
 """
 
 from __future__ import annotations
 
 import json
+import re
 import shutil
 
 import matplotlib
@@ -19,18 +21,14 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
 from bedload.cli import main  # noqa: E402
+from bedload.crosscheck.output import SCHEMA  # noqa: E402
 from bedload.report.build import build_report  # noqa: E402
-from bedload.report.campaign import load_campaign, subcommands  # noqa: E402
+from bedload.report.campaign import load_campaign  # noqa: E402
 from bedload.report.work_precision import observed_order  # noqa: E402
 from report_helpers import chromium, need_browser, open_page, sections_of  # noqa: E402
 
 SECTIONS = ("runs", "dashboard", "stability", "work-precision", "equivalence", "crosscode",
             "paper-figures", "transport", "claims", "performance")
-# the sections whose inputs the short campaign makes itself, and those made by commands
-# that may not exist in this bedload (then the section must name them)
-OWN = ("runs", "dashboard", "stability", "work-precision", "equivalence", "performance")
-BY_COMMAND = {"crosscode": "crosscheck", "paper-figures": "analyze", "transport": "analyze",
-              "claims": "analyze"}
 
 
 @pytest.fixture(scope="module")
@@ -44,33 +42,46 @@ def test_quick_campaign_records_every_stage(campaign):
     record = json.loads((campaign / "campaign.json").read_text())
     config = load_campaign(quick=True)
     assert [s["name"] for s in record["stages"]] == config["campaign"]["stages"]
-    available = subcommands()
     for stage in record["stages"]:
-        assert stage["wall_s"] >= 0
-        if stage["name"] in ("sweep", "crosscheck") and stage["name"] not in available:
-            assert stage["status"] == "missing" and stage["name"] in stage["reason"]
-        elif stage["name"] in ("stability", "work-precision", "bench"):
-            assert stage["status"] == "done", stage
+        assert stage["status"] == "done" and stage["wall_s"] >= 0, stage
     assert record["machine"]["cores"] >= 1 and record["source"]["version"]
+    # the producers' own outputs, where the campaign put them
+    summary = json.loads((campaign / "crosscheck" / "summary.json").read_text())
+    assert summary["schema"] == SCHEMA and set(summary["codes"]) == {"native", "yade",
+                                                                      "liggghts"}
+    assert (campaign / "sweep" / "native" / "sweep_claims.csv").is_file()
+    windows = sorted(campaign.glob("sweep/native/runs/native/*/seed1/window-*s/transport.json"))
+    assert len(windows) == 2 * len(config["sweep"][0]["windows"])
 
 
-def test_every_section_holds_data_or_names_what_is_missing(campaign):
+def test_every_section_holds_data(campaign):
+    """Every producer exists: no section of the quick campaign's page says an input is
+    missing, each shows tables or figures, and the cross-check's runs are its own."""
     html = (campaign / "report.html").read_text()
     sections, _ = sections_of(html)
     assert tuple(sections) == SECTIONS
-    available = subcommands()
     for name, s in sections.items():
-        data = s["tables"] + s["images"]
-        assert data or s["missing"], f"section {name} is empty"
-        for m in s["missing"]:
-            assert m["command"].strip(), f"section {name}: a missing input without a command"
-        if name in OWN:
-            assert data, f"section {name} has no data from the campaign: {s['missing']}"
-        elif BY_COMMAND[name] not in available:
-            commands = " ".join(m["command"] for m in s["missing"])
-            assert f"bedload {BY_COMMAND[name]}" in commands or \
-                (name == "transport" and "bedload sweep" in commands), (name, s["missing"])
+        assert not s["missing"], f"section {name}: {s['missing']}"
+        assert s["tables"] + s["images"], f"section {name} is empty"
+    assert "inputs missing" not in html and "Inputs that break the contract" not in html
     assert "{{" not in html and "{%" not in html
+    text = {k: " ".join(s["text"].split()) for k, s in sections.items()}
+    # section 6: the three suites of the quick cross-check, their figures and gaps
+    for suite in ("Suite 1: Impacts", "Suite 3: Contact forces", "Suite 5: Stiffness"):
+        assert suite in text["crosscode"], suite
+    assert sections["crosscode"]["images"] >= 3 and "Gaps of suite contact_forces" in \
+        text["crosscode"]
+    # section 3: the map of every code and the campaign's extreme cases, judged
+    assert "kn x dt (crosscheck suite 5)" in text["stability"]
+    assert "check's verdict against the runs: the kn x dt map" in text["dashboard"]
+    assert re.search(r"the paper's dt = 2e-5 s native \S+ 2e-05 \S+ \S+ unstable blew-up agree",
+                     text["stability"])
+    # sections 4 and 9: the sweep's windows and its trend claims
+    assert "window-0.025s" in text["work-precision"] and "slope: error of q*" in \
+        text["work-precision"]
+    assert "fig2_moving_layer_trend" in text["claims"] and "sweep/native" in text["claims"]
+    # section 1: the cross-check's runs counted by suite and code, not listed as runs
+    assert "Runs of the cross-check" in text["runs"] and "crosscheck/runs" not in text["runs"]
 
 
 def test_dashboard_shows_the_work_precision_table(campaign):
@@ -96,13 +107,14 @@ def _png(path):
     plt.close(fig)
 
 
-def _analysis(out, run_dir, q_star, err, crossings, crossings_err, holds):
-    """Analysis outputs in out/, naming their run by transport.json's `run`."""
+def _analysis(out, run_dir, q_star, err, crossings, crossings_err, verdict, t_from=0.01):
+    """Analysis outputs in out/, in the columns `bedload analyze` writes, naming their run
+    by transport.json's `run`."""
     out.mkdir(parents=True)
     y = np.arange(-8.0, 12.0, 0.5)
     (out / "transport.json").write_text(json.dumps(dict(
         q_star=q_star, q_star_err=err, q_star_crossings=crossings,
-        q_star_crossings_err=crossings_err, t_from=0.01, t_to=0.05, block_s=0.01,
+        q_star_crossings_err=crossings_err, t_from=t_from, t_to=0.05, block_s=0.01,
         run=str(run_dir))))
     profiles = {"y_over_d": y}
     for column in ("p_suspension", "p_transition", "p_saltation", "p_sheetflow",
@@ -119,77 +131,173 @@ def _analysis(out, run_dir, q_star, err, crossings, crossings_err, holds):
                   "thickness_over_d": [6.0, 4.0, 2.0],
                   "thickness_over_d_err": [0.5, 0.4, 0.3]}).to_csv(out / "modes.csv",
                                                                    index=False)
-    pd.DataFrame({"id": ["collision-peak"], "case": ["tau* = 1.5"],
-                  "quantity": ["y/d of the collision-frequency peak"], "paper_value": [-3.0],
-                  "comparison": ["near"], "tolerance": [1.0], "measured": [-2.75],
-                  "measured_err": [0.25], "holds": [holds],
-                  "sentence": ["frequency of the collision has a peak at y/d = -3.0"]}
-                 ).to_csv(out / "claims.csv", index=False)
+    _claims(verdict).to_csv(out / "claims.csv", index=False)
 
 
-def test_report_reads_the_contract_of_analysis_crosscheck_and_bench(campaign, tmp_path):
-    """Constructed outputs of `bedload analyze`, `crosscheck` and `bench --json` in the
-    layout docs/report.md fixes: the page shows their values where it should."""
-    # the campaign's runs without the analyses `bedload analyze` wrote into them: the
+def _claims(verdict, **more):
+    return pd.DataFrame({"id": ["fig11_peak"], "quantity": ["collision_peak_y"],
+                         "case": ["1.50"], "comparison": ["approx"], "tolerance": [1.0],
+                         "paper_value": [-3.0], "measured": [-2.75], "measured_err": [0.25],
+                         "margin": [3.0], "verdict": [verdict], "cases_measured": ["1.5"],
+                         "note": [""], "reading": ["y/d = -3 within 1 d"],
+                         "sentence": ["frequency of the collision has a peak at y/d = -3.0"],
+                         "holds": [verdict == "holds"], **more})
+
+
+def _record(suite, test, quantity, code, error, tolerance, status, law="own", rows=()):
+    return dict(suite=suite, test=test, case="c0", quantity=quantity, code=code, law=law,
+                value=0.5, reference=0.5 if tolerance is not None else None,
+                reference_kind="exact", unit="", error=error, error_kind="relative",
+                tolerance=tolerance, tolerance_name=f"{suite}.{quantity}", status=status,
+                explained_by=list(rows), rows_detail=[], dt=1e-6, dt_error=None,
+                scene_hash="0", note="")
+
+
+def _cell(case, code, kn, fraction, predicted, observed, agreement):
+    dt_crit = 1e-5
+    dt = (fraction or 2.0) * dt_crit
+    return dict(suite="stiffness", case=case, code=code, kn=kn, dt=dt, dt_crit=dt_crit,
+                dt_over_crit=dt / dt_crit, limiting_mode="bed", fraction=fraction,
+                predicted=predicted, observed=observed, reason="", agreement=agreement,
+                status="fail" if agreement == "unsafe" else "pass", wall_s=0.1)
+
+
+def _crosscheck(cc, campaign):
+    """A cross-check's output in the layout and schema `bedload crosscheck` writes, with a
+    run directory of its own under runs/ (which the report must not list as a run)."""
+    (cc / "impacts").mkdir(parents=True)
+    _png(cc / "impacts" / "force_history.png")
+    pd.DataFrame({"impact": [1, 2], "e": [0.97, 0.98]}).to_csv(cc / "impacts" / "impacts.csv",
+                                                               index=False)
+    shutil.copytree(campaign / "sensitivity" / "paper", cc / "runs" / "impacts" / "x" / "yade",
+                    ignore=shutil.ignore_patterns("analysis"))
+    records = [_record("impacts", "normal", "restitution", "native", 1e-4, 2e-4, "pass"),
+               _record("impacts", "normal", "restitution", "yade", 3e-4, 2e-4, "fail"),
+               _record("impacts", "restitution", "restitution", "liggghts", 0.02, 1e-3,
+                       "reported", law="scene", rows=["no_tension"]),
+               _record("packing", "bed", "solid fraction", "yade", None, None, "reported",
+                       law="scene", rows=["normal_spring"])]
+    cells = [_cell("kn1e+06-dt0.5crit", "native", 1e6, 0.5, "stable", "stable", "agree"),
+             _cell("kn1e+06-dt2crit", "native", 1e6, 2.0, "unstable", "blew-up", "agree"),
+             _cell("kn1e+06-dt1.1crit", "yade", 1e6, 1.1, "unstable", "stable", "conservative"),
+             _cell("paper-dt-2e-5", "native", 9.45e6, None, "unstable", "blew-up", "agree")]
+    suites = dict(
+        impacts=dict(number=1, title="Impacts", wall_s=1.0, cells=0, passed=False,
+                     codes=["native", "yade", "liggghts"],
+                     counts={"pass": 1, "fail": 1, "reported": 1},
+                     files=["impacts/impacts.csv", "impacts/force_history.png"]),
+        packing=dict(number=2, title="Packing", wall_s=2.0, cells=0, passed=True,
+                     codes=["yade"], counts={"pass": 0, "fail": 0, "reported": 1}, files=[]),
+        stiffness=dict(number=5, title="Stiffness", wall_s=3.0, cells=4, passed=True,
+                       codes=["native", "yade"], counts={"pass": 0, "fail": 0, "reported": 0},
+                       files=[]))
+    runs = [dict(suite="impacts", scene="x", code="yade", scene_hash="0", dt=1e-6,
+                 n_particles=74, status="finished", error="", wall_s=4.5,
+                 engine_version="yade 2023.02a", run_dir="runs/impacts/x/yade")]
+    (cc / "summary.json").write_text(json.dumps(dict(
+        schema=SCHEMA, bedload_version="0", created="2026-01-01T00:00:00+00:00",
+        machine={}, quick=True, codes=["native", "yade", "liggghts"],
+        engine_versions={"yade": "yade 2023.02a"}, tolerances="t.toml", wall_s=12.5,
+        passed=False, counts={"pass": 1, "fail": 1, "reported": 2}, suites=suites,
+        records=records, cells=cells, runs=runs, tolerance_reasons={},
+        gaps=[dict(suite="packing", test="bed", what="energy history",
+                   why="chaotic after the first collisions")])))
+
+
+def test_report_reads_the_contract_of_analysis_sweep_crosscheck_and_bench(campaign, tmp_path):
+    """Constructed outputs of `bedload analyze`, `sweep`, `crosscheck` and `bench --json`
+    in the layout and schema docs/report.md fixes: the page shows their values where it
+    should."""
+    # the campaign's runs without the analyses the campaign wrote into them: the
     # constructed analyses below stand in for them
     runs = tmp_path / "runs"
     for name in ("paper", "flow-origin-offset-+0.5-d"):
         shutil.copytree(campaign / "sensitivity" / name, runs / name,
                         ignore=shutil.ignore_patterns("analysis"))
     base, variant = runs / "paper", runs / "flow-origin-offset-+0.5-d"
-    _analysis(tmp_path / "a-base", base, 12.3456, 0.42, 12.9, 0.5, True)
-    _analysis(tmp_path / "a-variant", variant, 15.0, 0.5, 30.0, 0.5, False)
+    _analysis(tmp_path / "a-base", base, 12.3456, 0.42, 12.9, 0.5, "holds")
+    # a shorter window of the same run: the longer one stays the run's analysis
+    _analysis(tmp_path / "a-base-window", base, 11.0, 0.6, 11.0, 0.6, "undecided", t_from=0.03)
+    _analysis(tmp_path / "a-variant", variant, 15.0, 0.5, 30.0, 0.5, "does not hold")
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    (sweep / "sweep.json").write_text(json.dumps(dict(
+        cases=["paper_tau1.50"], seeds=1, engines=["native"], duration=0.05, packing=None,
+        settings={}, t_from=None, runs={"native/paper_tau1.50/seed1": dict(
+            status="finished", error="")}, wall_time_s=3.0)))
+    pd.concat([_claims("not measured", engine="native"),
+               _claims("holds", engine="native").assign(
+                   id="fig2_moving_layer_trend", case="0.05..3.00", comparison="increasing",
+                   cases_measured="0.5 1.5")]).to_csv(sweep / "sweep_claims.csv", index=False)
     cc = tmp_path / "crosscheck"
-    cc.mkdir()
-    _png(cc / "impacts.png")
-    pd.DataFrame({"pair": [1, 2], "fn_native": [0.1, 0.2], "fn_yade": [0.1, 0.21]}).to_csv(
-        cc / "forces.csv", index=False)
-    (cc / "summary.json").write_text(json.dumps(dict(
-        engines=["native", "yade"], quick=True, wall_s=12.5,
-        comparisons=[dict(suite="impacts", name="pair head-on", quantity="e_n",
-                          reference=0.97839, tolerance=1e-3,
-                          values=dict(native=0.97871, yade=0.97871), **{"pass": True}),
-                     dict(suite="forces", name="fixed-row load", quantity="load/weight",
-                          reference=1.0, tolerance=1e-5, values=dict(native=1.0, yade=1.2),
-                          errors=dict(native=0.0, yade=0.2), equivalence_row="spring_caps",
-                          **{"pass": False})],
-        figures=[dict(file="impacts.png", caption="impact force histories")],
-        tables=[dict(file="forces.csv", caption="pair forces")])))
-    pd.DataFrame({"code": ["native"] * 4, "kn": [1e6, 1e6, 1e8, 1e8],
-                  "dt": [1e-6, 1e-5, 1e-7, 1e-6], "dt_crit": [2e-5, 2e-5, 2e-6, 2e-7],
-                  "predicted": ["stable", "stable", "stable", "unstable"],
-                  "outcome": ["stable", "inaccurate", "stable", "blew up"]}).to_csv(
-        cc / "stiffness_map.csv", index=False)
+    _crosscheck(cc, campaign)
+    (tmp_path / "demo").mkdir()  # a summary.json of someone else's: not a cross-check's
+    (tmp_path / "demo" / "summary.json").write_text(json.dumps(dict(q_star=1.0)))
     bench = tmp_path / "speed.json"
     bench.write_text(json.dumps([dict(case="paper", code=c, n=74, steps=1000, wall_s=w,
                                       ns_per_particle_step=ns, state_bytes_per_particle=300.0,
                                       peak_rss_mb=100.0, threads=1)
                                  for c, w, ns in (("native", 0.01, 50.0),
                                                   ("liggghts", 0.3, 4000.0))]))
-    page = build_report([runs, tmp_path / "a-base", tmp_path / "a-variant", cc, bench],
+    page = build_report([runs, tmp_path / "a-base", tmp_path / "a-base-window",
+                         tmp_path / "a-variant", sweep, cc, tmp_path / "demo", bench],
                         tmp_path / "report.html")
-    sections, _ = sections_of(page.read_text())
+    html = page.read_text()
+    assert "Inputs that break the contract" not in html
+    sections, _ = sections_of(html)
     text = {k: " ".join(s["text"].split()) for k, s in sections.items()}
-    # transport: q* of both methods, their agreement, the variant's change
+    # transport: q* of both methods, their agreement, the variant's change, the formulas
     assert "12.35 ± 0.42" in text["transport"] and "agree (z = 0.85)" in text["transport"]
     assert "fluid.origin_offset = 0.5" in text["transport"]
     assert "2.65 ± 0.65" in text["transport"]  # 15.0 - 12.3456 with the combined error
     assert "differ (z = 21.21)" in text["dashboard"]  # the variant's two methods
-    # claims: one row per run, its verdict and measured value
-    assert "collision-peak" in text["claims"] and "-2.75 ± 0.25" in text["claims"]
-    assert " holds " in text["claims"] and " does not hold " in text["claims"]
+    assert "Meyer-Peter & Mueller excess 8 0.047 1.5" in text["transport"]
+    # statistical errors: the run's analysis and its window, and the slope between them
+    assert "a-base-window" in text["work-precision"]
+    assert f"{np.log(0.6 / 0.42) / np.log(0.02 / 0.04):.3g}" in text["work-precision"]
+    # claims: the sweep's (a trend among them) and each run's, by verdict
+    assert "fig2_moving_layer_trend" in text["claims"] and "-2.75 ± 0.25" in text["claims"]
+    for verdict in ("holds", "does not hold", "not measured"):
+        assert f" {verdict} " in text["claims"], verdict
+    assert "1 holds, 0 does not hold, 0 undecided, 1 not measured" in text["claims"]
+    assert "1 holds, 1 does not hold, 0 undecided, 0 not measured" in text["claims"]
     # the paper's figures: Figs. 4-7 and 9-11 drawn, none reported missing
     figs = sections["paper-figures"]
     assert not figs["missing"] and figs["images"] >= 2 + 8 + 1
-    # crosscheck: the comparisons, their verdicts, the explaining row, its figure and table
-    assert "pair head-on" in text["crosscode"] and "spring_caps" in text["crosscode"]
-    assert sections["crosscode"]["images"] == 1 and "pair forces" in text["crosscode"]
-    assert "impacts: pair head-on (e_n)" in text["dashboard"]
-    # the stiffness map and its agreement with the check
+    # cross-check: the suites, each code's worst error over tolerance, the reported row
+    # and what explains it, the value without a tolerance, the figure, folded CSV, gaps
+    assert "1 impacts Impacts native, yade, liggghts 1 1 1 0 1 failed" in text["crosscode"]
+    assert "normal restitution own 2 0.5 1.5 (fail)" in text["crosscode"]
+    assert "20 (reported) no_tension" in text["crosscode"]
+    assert "0.5 (reported) normal_spring" in text["crosscode"]
+    assert sections["crosscode"]["images"] == 1 and "Table impacts/impacts.csv" in \
+        text["crosscode"]
+    assert "energy history chaotic after the first collisions" in text["crosscode"]
+    assert "impacts: normal, restitution exact impacts.restitution 0.5 of tol. " \
+        "1.5 of tol.; 1 fail fail" in text["dashboard"]
+    assert "impacts: restitution, restitution" not in text["dashboard"]  # reported only
+    # the stiffness map and the paper's case against the check
     assert sections["stability"]["images"] == 1
-    assert "3 of 4 cells agree, 0 disagree" in text["dashboard"]
+    assert "the kn x dt map what the forced runs do no unsafe step 2 agree 1 conservative " \
+        "pass" in text["dashboard"]
+    assert "paper-dt-2e-5 native 9.45e+06" in text["stability"]
+    # what was run: the sweep and the cross-check's run, which is not a run of the report
+    assert "paper_tau1.50 1 native 0.05 the scene's 1 finished 3" in text["runs"]
+    assert "impacts yade 1 1 finished 4.5" in text["runs"]
+    assert "runs/impacts/x/yade" not in text["runs"]
     # the bench file given by name: both codes and the ratio to native
     assert "paper 74 liggghts 1 1000 0.3 4000 80 100" in text["performance"]
+
+
+def test_a_crosscheck_of_another_schema_is_named(tmp_path):
+    (tmp_path / "xc").mkdir()
+    (tmp_path / "xc" / "summary.json").write_text(json.dumps(dict(schema="bedload-crosscheck/0")))
+    (tmp_path / "bench.json").write_text(json.dumps([dict(
+        case="paper", code="native", n=74, steps=10, wall_s=0.1, ns_per_particle_step=50.0,
+        state_bytes_per_particle=1.0, peak_rss_mb=1.0, threads=1)]))
+    html = build_report([tmp_path], tmp_path / "r.html").read_text()
+    assert f"schema bedload-crosscheck/0; this report reads {SCHEMA}" in html
+    assert sections_of(html)[0]["crosscode"]["missing"]
 
 
 def test_inputs_that_break_the_contract_are_named_not_fatal(tmp_path):

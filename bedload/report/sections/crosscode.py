@@ -1,86 +1,219 @@
-"""Section 6, the cross-code comparisons of `bedload crosscheck`: its summary.json table
-of comparisons, suite by suite, and the figures and CSV tables it wrote beside it."""
+"""Section 6, the cross-code comparisons of `bedload crosscheck` (summary.json, schema
+bedload-crosscheck/1): for each suite its counts, the worst error over its tolerance of
+each test, quantity, code and law (bedload.crosscheck.output.worst, the table the
+command prints), every record folded away beneath, its figures and CSV tables, and the
+comparisons it could not make (its gaps)."""
 
 from __future__ import annotations
 
-from pathlib import Path
+import math
 
 import pandas as pd
 
-from ..cases import groups, shown
-from ..figures import from_png
-from ..page import Check, Missing, Section, Table, Text, num, verdict
+from ...crosscheck.output import STATUSES, worst
+from ..cases import shown
+from ..figures import from_png, ordered
+from ..page import Cell, Check, Details, Heading, Missing, Section, Table, Text, num
 
 ANCHOR = "crosscode"
-TABLE_ROWS = 40  # rows of a crosscheck CSV shown on the page
+TABLE_ROWS = 200  # rows of a cross-check CSV shown (folded) on the page
+STATUS_CSS = {"pass": "pass", "fail": "fail", "reported": "warn"}
+RECORD_COLUMNS = (("test", "test"), ("case", "case"), ("quantity", "quantity"),
+                  ("code", "code"), ("law", "law"), ("value", "value"),
+                  ("reference", "reference"), ("error", "error"), ("tolerance", "tolerance"),
+                  ("status", "status"), ("explained_by", "explained by"), ("note", "note"))
 
 
 def build(inputs) -> Section:
     section = Section(ANCHOR, "Cross-code comparisons",
-                      "The same setup in the native model, YADE and LIGGGHTS, compared by "
-                      "`bedload crosscheck` (summary.json, its figures and CSV tables): each "
-                      "comparison with its tolerance, and where a difference comes from the "
-                      "equivalence table, the row that explains it.")
+                      "The same setups in the native model, YADE and LIGGGHTS, judged by "
+                      "`bedload crosscheck` against exact results and against the native "
+                      "model (summary.json): per suite the worst error over its tolerance "
+                      "of each test, quantity, code and law ('own': the law the code "
+                      "integrates; 'scene': the scene's, where a difference beyond the "
+                      "tolerance is reported with the equivalence rows that explain it), "
+                      "every record folded beneath, the suite's figures and tables, and "
+                      "the comparisons it could not make.")
     if not inputs.crosschecks:
         return section.add(Missing("cross-check results (summary.json)",
                                    "bedload crosscheck --out DIR"))
-    for where, summary in inputs.crosschecks:
-        comparisons = summary["comparisons"]
-        codes = sorted({c for comp in comparisons for c in comp["values"]})
-        section.add(Text(f"{shown(where, inputs.roots)}: {len(comparisons)} comparisons, "
-                         f"codes {', '.join(codes) or 'none'}"
-                         + (f", {num(summary['wall_s'], 3)} s" if "wall_s" in summary else "")
-                         + (" (quick)" if summary.get("quick") else "")))
-        for suite, rows in groups(comparisons, lambda c: c["suite"]).items():
-            section.add(Table(
-                ["comparison", "quantity", "reference", "tolerance", *codes, "result",
-                 "explained by"],
-                [[c["name"], c["quantity"], num(c.get("reference")), num(c.get("tolerance")),
-                  *[num(c["values"].get(code)) for code in codes], verdict(c["pass"]),
-                  "; ".join(x for x in (c.get("equivalence_row", ""), c.get("reason", ""))
-                            if x)] for c in rows], f"Suite {suite}"))
-        section.add(*_figures(where, summary), *_tables(where, summary))
+    for xc in inputs.crosschecks:
+        section.add(*_overview(xc, inputs.roots))
+        for name, suite in _suites(xc.summary):
+            section.add(*_suite(xc, name, suite, inputs.roots))
     return section
 
 
-def _figures(where: Path, summary: dict) -> list:
-    listed = summary.get("figures") or [{"file": p.name, "caption": p.stem}
-                                        for p in sorted(where.glob("*.png"))]
-    blocks = []
-    for item in listed:
-        path = where / item["file"]
-        if path.suffix.lower() != ".png" or not path.is_file():
-            blocks.append(Text(f"figure {path} is listed in summary.json but is not a PNG "
-                               f"file there"))
-            continue
-        blocks.append(from_png(path.read_bytes(), item.get("caption", path.stem)))
+def _suites(summary: dict) -> list:
+    return sorted(summary["suites"].items(), key=lambda item: item[1].get("number", 99))
+
+
+def suite_anchor(xc, name: str, roots) -> str:
+    where = "".join(c if c.isalnum() else "-" for c in shown(xc.dir, roots)).strip("-")
+    return f"{ANCHOR}-{where}-{name}"
+
+
+def _overview(xc, roots) -> list:
+    s = xc.summary
+    versions = s.get("engine_versions", {})
+    codes = ", ".join(f"{c} {versions[c]}" if c in versions else c for c in s.get("codes", []))
+    counts = s.get("counts", {})
+    text = Text(f"{shown(xc.dir, roots)}: bedload {s.get('bedload_version', '?')}, "
+                f"{'quick' if s.get('quick') else 'full'} configuration, created "
+                f"{s.get('created', '?')}, codes {codes or 'none'}, {num(s.get('wall_s'), 3)} s; "
+                + ", ".join(f"{counts.get(k, 0)} {k}" for k in STATUSES)
+                + f" records; {'passed' if s.get('passed') else 'FAILED'}.")
+    rows = [[Cell(f"{suite.get('number', '')} {name}", href=f"#{suite_anchor(xc, name, roots)}"),
+             suite.get("title", ""), ", ".join(ordered(suite.get("codes", []))),
+             *[suite.get("counts", {}).get(k, 0) for k in STATUSES], suite.get("cells", 0),
+             num(suite.get("wall_s"), 3),
+             Cell("passed", "pass") if suite.get("passed") else Cell("failed", "fail")]
+            for name, suite in _suites(s)]
+    return [text, Table(["suite", "what", "codes", *STATUSES, "stiffness cells", "wall (s)",
+                         "result"], rows, "The suites")]
+
+
+def _suite(xc, name: str, suite: dict, roots) -> list:
+    records = xc.records[xc.records["suite"] == name] if len(xc.records) else xc.records
+    blocks = [Heading(f"Suite {suite.get('number', '')}: {suite.get('title', name)}",
+                      suite_anchor(xc, name, roots))]
+    counts = suite.get("counts", {})
+    blocks.append(Text(", ".join(f"{counts.get(k, 0)} {k}" for k in STATUSES) + " records"
+                       + (f", {suite['cells']} stiffness cells (the map: section 3)"
+                          if suite.get("cells") else "")
+                       + f"; {num(suite.get('wall_s'), 3)} s."))
+    if len(records):
+        blocks.append(_worst_table(records))
+        blocks.append(Details(f"All {len(records)} records of suite {name}",
+                              [_records_table(records)]))
+    blocks += _files(xc, suite.get("files", []))
+    gaps = [g for g in xc.summary["gaps"] if g.get("suite") == name]
+    if gaps:
+        blocks.append(Table(["test", "what", "why"],
+                            [[g.get("test", ""), g.get("what", ""), g.get("why", "")]
+                             for g in gaps], f"Gaps of suite {name}: comparisons that "
+                                             f"cannot be made, and why"))
     return blocks
 
 
-def _tables(where: Path, summary: dict) -> list:
+def _worst_table(records: pd.DataFrame) -> Table:
+    """The worst error over its tolerance of each test, quantity and law, a column per
+    code (coloured by its status); where no tolerance applies, the value itself beside
+    its reference."""
+    codes = ordered(records["code"])
+    keys = ["test", "quantity", "law"]
+    rows = []
+    for key, g in worst(records).groupby(keys, sort=False):
+        of = {r["code"]: r for r in g.to_dict("records")}
+        mine = records[(records[keys] == pd.Series(key, index=keys)).all(axis=1)]
+        cells = [_worst_cell(of[c], mine[mine["code"] == c]) if c in of else ""
+                 for c in codes]
+        rows.append([*key, int(g["n"].sum()), *cells,
+                     ", ".join(sorted({x for rs in g["rows"] for x in rs}))])
+    return Table(["test", "quantity", "law", "records", *codes, "explained by"], rows,
+                 "Worst error over its tolerance of each test, quantity and law, per code; "
+                 "where no tolerance applies, the value (and its reference). 'own': against "
+                 "the law the code integrates, 'scene': against the scene's")
+
+
+def _worst_cell(group: dict, records: pd.DataFrame) -> Cell:
+    status = "" if group["status"] == "pass" else f" ({group['status']})"
+    text = _ratio(group["ratio"])
+    if not text:
+        values = records["value"].astype(float)
+        text = num(values.iloc[0]) if len(values) == 1 else \
+            f"{num(values.min())} .. {num(values.max())}"
+        refs = records["reference"].dropna()
+        if len(refs) == 1:
+            text += f" against {num(refs.iloc[0])}"
+    return Cell(text + status, STATUS_CSS[group["status"]])
+
+
+def _ratio(value) -> str:
+    return "" if value is None or math.isnan(value) else num(value, 3)
+
+
+def _records_table(records: pd.DataFrame) -> Table:
+    rows = []
+    for r in records.to_dict("records"):
+        rows.append([_cell(r.get(key)) if key != "status" else
+                     Cell(r["status"], STATUS_CSS.get(r["status"], "")) for key, _ in
+                     RECORD_COLUMNS])
+    return Table([label for _, label in RECORD_COLUMNS], rows, "")
+
+
+def _cell(value) -> str:
+    if isinstance(value, (list, tuple)):
+        return ", ".join(str(v) for v in value)
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    return num(value, 5) if isinstance(value, float) else str(value)
+
+
+def _files(xc, files) -> list:
+    """The suite's PNG figures embedded, its CSV tables folded (SVG copies skipped)."""
     blocks = []
-    for item in summary.get("tables", []):
-        try:
-            table = pd.read_csv(where / item["file"])
-        except (OSError, ValueError) as exc:
-            blocks.append(Text(f"table {where / item['file']} is unreadable: {exc}"))
-            continue
-        more = f" (first {TABLE_ROWS} of {len(table)} rows)" if len(table) > TABLE_ROWS else ""
-        blocks.append(Table(list(table.columns),
-                            [[num(v) if isinstance(v, float) else str(v) for v in row]
-                             for row in table.head(TABLE_ROWS).itertuples(index=False)],
-                            item.get("caption", item["file"]) + more))
+    for name in files:
+        path = xc.dir / name
+        if path.suffix.lower() == ".png":
+            if path.is_file():
+                blocks.append(from_png(path.read_bytes(), f"{name} (bedload crosscheck)"))
+            else:
+                blocks.append(Text(f"figure {path} is listed in summary.json but absent"))
+        elif path.suffix.lower() == ".csv":
+            blocks.append(_csv(path, name))
     return blocks
+
+
+def _csv(path, name: str):
+    try:
+        table = pd.read_csv(path)
+    except (OSError, ValueError) as exc:
+        return Text(f"table {path} is unreadable: {exc}")
+    more = f", the first {TABLE_ROWS} of {len(table)} rows" if len(table) > TABLE_ROWS else \
+        f", {len(table)} rows"
+    return Details(f"Table {name}{more}",
+                   [Table(list(table.columns), [[_cell(v) for v in row] for row in
+                                                table.head(TABLE_ROWS).itertuples(index=False)],
+                          name)])
 
 
 def checks(inputs) -> list:
+    """One row per suite, test and quantity of each cross-check: each code's worst error
+    over its tolerance among the records judged (pass or fail), and how many were
+    reported with the rows that explain them; failed where any record fails. Tests with
+    only reported values (no tolerance, or explained by the equivalence table) are left
+    to the section."""
+    keys = ["suite", "test", "quantity"]
     out = []
-    for _, summary in inputs.crosschecks:
-        for c in summary["comparisons"]:
-            errors = c.get("errors") or c["values"]
-            out.append(Check(f"{c['suite']}: {c['name']} ({c['quantity']})",
-                             num(c.get("reference")) or "between the codes",
-                             num(c.get("tolerance")),
-                             {code: num(v, 3) for code, v in errors.items()},
-                             bool(c["pass"]), ANCHOR))
+    for xc in inputs.crosschecks:
+        records = xc.records
+        if not len(records):
+            continue
+        reported = records["status"] == "reported"
+        judged = worst(records[~reported], keys + ["code"])
+        explained = {tuple(g[k] for k in keys + ["code"]): g for g in
+                     worst(records[reported], keys + ["code"]).to_dict("records")}
+        for key, g in judged.groupby(keys, sort=False):
+            rows = records[(records[keys] == pd.Series(key, index=keys)).all(axis=1)]
+            errors = {}
+            for r in g.to_dict("records"):
+                text = f"{_ratio(r['ratio']) or '-'} of tol." + \
+                    (f"; {r['fail']} fail" if r["fail"] else "")
+                more = explained.get((*key, r["code"]))
+                if more:
+                    text += f"; {more['reported']} reported" + \
+                        (f" ({', '.join(more['rows'])})" if more["rows"] else "")
+                errors[r["code"]] = text
+            out.append(Check(f"{key[0]}: {key[1]}, {key[2]}", _words(rows, "reference_kind")
+                             or "the native model", _words(rows, "tolerance_name"), errors,
+                             not g["fail"].sum(), ANCHOR,
+                             f"#{suite_anchor(xc, key[0], inputs.roots)}"))
     return out
+
+
+def _words(rows: pd.DataFrame, column: str) -> str:
+    """The distinct entries of an optional column of the records, joined."""
+    if column not in rows:
+        return ""
+    return ", ".join(sorted({str(v) for v in rows[column].dropna()}))

@@ -24,7 +24,7 @@ def build(inputs, titles: dict) -> Section:
                                    "cross-checks, analysed transport)",
                                    "bedload validate [--quick]"))
     codes = ordered(c for k in checks for c in k.errors)
-    rows = [[Cell(c.quantity, href=f"#{c.anchor}"), c.reference, c.tolerance,
+    rows = [[Cell(c.quantity, href=c.href or f"#{c.anchor}"), c.reference, c.tolerance,
              *[c.errors.get(code, "") for code in codes], verdict(c.passed),
              Cell(titles.get(c.anchor, c.anchor), href=f"#{c.anchor}")] for c in checks]
     passed = sum(c.passed is True for c in checks)

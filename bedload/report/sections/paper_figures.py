@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ...analysis import figures as run_figures
-from ..cases import case_of, groups, variant_of
+from ..cases import case_of, groups, label, variant_of
 from ..figures import draw, embed, ordered, panels, style
 from ..page import Missing, Section, Text
 
@@ -75,9 +75,9 @@ def _snapshots(cases) -> list:
                 continue
             result = run.result()
             blocks.append(draw(run_figures.snapshots, result,
-                               caption=f"Fig. 2, {case}, {code} ({run.dir.name}): snapshots"))
+                               caption=f"Fig. 2, {case}, {code} ({label(run.dir)}): snapshots"))
             blocks.append(draw(run_figures.trajectories, result,
-                               caption=f"Fig. 3, {case}, {code} ({run.dir.name}): trajectories"))
+                               caption=f"Fig. 3, {case}, {code} ({label(run.dir)}): trajectories"))
     return blocks
 
 

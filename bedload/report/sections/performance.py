@@ -26,6 +26,10 @@ def build(inputs) -> Section:
               for s in record.get("stages", []) if s.get("wall_s")]
     by_code = {code: sum(r.meta.get("wall_time_s") or 0.0 for r in runs)
                for code, runs in groups(inputs.runs, lambda r: r.code).items()}
+    for xc in inputs.crosschecks:
+        for code, runs in groups(xc.summary.get("runs", []), lambda r: r.get("code")).items():
+            key = f"{code} (crosscheck)"
+            by_code[key] = by_code.get(key, 0.0) + sum(r.get("wall_s") or 0.0 for r in runs)
     if stages or by_code:
         section.add(_time_spent(stages, by_code))
     else:

@@ -1,9 +1,10 @@
 """Section 1, what was run: the scenes with their hash and key parameters, the runs with
-their code, version and wall time, the campaign's stages, the machine and the commit."""
+their code, version and wall time, the sweeps (sweep.json) and the cross-checks' runs
+(summary.json), the campaign's stages, the machine and the commit."""
 
 from __future__ import annotations
 
-from ..cases import case_of, groups, shown, variant_of
+from ..cases import case_of, groups, label, shown, variant_of
 from ..page import Cell, Missing, Section, Table, Text, num
 from ..provenance import machine, source
 
@@ -20,8 +21,9 @@ KEY_PARAMETERS = (("tau*", lambda s: s.fluid.shields if s.fluid_on else "-"),
 def build(inputs) -> Section:
     section = Section(ANCHOR, "What was run",
                       "The scenes (scene.toml of every run directory and the campaign's "
-                      "scenes/), the runs (meta.json), the campaign's stages "
-                      "(campaign.json), the machine and the commit.")
+                      "scenes/), the runs (meta.json), the sweeps (sweep.json), the runs of "
+                      "each cross-check by suite and code (its summary.json), the campaign's "
+                      "stages (campaign.json), the machine and the commit.")
     scene_rows = _scenes(inputs)
     if scene_rows:
         section.add(Table(["scene", "hash", "case", "variant", *[k for k, _ in KEY_PARAMETERS],
@@ -37,6 +39,10 @@ def build(inputs) -> Section:
     else:
         section.add(Missing("run directories (meta.json and scene.toml)",
                             "bedload run SCENE --out DIR  (or bedload validate)"))
+    if inputs.sweeps:
+        section.add(_sweeps(inputs))
+    for xc in inputs.crosschecks:
+        section.add(_crosscheck_runs(xc, inputs.roots))
     for where, record in inputs.campaigns:
         section.add(*_campaign(where, record, inputs.roots))
     if not inputs.campaigns:
@@ -50,7 +56,7 @@ def _scenes(inputs) -> list:
     rows = []
     for scene_hash, runs in groups(inputs.runs, lambda r: r.scene.hash).items():
         scene = runs[0].scene
-        rows.append([runs[0].dir.name, scene_hash, case_of(scene), variant_of(scene) or "Table 1",
+        rows.append([label(runs[0].dir), scene_hash, case_of(scene), variant_of(scene) or "Table 1",
                      *[num(f(scene)) for _, f in KEY_PARAMETERS],
                      ", ".join(sorted({r.code for r in runs}))])
     run_hashes = {r.scene.hash for r in inputs.runs}
@@ -59,6 +65,34 @@ def _scenes(inputs) -> list:
             rows.append([name, scene.hash, case_of(scene), variant_of(scene) or "Table 1",
                          *[num(f(scene)) for _, f in KEY_PARAMETERS], "(checked, not run)"])
     return rows
+
+
+def _sweeps(inputs) -> Table:
+    rows = []
+    for where, record in inputs.sweeps:
+        statuses = [r.get("status", "?") for r in record.get("runs", {}).values()]
+        rows.append([shown(where, inputs.roots), ", ".join(record.get("cases", [])),
+                     record.get("seeds", ""), ", ".join(record.get("engines", [])),
+                     num(record.get("duration")) or "the scene's",
+                     num(record.get("packing")) or "the scene's",
+                     ", ".join(f"{k} = {v}" for k, v in record.get("settings", {}).items()),
+                     ", ".join(f"{statuses.count(s)} {s}" for s in dict.fromkeys(statuses)),
+                     num(record.get("wall_time_s"), 3)])
+    return Table(["sweep", "cases", "seeds", "engines", "duration (s)", "packing (s)",
+                  "settings", "runs", "wall (s)"], rows, "Sweeps (bedload sweep)")
+
+
+def _crosscheck_runs(xc, roots) -> Table:
+    runs = xc.summary.get("runs", [])
+    rows = []
+    for (suite, code), of_code in groups(runs, lambda r: (r.get("suite"), r.get("code"))).items():
+        statuses = [r.get("status", "?") for r in of_code]
+        rows.append([suite, code, len(of_code),
+                     ", ".join(f"{statuses.count(s)} {s}" for s in dict.fromkeys(statuses)),
+                     num(sum(r.get("wall_s") or 0.0 for r in of_code), 3)])
+    return Table(["suite", "code", "runs", "how they ended", "wall (s)"], rows,
+                 f"Runs of the cross-check {shown(xc.dir, roots)} (its runs/, listed in "
+                 f"summary.json)")
 
 
 def _status(meta: dict) -> Cell:

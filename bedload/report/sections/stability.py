@@ -1,23 +1,31 @@
 """Section 3, stability: `bedload check`'s table (bedload.stability.stability) for every
-scene; the kn x dt map of each code against check's prediction (crosscheck suite 5,
-stiffness_map.csv); the extreme cases run forced (the campaign's extremes.csv)."""
+scene; the kn x dt map of each code against the check's prediction and the paper's
+extreme cases in every code (the cells of crosscheck suite 5, in its summary.json); the
+extreme cases on the paper's bed run forced by the campaign (extremes.csv). Runs are
+classified and held against the check in the cross-check's words
+(bedload.crosscheck.stiffness: stable, inaccurate, blew-up; agree, conservative,
+unsafe)."""
 
 from __future__ import annotations
 
 from ...stability import stability
-from ..cases import groups
-from ..figures import embed, ordered, panels
+from ..cases import groups, label
+from ..figures import at_least_a_decade, embed, ordered, panels
 from ..page import Cell, Check, Missing, Section, Table, num
 
 ANCHOR = "stability"
-OUTCOMES = {"stable": "tab:green", "inaccurate": "tab:orange", "blew up": "tab:red"}
+OBSERVED = {"stable": "tab:green", "inaccurate": "tab:orange", "blew-up": "tab:red"}
+PREDICTED = {"stable": "o", "unstable": "X"}
+AGREEMENT_CSS = {"agree": "pass", "conservative": "warn", "unsafe": "fail", "not-run": ""}
+OBSERVED_CSS = {"stable": "pass", "inaccurate": "warn", "blew-up": "fail", "not-run": ""}
+AGREEMENTS = ("agree", "conservative", "unsafe", "not-run")
 
 
 def scenes(inputs) -> dict:
     """{label: Scene} of every scene the report knows, once per hash."""
     out = {}
     for run in inputs.runs:
-        out.setdefault(run.scene.hash, (run.dir.name, run.scene))
+        out.setdefault(run.scene.hash, (label(run.dir), run.scene))
     for name, scene in sorted(inputs.scenes.items()):
         out.setdefault(scene.hash, (name, scene))
     return dict(out.values())
@@ -47,94 +55,100 @@ def build(inputs) -> Section:
                           "bedload check: critical time step of each mode"))
     else:
         section.add(Missing("scenes", "bedload run SCENE --out DIR  (or bedload validate)"))
-    if inputs.stiffness is not None:
-        section.add(*_stiffness_map(inputs.stiffness))
+    if inputs.cells is not None:
+        grid, paper = split(inputs.cells)
+        if len(grid):
+            section.add(*_stiffness_map(grid))
+        if len(paper):
+            section.add(_cells_table(paper, "The paper's cases in every code (crosscheck "
+                                            "suite 5), forced past the check where it "
+                                            "refuses them"))
     else:
-        section.add(Missing("the kn x dt map of each code (stiffness_map.csv of crosscheck "
-                            "suite 5)", "bedload crosscheck stiffness --out DIR"))
+        section.add(Missing("the kn x dt map of each code (the cells of crosscheck suite 5 "
+                            "in its summary.json)", "bedload crosscheck stiffness --out DIR"))
     if inputs.extremes is not None:
-        section.add(Table(["case", "code", "dt (s)", "dt_crit (s)", "check predicts",
-                           "what the run did", "detail"],
-                          [[r.case, r.code, num(r.dt), num(r.dt_crit), r.predicted,
-                            Cell(r.outcome, _css(r.outcome)), r.detail]
-                           for r in inputs.extremes.itertuples()],
-                          "The extreme cases, forced past the check where it refuses them"))
+        section.add(_cells_table(inputs.extremes, "The extreme cases on the paper's bed, "
+                                                  "forced by the campaign"))
     else:
-        section.add(Missing("the extreme cases (extremes.csv: the paper's dt = 2e-5 s "
-                            "forced, tau* = 5, kn = 100 x Table 1)",
+        section.add(Missing("the extreme cases on the paper's bed (extremes.csv: the "
+                            "paper's dt = 2e-5 s forced, tau* = 5, kn = 100 x Table 1)",
                             "bedload validate --only stability"))
     return section
 
 
-def _css(outcome: str) -> str:
-    return {"stable": "pass", "inaccurate": "warn", "missing": ""}.get(outcome, "fail")
+def split(cells):
+    """(the map's cells, the paper's cases) of suite 5: a paper case has no fraction of
+    dt_crit of its own."""
+    return cells[cells["fraction"].notna()], cells[cells["fraction"].isna()]
+
+
+def _cells_table(table, caption: str) -> Table:
+    return Table(["case", "code", "kn (N/m)", "dt (s)", "dt_crit (s)", "dt / dt_crit",
+                  "check predicts", "what the run did", "against the check", "why"],
+                 [[r["case"], r["code"], num(r["kn"]), num(r["dt"]), num(r["dt_crit"]),
+                   num(r["dt"] / r["dt_crit"], 3), r["predicted"],
+                   Cell(r["observed"], OBSERVED_CSS.get(r["observed"], "")),
+                   Cell(r["agreement"], AGREEMENT_CSS.get(r["agreement"], "")),
+                   _text(r.get("reason"))] for r in table.to_dict("records")], caption)
+
+
+def _text(value) -> str:
+    return value if isinstance(value, str) else ""
 
 
 def _stiffness_map(table):
     codes = ordered(table["code"])
-    fig, axes = panels(len(codes), width=3.6, height=3.4, sharey=True)
+    fig, axes = panels(len(codes), width=3.6, height=4.0, sharey=True)
     rows = []
     for ax, code in zip(axes, codes):
         t = table[table["code"] == code]
-        ratio = t["dt"] / t["dt_crit"]
-        for outcome, colour in OUTCOMES.items():
-            sel = t["outcome"] == outcome
-            for predicted, marker in (("stable", "o"), ("unstable", "X")):
-                pick = sel & (t["predicted"] == predicted)
-                ax.scatter(ratio[pick], t["kn"][pick], c=colour, marker=marker, s=40,
-                           label=f"{outcome}, check: {predicted}")
+        for observed, colour in OBSERVED.items():
+            for predicted, marker in PREDICTED.items():
+                pick = (t["observed"] == observed) & (t["predicted"] == predicted)
+                ax.scatter(t["dt_over_crit"][pick], t["kn"][pick], c=colour, marker=marker,
+                           s=40, label=f"{observed}, check: {predicted}")
         ax.axvline(1.0, color="k", lw=0.8, ls="--")
         ax.set(xscale="log", yscale="log", xlabel="dt / dt_crit (check)", title=code)
-        cells = [agreement(p, o) for p, o in zip(t["predicted"], t["outcome"])]
-        rows.append([code, len(t), sum(c is True for c in cells), sum(c is False for c in cells),
-                     sum(c is None for c in cells)])
+        at_least_a_decade(ax)
+        rows.append([code, len(t), *[int((t["agreement"] == a).sum()) for a in AGREEMENTS]])
     axes[0].set_ylabel("kn (N/m)")
-    handles, labels = axes[0].get_legend_handles_labels()
-    unique = dict(zip(labels, handles))
-    fig.legend(unique.values(), unique.keys(), loc="lower center", ncol=3, fontsize=7,
-               bbox_to_anchor=(0.5, -0.12))
-    return [embed(fig, "kn x dt: what each code did (colour) against check's prediction "
-                       "(marker); the dashed line is dt = dt_crit"),
-            Table(["code", "cells", "check agrees", "check disagrees", "not decided"], rows,
-                  "The map cell by cell against the check (bedload.report.sections.stability."
-                  "agreement)")]
+    handles, names = axes[0].get_legend_handles_labels()
+    unique = dict(zip(names, handles))
+    fig.subplots_adjust(bottom=0.3)
+    fig.legend(unique.values(), unique.keys(), loc="lower center", ncol=3, fontsize=7)
+    return [embed(fig, "kn x dt (crosscheck suite 5): what each code did (colour) against "
+                       "the check's prediction (marker); the dashed line is dt = dt_crit"),
+            Table(["code", "cells", *AGREEMENTS], rows,
+                  "The map cell by cell against the check: agree; conservative, the check "
+                  "refused a step the run survived; unsafe, the check passed a step the "
+                  "run did not survive")]
 
 
-def agreement(predicted: str, outcome: str):
-    """Whether a run bears out the check: a step the check calls stable must not blow up
-    and one it calls unstable must blow up or leave the bed moving. A stable step whose
-    bed does not come to rest (light damping, too short a packing) is not decided."""
-    if predicted == "unstable":
-        return outcome in ("blew up", "inaccurate")
-    return {"stable": True, "blew up": False}.get(outcome)
-
-
-def _decided(verdicts):
-    if any(v is False for v in verdicts):
-        return False
-    return None if not verdicts or any(v is None for v in verdicts) else True
-
-
-WORDS = {True: "agrees", False: "disagrees", None: "not decided"}
+def _check(name: str, rows) -> Check:
+    """One dashboard row: the check's verdict against what the runs did, per code;
+    failed where a run was unsafe, not decided where none ran."""
+    errors, ran = {}, []
+    for code, of_code in groups(rows, lambda r: r["code"]).items():
+        done = [r for r in of_code if r["agreement"] != "not-run"]
+        ran += done
+        errors[code] = ", ".join(f"{sum(r['agreement'] == a for r in of_code)} {a}"
+                                 for a in AGREEMENTS if any(r["agreement"] == a
+                                                            for r in of_code))
+    passed = None if not ran else not any(r["agreement"] == "unsafe" for r in ran)
+    return Check(f"check's verdict against the runs: {name}", "what the forced runs do",
+                 "no unsafe step", errors, passed, ANCHOR)
 
 
 def checks(inputs) -> list:
     out = []
+    if inputs.cells is not None:
+        grid, paper = split(inputs.cells)
+        if len(grid):
+            out.append(_check("the kn x dt map", grid.to_dict("records")))
+        for case, rows in groups(paper.to_dict("records"), lambda r: r["case"]).items():
+            out.append(_check(f"{case} (crosscheck)", rows))
     if inputs.extremes is not None:
-        for case, rows in groups(list(inputs.extremes.itertuples()), lambda r: r.case).items():
-            ran = [r for r in rows if r.outcome not in ("missing", "failed")]
-            verdicts = [agreement(r.predicted, r.outcome) for r in ran]
-            out.append(Check(f"check's verdict against the run: {case}",
-                             "what the forced run does", "agree",
-                             {r.code: f"{WORDS[v]} ({r.outcome})" for r, v in zip(ran, verdicts)},
-                             _decided(verdicts), ANCHOR))
-    if inputs.stiffness is not None:
-        errors, verdicts = {}, []
-        for code, g in inputs.stiffness.groupby("code"):
-            cells = [agreement(p, o) for p, o in zip(g["predicted"], g["outcome"])]
-            verdicts += cells
-            errors[code] = (f"{sum(c is True for c in cells)} of {len(cells)} cells agree, "
-                            f"{sum(c is False for c in cells)} disagree")
-        out.append(Check("check's verdict across the kn x dt map", "each code's runs",
-                         "every cell", errors, _decided(verdicts), ANCHOR))
+        for case, rows in groups(inputs.extremes.to_dict("records"),
+                                 lambda r: r["case"]).items():
+            out.append(_check(f"{case} (paper bed)", rows))
     return out

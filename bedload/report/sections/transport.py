@@ -1,42 +1,22 @@
 """Section 8, the transport rate (the paper's Fig. 8): q* of every analysed paper case
 against tau*, from the flux and from the seam crossings (transport.json), beside the
-empirical formulas (reference/transport_formulas.csv); and its sensitivity to the scene
-keys a variant changes (the turbulence renewal time, the flow origin offset, the
-exposure), each against the paper's case at the same tau*."""
+empirical formulas (bedload.analysis.formulas); and its sensitivity to the scene keys a
+variant changes (the turbulence renewal time, the flow origin offset, the exposure),
+each against the paper's case at the same tau*."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
-import pandas as pd
 
-from ... import data
+from ...analysis import formulas
 from ..cases import case_of, groups, seed_mean, variant_of
 from ..figures import embed, panels, style
 from ..page import Cell, Check, Missing, Section, Table, num, pm
 
 ANCHOR = "transport"
-FORMULAS = "transport_formulas.csv"
-FORMULA_COLUMNS = ("name", "source", "form", "a", "tau_c", "exponent")
-FORMS = {  # q* of tau* t for each form of the formulas file (docs/report.md)
-    "excess": lambda t, a, tc, p: a * np.clip(t - tc, 0.0, None) ** p,
-    "nielsen": lambda t, a, tc, p: a * np.sqrt(t) * np.clip(t - tc, 0.0, None),
-    "power": lambda t, a, tc, p: a * t**p,
-    "ashida_michiue": lambda t, a, tc, p: a * t**1.5 * np.clip(1 - tc / t, 0.0, None)
-    * np.clip(1 - np.sqrt(tc / t), 0.0, None),
-}
 AGREE_SIGMAS = 2.0  # flux and crossings agree within this many combined errors
-
-
-def formulas():
-    """The empirical formulas shipped in reference/ (None where the file is absent)."""
-    path = data.REFERENCE / FORMULAS
-    if not path.is_file():
-        return None
-    with path.open() as fh:
-        table = pd.read_csv(fh)
-    return table[[c for c in FORMULA_COLUMNS if c in table]]
 
 
 def _rate(runs, key="q_star"):
@@ -56,20 +36,16 @@ def build(inputs) -> Section:
                       "formulas; then how q* moves with the keys a variant changes, against "
                       "the paper's case at the same tau*.")
     runs = analysed(inputs)
-    table = formulas()
     if not runs:
         section.add(Missing("q* of the paper's cases (transport.json of analysed runs)",
                             "bedload sweep --out DIR  (or bedload analyze RUN_DIR)"))
     else:
-        section.add(*_rate_figure([r for r in runs if not variant_of(r.scene)], table))
-    if table is None:
-        section.add(Missing(f"the empirical formulas (reference/{FORMULAS})",
-                            "a data file of the package, shipped with the analysis of Fig. 8"))
+        section.add(*_rate_figure([r for r in runs if not variant_of(r.scene)]))
     section.add(_sensitivity(runs))
     return section
 
 
-def _rate_figure(runs, table) -> list:
+def _rate_figure(runs) -> list:
     fig, (ax,) = panels(1, width=6.0, height=4.4)
     rows = []
     for (tau, code), group in groups(runs, lambda r: (r.scene.fluid.shields, r.code)).items():
@@ -81,12 +57,11 @@ def _rate_figure(runs, table) -> list:
         t = group[0].analysis.transport
         rows.append([f"{tau:g}", code, len(group), pm(*flux), pm(*crossings),
                      f"{num(t['t_from'])} .. {num(t['t_to'])}", _agreement(flux, crossings)])
-    if table is not None:
-        taus = np.geomspace(0.03, 6.0, 200)
-        for f in table.itertuples():
-            if f.form in FORMS:
-                ax.plot(taus, FORMS[f.form](taus, f.a, f.tau_c, f.exponent), lw=0.9,
-                        label=f"{f.name} ({f.source})")
+    taus = np.geomspace(0.03, 6.0, 200)
+    curves = formulas.evaluate(taus)
+    table = formulas.table()
+    for f in table.itertuples():
+        ax.plot(taus, curves[f.id], lw=0.9, label=f.name)
     for code in dict.fromkeys(r.code for r in runs):
         ax.plot([], [], ls="none", label=f"{code}: flux (filled), crossings (open)",
                 **style(code))
@@ -99,7 +74,13 @@ def _rate_figure(runs, table) -> list:
     ax.legend(fontsize=6)
     return [embed(fig, "Fig. 8: transport rate against tau*, with the empirical formulas"),
             Table(["tau*", "code", "seeds", "q* (flux)", "q* (crossings)", "window (s)",
-                   "flux and crossings"], rows, "Transport rate of each case and code")]
+                   "flux and crossings"], rows, "Transport rate of each case and code"),
+            Table(["formula", "form", "a", "tau_c", "exponent", "source"],
+                  [[f.name, f.form, num(f.a), num(f.tau_c), num(f.exponent), f.source]
+                   for f in table.itertuples()],
+                  "The empirical formulas (bedload.analysis.formulas: excess a (t - tc)^p, "
+                  "nielsen a sqrt(t) (t - tc), power a t^p, ashida_michiue a t^p (1 - tc/t)"
+                  " (1 - sqrt(tc/t)); t = tau*)")]
 
 
 def _agreement(a, b) -> Cell:

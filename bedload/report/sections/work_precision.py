@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ..cases import case_of, groups
+from ..cases import case_of, groups, shown
 from ..figures import at_least_a_decade, embed, ordered, panels, style
 from ..page import Cell, Check, Missing, Section, Table, num
 from ..work_precision import observed_order
@@ -112,35 +112,69 @@ def _statistical(inputs) -> list:
     analysed = [r for r in inputs.runs if r.analysis and r.analysis.transport]
     if not analysed:
         return [Missing("the standard error of q* and of the profiles against duration "
-                        "(transport.json and profiles.csv of analysed runs of several "
-                        "durations)", "bedload sweep --out DIR  (or bedload analyze RUN_DIR)")]
-    fig, axes = panels(2, width=4.2, height=3.4)
-    rows = []
+                        "(transport.json and profiles.csv of analysed runs, and of their "
+                        "shorter windows)", "bedload validate --only sweep  (or bedload "
+                        "analyze RUN_DIR --from T --out RUN_DIR/window-Ts)")]
+    fig, axes = panels(3, width=3.6, height=3.3)
+    rows, slopes = [], []
     cases = list(dict.fromkeys(case_of(r.scene) for r in analysed))
-    for (case, code), runs in groups(analysed, lambda r: (case_of(r.scene), r.code)).items():
-        points = sorted((r.analysis.transport["t_to"] - r.analysis.transport["t_from"],
-                         r.meta.get("wall_time_s") or math.nan,
-                         r.analysis.transport["q_star_err"], r) for r in runs)
-        for ax, column in zip(axes, (0, 1)):
-            ax.loglog([p[column] for p in points], [p[2] for p in points], ms=5,
-                      marker=style(code)["marker"], color=f"C{cases.index(case) % 10}",
-                      label=f"{case}, {code}")
-        for span, wall, err, run in points:
-            t = run.analysis.transport
-            rows.append([run.dir.name, case, code, num(span), num(wall, 3), num(t["q_star"]),
-                         num(err, 3), num(t["block_s"], 3),
-                         num(_profile_error(run.analysis.profiles), 3)])
-    for ax, label in zip(axes, ("simulated duration averaged (s)", "wall time of the run (s)")):
+    for run in analysed:
+        points = sorted((a.span, _wall(run, a), a.transport["q_star_err"],
+                         _profile_error(a.profiles), a) for a in run.analyses if a.transport)
+        case = case_of(run.scene)
+        for ax, (x, y) in zip(axes, ((0, 2), (1, 2), (0, 3))):
+            ax.loglog([p[x] for p in points], [p[y] for p in points], ms=5, lw=0.7,
+                      marker=style(run.code)["marker"], color=f"C{cases.index(case) % 10}",
+                      label=f"{case}, {run.code}")
+        for span, wall, err, profile_err, a in points:
+            t = a.transport
+            rows.append([shown(a.dir, inputs.roots), case, run.code,
+                         f"{num(t['t_from'])} .. {num(t['t_to'])}", num(span), num(wall, 3),
+                         num(t["q_star"]), num(err, 3), num(t["block_s"], 3),
+                         num(profile_err, 3)])
+        if len(points) > 1:
+            spans = [p[0] for p in points]
+            slopes.append([shown(run.dir, inputs.roots), case, run.code, len(points),
+                           num(observed_order(spans, [p[2] for p in points]), 3),
+                           num(observed_order(spans, [p[3] for p in points]), 3)])
+    for ax, (xlabel, ylabel) in zip(axes, (
+            ("simulated duration averaged (s)", "standard error of q*"),
+            ("wall time of a run that long (s)", "standard error of q*"),
+            ("simulated duration averaged (s)", "median standard error of u_p/u*"))):
         _half_guide(ax)
         at_least_a_decade(ax)
-        ax.set(xlabel=label, ylabel="standard error of q*")
-    axes[0].legend(fontsize=6)
-    return [embed(fig, "Standard error of q* (block averages) against the averaged duration "
-                       "and against the wall time, each case and code; dotted: error ~ "
-                       "T^-1/2"),
-            Table(["run", "case", "code", "averaged (s)", "wall (s)", "q*", "error of q*",
-                   "block (s)", "median error of u_p/u*"], rows,
-                  "Statistical errors of the analysed runs")]
+        ax.set(xlabel=xlabel, ylabel=ylabel)
+    handles, labels = axes[0].get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    axes[0].legend(unique.values(), unique.keys(), fontsize=6)
+    fig.subplots_adjust(wspace=0.45)
+    blocks = [embed(fig, "Standard errors (block averages) against the averaged duration and "
+                         "the wall time: each run's analysis and its shorter windows (the "
+                         "last T s of the run), joined; colour the case, marker the code; "
+                         "dotted: error ~ T^-1/2"),
+              Table(["analysis", "case", "code", "window (s)", "averaged (s)", "wall (s)",
+                     "q*", "error of q*", "block (s)", "median error of u_p/u*"], rows,
+                    "Statistical errors of the analysed runs and windows; the wall time of a "
+                    "window is that of a run which reaches the window's length after the "
+                    "same spin-up, at the run's own cost per simulated second")]
+    if slopes:
+        blocks.append(Table(["run", "case", "code", "windows", "slope: error of q*",
+                             "slope: error of u_p/u*"], slopes,
+                            "Slope of log(standard error) against log(averaged duration), "
+                            "least squares over each run's windows (-1/2 where the blocks "
+                            "are independent and the flow steady)"))
+    return blocks
+
+
+def _wall(run, analysis) -> float:
+    """The wall time of a run long enough for this window after the spin-up of the run's
+    own analysis, at the run's cost per simulated second (its packing included)."""
+    wall = run.meta.get("wall_time_s")
+    if not wall:
+        return math.nan
+    packing = 0.0 if run.scene.explicit else run.scene.time.packing
+    spin = run.analysis.transport["t_from"]
+    return wall * (packing + spin + analysis.span) / (packing + run.scene.time.duration)
 
 
 def _half_guide(ax):
@@ -150,7 +184,10 @@ def _half_guide(ax):
         return
     x = np.concatenate([line.get_xdata() for line in lines]).astype(float)
     y = np.concatenate([line.get_ydata() for line in lines]).astype(float)
-    x0, y0 = float(np.exp(np.log(x).mean())), float(np.exp(np.log(y).mean()))
+    keep = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
+    if not keep.any():
+        return
+    x0, y0 = float(np.exp(np.log(x[keep]).mean())), float(np.exp(np.log(y[keep]).mean()))
     xlim, ylim = ax.get_xlim(), ax.get_ylim()
     span = np.geomspace(*xlim, 20)
     ax.loglog(span, y0 * (span / x0) ** -0.5, color="0.5", ls=":", lw=0.9)
