@@ -72,7 +72,27 @@ def load_campaign(path=None, quick: bool = False) -> dict:
     if unknown:
         raise ReportError(f"campaign file {source_path}: unknown stage {', '.join(unknown)} "
                           f"(stages: {', '.join(STAGES)})")
+    if "sweep" in stages:
+        _check_sweeps(config)
     return config
+
+
+SWEEP_KEYS = ("name", "cases", "seeds", "duration")
+
+
+def _check_sweeps(config: dict):
+    """[[sweep]]: one table per `bedload sweep`, each with SWEEP_KEYS, names apart."""
+    sweeps = _get(config, "sweep")
+    where = f"campaign file {config['path']}"
+    if not isinstance(sweeps, list) or not all(isinstance(t, dict) for t in sweeps):
+        raise ReportError(f"{where}: the sweeps are [[sweep]] tables, one per bedload sweep")
+    for t in sweeps:
+        lacking = [k for k in SWEEP_KEYS if k not in t]
+        if lacking:
+            raise ReportError(f"{where}: a [[sweep]] lacks {', '.join(lacking)}")
+    names = [t["name"] for t in sweeps]
+    if len(set(names)) < len(names):
+        raise ReportError(f"{where}: two [[sweep]] tables share a name ({', '.join(names)})")
 
 
 def _merge(base: dict, over: dict) -> dict:

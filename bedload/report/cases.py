@@ -49,6 +49,27 @@ def shown(path: Path, roots) -> str:
     return str(path)
 
 
+def setting(scene: Scene) -> tuple:
+    """How finely and how long a scene runs: (time.dt, time.packing, time.duration). Runs
+    of one case, variant and code in one setting are seeds of one another; the same case
+    run longer (a sweep) and shorter (a sensitivity stage) is not pooled."""
+    return (scene.time.dt, scene.time.packing, scene.time.duration)
+
+
+def in_words(key: tuple) -> str:
+    dt, packing, duration = key
+    return f"{duration:g} s after {packing:g} s of packing, dt {dt:g} s"
+
+
+def longest(runs) -> list:
+    """Of runs of one case, variant and code, the seeds of the setting that averaged
+    longest in all (their analyses' windows summed; their durations where none is
+    analysed)."""
+    sets = groups(runs, lambda r: setting(r.scene))
+    return max(sets.values(), key=lambda g: sum(r.analysis.span if r.analysis
+                                                else r.scene.time.duration for r in g))
+
+
 def label(path: Path) -> str:
     """A run directory's short name: its folder and the one above (a sweep's
     paper_tau1.50/seed1, the campaign's sensitivity/paper)."""

@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..bench import COLUMNS as BENCH_COLUMNS
+from ..crosscheck.output import SCHEMA as CROSSCHECK_SCHEMA
 from ..errors import BedloadError, ReportError
 from ..results import STREAMS, open_result
 from ..scene import Scene, load_scene
@@ -38,7 +39,6 @@ SWEEP = "sweep.json"
 SWEEP_CLAIMS = "sweep_claims.csv"  # beside sweep.json: claims.csv's columns and `engine`
 SWEEP_CLAIMS_COLUMNS = ANALYSIS_TABLES["claims"][1] + ("engine",)
 CROSSCHECK = "summary.json"
-CROSSCHECK_SCHEMA = "bedload-crosscheck/1"  # bedload.crosscheck.output.SCHEMA
 CROSSCHECK_KEYS = ("suites", "records", "cells", "gaps")
 RECORD_KEYS = ("suite", "test", "case", "quantity", "code", "value", "reference", "error",
                "tolerance", "status", "explained_by")
@@ -149,8 +149,7 @@ def collect(paths) -> Inputs:
             here = Path(here)
             dirs[:] = sorted(d for d in dirs if not d.startswith(".")
                              and not ("meta.json" in files and d in STREAMS))
-            _read_dir(here, set(files), found, analyses)
-            if found.crosschecks and found.crosschecks[-1].dir == here:
+            if _read_dir(here, set(files), found, analyses):  # a cross-check's own runs
                 dirs[:] = [d for d in dirs if d != CROSSCHECK_RUNS]
     _link(analyses, found)
     found.runs.sort(key=lambda r: (r.scene.explicit, r.scene.fluid.shields, str(r.dir)))
@@ -167,7 +166,8 @@ def _read_file(path: Path, found: Inputs):
         found.problems.append(f"{path}: not a report input (docs/report.md lists them)")
 
 
-def _read_dir(here: Path, files: set, found: Inputs, analyses: list):
+def _read_dir(here: Path, files: set, found: Inputs, analyses: list) -> bool:
+    """Read the inputs of one directory; whether it holds a cross-check's summary.json."""
     if "meta.json" in files and "scene.toml" in files:
         try:
             result = open_result(here)
@@ -176,8 +176,7 @@ def _read_dir(here: Path, files: set, found: Inputs, analyses: list):
             found.problems.append(f"{here}: run directory unreadable: {exc}")
     if TRANSPORT in files or any(name in files for name, _ in ANALYSIS_TABLES.values()):
         analyses.append(_read_analysis(here, files, found))
-    if CROSSCHECK in files:
-        _read_crosscheck(here, found)
+    crosscheck = CROSSCHECK in files and _read_crosscheck(here, found)
     if SWEEP in files:
         record = _json(here / SWEEP, found)
         if isinstance(record, dict):
@@ -201,21 +200,23 @@ def _read_dir(here: Path, files: set, found: Inputs, analyses: list):
                     found.scenes[toml.stem] = load_scene(toml)
                 except BedloadError as exc:
                     found.problems.append(f"{toml}: {exc}")
+    return crosscheck
 
 
-def _read_crosscheck(here: Path, found: Inputs):
-    """summary.json of `bedload crosscheck` (schema CROSSCHECK_SCHEMA); a summary.json
-    with no schema is someone else's (`bedload demo` writes one)."""
+def _read_crosscheck(here: Path, found: Inputs) -> bool:
+    """summary.json of `bedload crosscheck` (schema CROSSCHECK_SCHEMA); whether it is a
+    cross-check's at all: a summary.json with no schema is someone else's (`bedload demo`
+    writes one)."""
     path = here / CROSSCHECK
     summary = _json(path, found)
     if not isinstance(summary, dict) or "schema" not in summary:
-        return
+        return False
     if summary["schema"] != CROSSCHECK_SCHEMA:
         found.problems.append(f"{path}: schema {summary['schema']}; this report reads "
                               f"{CROSSCHECK_SCHEMA}")
-        return
+        return True
     if not _has(summary, CROSSCHECK_KEYS, path, found):
-        return
+        return True
     tables = []
     for key, columns in (("records", RECORD_KEYS), ("cells", CELL_KEYS)):
         rows = summary[key]
@@ -223,10 +224,11 @@ def _read_crosscheck(here: Path, found: Inputs):
         if bad:
             found.problems.append(f"{path}: {bad} of its {key} lack one of "
                                   f"{', '.join(columns)}")
-            return
+            return True
         tables.append(pd.DataFrame(rows, columns=None if rows else list(columns)))
     records, cells = tables
     found.crosschecks.append(Crosscheck(here, summary, records, cells.assign(source=str(path))))
+    return True
 
 
 def _read_analysis(here: Path, files: set, found: Inputs) -> Analysis:

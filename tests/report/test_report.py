@@ -339,6 +339,9 @@ def test_report_errors_are_one_line(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     campaign_file = tmp_path / "campaign.toml"
     campaign_file.write_text('[campaign]\ncodes = ["native"]\nstages = ["stabilty"]\n')
+    one_sweep = tmp_path / "one_sweep.toml"  # a table, where each sweep is one of [[sweep]]
+    one_sweep.write_text('[campaign]\ncodes = ["native"]\nstages = ["sweep"]\n'
+                         '[sweep]\ncases = ["paper_tau1.50"]\nseeds = 1\nduration = 1.0\n')
     for args, message in [
             (("report", tmp_path / "nowhere"), "no such file or directory"),
             (("report", tmp_path / "empty", "--out", tmp_path / "r.html"), "nothing to report"),
@@ -346,7 +349,9 @@ def test_report_errors_are_one_line(tmp_path, capsys):
             (("validate", "--campaign", campaign_file, "--out", tmp_path / "c"),
              "unknown stage stabilty"),
             (("validate", "--quick", "--only", "sweeps", "--out", tmp_path / "c"),
-             "--only sweeps: no such stage")]:
+             "--only sweeps: no such stage"),
+            (("validate", "--campaign", one_sweep, "--out", tmp_path / "c"),
+             "the sweeps are [[sweep]] tables")]:
         assert main([str(a) for a in args]) == 2
         lines = capsys.readouterr().err.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("bedload: error: "), lines

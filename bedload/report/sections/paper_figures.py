@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ...analysis import figures as run_figures
-from ..cases import case_of, groups, label, variant_of
+from ..cases import case_of, groups, label, longest, variant_of
 from ..figures import draw, embed, ordered, panels, style
 from ..page import Missing, Section, Text
 
@@ -38,17 +38,21 @@ LINES = ("-", "--", "-.", ":")
 
 
 def paper_runs(inputs) -> dict:
-    """{case: runs} of the bed runs of the paper's cases (no variant), by tau*."""
-    return groups([r for r in inputs.runs if not r.scene.explicit and not variant_of(r.scene)],
-                  lambda r: case_of(r.scene))
+    """{case: runs} of the bed runs of the paper's cases (no variant), by tau*: of each
+    code the seeds of the setting that averaged longest (cases.longest)."""
+    runs = [r for r in inputs.runs if not r.scene.explicit and not variant_of(r.scene)]
+    chosen = [r for g in groups(runs, lambda r: (case_of(r.scene), r.code)).values()
+              for r in longest(g)]
+    return groups(chosen, lambda r: case_of(r.scene))
 
 
 def build(inputs) -> Section:
     section = Section(ANCHOR, "The paper's figures 2-11",
                       "Figs. 2 and 3 from the frames of one run per case and code; Figs. 4-7 "
                       "and 9-11 from the analysis, in y/d from the flow origin, seeds "
-                      "averaged, with the block-averaged standard errors as error bars. "
-                      "Fig. 8 is the next section.")
+                      "averaged, with the block-averaged standard errors as error bars. Of "
+                      "each case and code, the runs of the setting (dt, packing, duration) "
+                      "that averaged longest. Fig. 8 is the next section.")
     cases = paper_runs(inputs)
     if not cases:
         return section.add(Missing("runs of the paper's cases (bed scenes)",

@@ -56,8 +56,8 @@ def _scenes(inputs) -> list:
     rows = []
     for scene_hash, runs in groups(inputs.runs, lambda r: r.scene.hash).items():
         scene = runs[0].scene
-        rows.append([label(runs[0].dir), scene_hash, case_of(scene), variant_of(scene) or "Table 1",
-                     *[num(f(scene)) for _, f in KEY_PARAMETERS],
+        rows.append([label(runs[0].dir), scene_hash, case_of(scene),
+                     variant_of(scene) or "Table 1", *[num(f(scene)) for _, f in KEY_PARAMETERS],
                      ", ".join(sorted({r.code for r in runs}))])
     run_hashes = {r.scene.hash for r in inputs.runs}
     for name, scene in sorted(inputs.scenes.items()):

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from ...analysis import formulas
-from ..cases import case_of, groups, seed_mean, variant_of
+from ..cases import case_of, groups, in_words, longest, seed_mean, setting, variant_of
 from ..figures import embed, panels, style
 from ..page import Cell, Check, Missing, Section, Table, num, pm
 
@@ -46,17 +46,24 @@ def build(inputs) -> Section:
 
 
 def _rate_figure(runs) -> list:
+    """q* of each case and code: the figure from the setting that averaged longest, the
+    table every setting."""
     fig, (ax,) = panels(1, width=6.0, height=4.4)
     rows = []
-    for (tau, code), group in groups(runs, lambda r: (r.scene.fluid.shields, r.code)).items():
-        flux, crossings = _rate(group), _rate(group, "q_star_crossings")
+    for (tau, code), of_code in groups(runs, lambda r: (r.scene.fluid.shields,
+                                                        r.code)).items():
+        drawn = longest(of_code)
+        for key, group in groups(of_code, lambda r: setting(r.scene)).items():
+            flux, crossings = _rate(group), _rate(group, "q_star_crossings")
+            t = group[0].analysis.transport
+            rows.append([f"{tau:g}", code, in_words(key), len(group), pm(*flux), pm(*crossings),
+                         f"{num(t['t_from'])} .. {num(t['t_to'])}", _agreement(flux, crossings),
+                         "yes" if key == setting(drawn[0].scene) else ""])
+        flux, crossings = _rate(drawn), _rate(drawn, "q_star_crossings")
         st = style(code)
         ax.errorbar([tau], [flux[0]], yerr=[flux[1]], ls="none", ms=6, **st)
         ax.errorbar([tau], [crossings[0]], yerr=[crossings[1]], ls="none", ms=6, mfc="none",
                     **st)
-        t = group[0].analysis.transport
-        rows.append([f"{tau:g}", code, len(group), pm(*flux), pm(*crossings),
-                     f"{num(t['t_from'])} .. {num(t['t_to'])}", _agreement(flux, crossings)])
     taus = np.geomspace(0.03, 6.0, 200)
     curves = formulas.evaluate(taus)
     table = formulas.table()
@@ -73,8 +80,10 @@ def _rate_figure(runs) -> list:
            ylim=(max(1e-4, min(measured + [top]) / 30.0), top))
     ax.legend(fontsize=6)
     return [embed(fig, "Fig. 8: transport rate against tau*, with the empirical formulas"),
-            Table(["tau*", "code", "seeds", "q* (flux)", "q* (crossings)", "window (s)",
-                   "flux and crossings"], rows, "Transport rate of each case and code"),
+            Table(["tau*", "code", "runs of", "seeds", "q* (flux)", "q* (crossings)",
+                   "window (s)", "flux and crossings", "in the figure"], rows,
+                  "Transport rate of each case, code and setting; the figure shows the "
+                  "setting that averaged longest"),
             Table(["formula", "form", "a", "tau_c", "exponent", "source"],
                   [[f.name, f.form, num(f.a), num(f.tau_c), num(f.exponent), f.source]
                    for f in table.itertuples()],
@@ -93,9 +102,10 @@ def _agreement(a, b) -> Cell:
 
 
 def _sensitivity(runs):
-    by_case = groups(runs, lambda r: (case_of(r.scene), r.code))
+    """Each variant against the paper's case of the same tau*, code and setting."""
+    by_case = groups(runs, lambda r: (case_of(r.scene), r.code, setting(r.scene)))
     rows = []
-    for (case, code), group in by_case.items():
+    for (case, code, key), group in by_case.items():
         variants = groups(group, lambda r: variant_of(r.scene))
         if "" not in variants or len(variants) < 2:
             continue
@@ -104,24 +114,26 @@ def _sensitivity(runs):
             if variant:
                 q = _rate(vruns)
                 change = (q[0] - base[0], math.hypot(q[1], base[1]))
-                rows.append([case, code, variant, pm(*q), pm(*base), pm(*change),
-                             num(change[0] / base[0] if base[0] else math.nan, 3)])
+                rows.append([case, code, in_words(key), variant, pm(*q), pm(*base),
+                             pm(*change), num(change[0] / base[0] if base[0] else math.nan, 3)])
     if not rows:
         return Missing("q* of variants beside the paper's case at the same tau* (the "
                        "turbulence renewal time halved and doubled, the flow origin offset, "
                        "the exposure)", "bedload validate --only sensitivity")
-    return Table(["case", "code", "variant", "q*", "q* of the paper's case", "change",
-                  "relative change"], rows, "Sensitivity of q*")
+    return Table(["case", "code", "runs of", "variant", "q*", "q* of the paper's case",
+                  "change", "relative change"], rows,
+                 "Sensitivity of q*: each variant against the paper's case run alike")
 
 
 def checks(inputs) -> list:
     out = []
     runs = analysed(inputs)
-    for (case, variant, code), group in groups(
-            runs, lambda r: (case_of(r.scene), variant_of(r.scene), r.code)).items():
+    for (case, variant, code, key), group in groups(
+            runs, lambda r: (case_of(r.scene), variant_of(r.scene), r.code,
+                             setting(r.scene))).items():
         cell = _agreement(_rate(group), _rate(group, "q_star_crossings"))
         out.append(Check(f"q* from the flux against the seam crossings, {case}"
-                         + (f", {variant}" if variant else ""),
+                         + (f", {variant}" if variant else "") + f", {key[2]:g} s runs",
                          "the same transport", f"{AGREE_SIGMAS:g} combined errors",
                          {code: cell.text}, cell.css == "pass" if cell.css != "warn" else None,
                          ANCHOR))

@@ -123,9 +123,10 @@ def _statistical(inputs) -> list:
                          _profile_error(a.profiles), a) for a in run.analyses if a.transport)
         case = case_of(run.scene)
         for ax, (x, y) in zip(axes, ((0, 2), (1, 2), (0, 3))):
-            ax.loglog([p[x] for p in points], [p[y] for p in points], ms=5, lw=0.7,
-                      marker=style(run.code)["marker"], color=f"C{cases.index(case) % 10}",
-                      label=f"{case}, {run.code}")
+            shown_points = [(p[x], p[y]) for p in points if p[x] > 0 and p[y] > 0]
+            if shown_points:  # a log axis shows no zero (a bin every block saw alike)
+                ax.loglog(*zip(*shown_points), ms=5, lw=0.7, marker=style(run.code)["marker"],
+                          color=f"C{cases.index(case) % 10}", label=f"{case}, {run.code}")
         for span, wall, err, profile_err, a in points:
             t = a.transport
             rows.append([shown(a.dir, inputs.roots), case, run.code,
@@ -141,9 +142,12 @@ def _statistical(inputs) -> list:
             ("simulated duration averaged (s)", "standard error of q*"),
             ("wall time of a run that long (s)", "standard error of q*"),
             ("simulated duration averaged (s)", "median standard error of u_p/u*"))):
+        ax.set(xlabel=xlabel, ylabel=ylabel)
+        if not ax.get_lines():
+            ax.text(0.5, 0.5, "no positive error", ha="center", transform=ax.transAxes)
+            continue
         _half_guide(ax)
         at_least_a_decade(ax)
-        ax.set(xlabel=xlabel, ylabel=ylabel)
     handles, labels = axes[0].get_legend_handles_labels()
     unique = dict(zip(labels, handles))
     axes[0].legend(unique.values(), unique.keys(), fontsize=6)
