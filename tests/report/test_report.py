@@ -66,11 +66,11 @@ def test_every_section_holds_data(campaign):
     assert "inputs missing" not in html and "Inputs that break the contract" not in html
     assert "{{" not in html and "{%" not in html
     text = {k: " ".join(s["text"].split()) for k, s in sections.items()}
-    # section 6: the three suites of the quick cross-check, their figures and gaps
+    # section 6: the three suites of the quick cross-check, their figures, and a difference
+    # reported with the equivalence row that explains it (the engines' shear spring)
     for suite in ("Suite 1: Impacts", "Suite 3: Contact forces", "Suite 5: Stiffness"):
         assert suite in text["crosscode"], suite
-    assert sections["crosscode"]["images"] >= 3 and "Gaps of suite contact_forces" in \
-        text["crosscode"]
+    assert sections["crosscode"]["images"] >= 3 and "tangential_spring" in text["crosscode"]
     # section 3: the map of every code and the campaign's extreme cases, judged
     assert "kn x dt (crosscheck suite 5)" in text["stability"]
     assert "check's verdict against the runs: the kn x dt map" in text["dashboard"]
