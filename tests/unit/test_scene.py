@@ -3,6 +3,8 @@
 import dataclasses
 import math
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -157,3 +159,15 @@ def test_a_flow_exists_where_u_star_is_positive(fluid, gravity, flow):
     if fluid.get("enabled") is False:
         data["turbulence"] = {"enabled": False}
     assert Scene.from_dict(data).flow_on == flow
+
+
+def test_scenes_and_engine_inputs_need_no_kernel():
+    """Layers: validating a scene and rendering an engine's input import no numba (the
+    kernel, and its threading layer, stay below them)."""
+    code = ("import sys, tempfile; import bedload.scene; from bedload import data, engines; "
+            "s = bedload.load_scene(data.scene_path('paper_tau0.50')); "
+            "[engines.generate(s, e, tempfile.mkdtemp()) for e in ('yade', 'liggghts')]; "
+            "print('numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "False"
