@@ -3,8 +3,14 @@
 Every case runs through `bedload.run` (frames and chunks written, as a user's run is)
 into a temporary directory; the time reported is the wall time of the sheared stage
 from `meta.json`, so start-up and compilation are not counted (the kernels are warmed
-first). Wide beds are made by tiling a packed paper bed side by side, so every size
-starts packed and the cost per particle-step compares like with like.
+first).
+
+The cost of a particle-step depends on the state of the bed (a packed grain has more
+contacts than a moving one), so the scale cases "scale-N" compare sizes in one state:
+N grains are copies of one packed paper bed side by side, and every size runs the same
+SCALE_STEPS steps of the sheared flow from rest, with one frame at their end. A small
+bed repeats its run (up to SCALE_WORK particle-steps, at most ten runs) and keeps the
+fastest, so that it is timed over long enough.
 
 The case "startup" times two new processes from their start to their first steps of
 the paper scene's two kernels (packing, sheared), with Numba's cache in an empty
@@ -65,25 +71,58 @@ def packed_bed(scene: Scene, workdir: Path):
     return last["x"].to_numpy(), last["y"].to_numpy(), last["fixed"].to_numpy()
 
 
+SCALE_STEPS = 5000  # steps of every scale case from rest (10 ms of the paper scene)
+SCALE_WORK = 1e7  # particle-steps a small scale case repeats its run up to
+SCALE_TARGETS = {"size": 1.2, "threads": 1.8}  # 74 -> 10^5 grains at most; 2 threads at least
+
+
 def cases(quick: bool):
-    """(name, scene changes, copies of the 5-wide bed, sheared steps, threads).
+    """(name, scene changes, copies of the 5-wide bed, sheared steps, threads, runs).
     "full-at-rest", "packing-only" and "collision-only" keep the packed bed's grains
     and contacts (no flow moves them) and differ only in what their kernels hold: full
-    physics, then no fluid, then no gravity and no friction either."""
+    physics, then no fluid, then no gravity and no friction either. The scale cases run
+    the same steps at every size from the same packed start (module docstring), two
+    threads beside one from 7400 grains."""
     full = {}
     at_rest = {"fluid.shields": 0.0}
     packing_only = {"fluid.enabled": False, "turbulence.enabled": False}
     collision_only = {**packing_only, "run.gravity": 0.0, "contact.mu": 0.0}
-    sizes = (1, 10, 100) if quick else (1, 10, 100, 1352)
     small = 200_000 if not quick else 20_000
-    out = [("paper", full, 1, small, 1), ("full-at-rest", at_rest, 1, small, 1),
-           ("packing-only", packing_only, 1, small, 1),
-           ("collision-only", collision_only, 1, small, 1)]
-    for copies in sizes[1:]:
-        steps = max(200, int(2e7 / (74 * copies))) if not quick else 2000
-        out.append((f"wide-{copies * 5}", full, copies, steps, 1))
+    out = [("paper", full, 1, small, 1, 1), ("full-at-rest", at_rest, 1, small, 1, 1),
+           ("packing-only", packing_only, 1, small, 1, 1),
+           ("collision-only", collision_only, 1, small, 1, 1)]
+    base = paper_scene()
+    steps = SCALE_STEPS // 5 if quick else SCALE_STEPS
+    one_frame = {"output.every": steps * base.time.dt}
+    for copies in (1, 10, 100) if quick else (1, 10, 100, 1352):
+        n = copies * base.n_particles
+        runs = int(min(10, max(1, round(SCALE_WORK / (n * steps)))))
+        out.append((f"scale-{n}", one_frame, copies, steps, 1, runs))
         if copies >= 100:
-            out.append((f"wide-{copies * 5}", full, copies, steps, 2))
+            out.append((f"scale-{n}", one_frame, copies, steps, 2, runs))
+    return out
+
+
+def scale_ratios(records):
+    """(what, ratio, target, met) of the scale cases: the cost per particle-step of the
+    largest bed over the smallest's (one thread), and one thread's over two threads' on
+    the largest."""
+    one = {r.n: r.ns_per_particle_step for r in records
+           if r.case.startswith("scale-") and r.threads == 1}
+    two = {r.n: r.ns_per_particle_step for r in records
+           if r.case.startswith("scale-") and r.threads == 2}
+    out = []
+    if len(one) > 1:
+        small, large = min(one), max(one)
+        ratio = one[large] / one[small]
+        out.append((f"{small} -> {large} grains", ratio, SCALE_TARGETS["size"],
+                    ratio <= SCALE_TARGETS["size"]))
+    if two:
+        large = max(two)
+        if large in one:
+            ratio = one[large] / two[large]
+            out.append((f"two threads at {large}", ratio, SCALE_TARGETS["threads"],
+                        ratio >= SCALE_TARGETS["threads"]))
     return out
 
 
@@ -97,16 +136,17 @@ def _state_bytes(scene: Scene, threads: int) -> float:
     return sum(a.nbytes for a in arrays) / model.n
 
 
-def _measure(code, name, scene, tmp, threads=1):
+def _measure(code, name, scene, tmp, threads=1, runs=1):
     """One timed run of `scene` with `code` (native, yade, liggghts). For the native
-    model the sheared stage's wall time; for an engine its whole run, start-up
-    included (0.3-0.5 s), so engine cases use enough steps to dwarf it."""
+    model the sheared stage's wall time, the fastest of `runs` runs; for an engine its
+    whole run, start-up included (0.3-0.5 s), so engine cases use enough steps to dwarf
+    it."""
     steps = round(scene.time.duration / scene.time.dt)
     if code == "native":
         run(scene.replace(**{"time.duration": 10 * scene.time.dt}), out=tmp / "warm",
             overwrite=True, threads=threads)  # compile outside the timing
-        result = run(scene, out=tmp / name, overwrite=True, threads=threads)
-        wall = result.meta["stages"]["sheared"]["wall_s"]
+        wall = min(run(scene, out=tmp / name, overwrite=True, threads=threads)
+                   .meta["stages"]["sheared"]["wall_s"] for _ in range(runs))
         state = _state_bytes(scene, threads)
     else:
         parallel = {"yade": "threads", "liggghts": "mpi"}[code]
@@ -248,8 +288,8 @@ def bench(quick: bool = False, only=None, engines: bool = False, rounds: int = 2
 
         records += _fastest([
             ((name, threads), partial(_measure, "native", name,
-                                      scene_of(changes, copies, steps), tmp, threads))
-            for name, changes, copies, steps, threads in cases(quick)
+                                      scene_of(changes, copies, steps), tmp, threads, runs))
+            for name, changes, copies, steps, threads, runs in cases(quick)
             if not only or name in only], rounds)
         for name, copies, steps in (fluid_cases(quick) if engines else []):
             if only and name not in only:
@@ -297,6 +337,9 @@ def main(args):
             verdict = "met" if ratio <= target else f"missed by {ratio / target:.2f}x"
             print(f"{code:<14} {bed:<9} fluid on {on:8.0f} ns, off {off:8.0f} ns per "
                   f"particle-step (marginal): {ratio:5.2f}x (target {target:g}x, {verdict})")
+        for what, ratio, target, met in scale_ratios(records):
+            verdict = "met" if met else "missed"
+            print(f"native scale   {what}: {ratio:5.2f}x (target {target:g}x, {verdict})")
         print(f"({time.perf_counter() - started:.0f} s in all)")
     return 0
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from bedload.bench import COLUMNS
+from bedload.bench import COLUMNS, SCALE_STEPS, SCALE_TARGETS, Record, cases, scale_ratios
 from bedload.cli import main
 
 
@@ -18,3 +18,29 @@ def test_bench_json_records(capsys):
         assert r["code"] == "native" and r["n"] == 74 and r["threads"] == 1
         assert 0 < r["ns_per_particle_step"] < 1e4
         assert 100 < r["state_bytes_per_particle"] < 1024  # the 1 kB bound
+
+
+def _record(case, n, ns, threads=1):
+    return Record(case=case, code="native", n=n, steps=SCALE_STEPS, wall_s=1.0,
+                  ns_per_particle_step=ns, state_bytes_per_particle=300.0, peak_rss_mb=1.0,
+                  threads=threads)
+
+
+def test_scale_cases_run_one_state_at_every_size():
+    scale = [c for c in cases(quick=False) if c[0].startswith("scale-")]
+    assert {c[3] for c in scale} == {SCALE_STEPS}  # the same steps from the same start
+    assert {c[2] for c in scale} == {1, 10, 100, 1352}
+    assert {c[4] for c in scale if c[2] == 1352} == {1, 2}
+    for name, changes, copies, steps, threads, runs in scale:
+        assert name == f"scale-{74 * copies}"
+        assert 1 <= runs <= 10 and (runs == 1) == (copies >= 100)
+
+
+def test_scale_ratios_against_their_targets():
+    records = [_record("scale-74", 74, 40.0), _record("scale-100048", 100048, 50.0),
+               _record("scale-100048", 100048, 25.0, threads=2), _record("paper", 74, 1.0)]
+    (size, r_size, t_size, met_size), (threads, r_thr, t_thr, met_thr) = \
+        scale_ratios(records)
+    assert (r_size, t_size, met_size) == (1.25, SCALE_TARGETS["size"], False)
+    assert (r_thr, t_thr, met_thr) == (2.0, SCALE_TARGETS["threads"], True)
+    assert "74" in size and "100048" in size and "100048" in threads
