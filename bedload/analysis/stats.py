@@ -102,9 +102,11 @@ def block_sums(values: np.ndarray, blocks: Blocks) -> np.ndarray:
 def jackknife(func, sums: dict, *args):
     """Estimate and error of func(totals, *args), where totals maps each name of `sums`
     (arrays of per-block sums, blocks along axis 0) to its sum over all blocks. The
-    error is the delete-one-block jackknife; entries where fewer than two leave-one-out
-    values are finite get a NaN error. Returns (estimate, error) as arrays of func's
-    shape."""
+    error is the delete-one-block jackknife. An entry gets a NaN error where some
+    leave-one-out value is not finite: then one block holds all of that entry's data
+    (a bin high above the bed that one hop reached), the other leave-one-out values are
+    the estimate itself, and their spread of zero (or round-off) is no error. Returns
+    (estimate, error) as arrays of func's shape."""
     total = {k: v.sum(axis=0) for k, v in sums.items()}
     estimate = np.asarray(func(total, *args), dtype=float)
     n = next(iter(sums.values())).shape[0]
@@ -119,7 +121,7 @@ def jackknife(func, sums: dict, *args):
         mean = np.where(good, loo, 0.0).sum(axis=0) / count
         dev2 = np.where(good, (loo - mean) ** 2, 0.0).sum(axis=0)
         error = np.sqrt((count - 1) / count * dev2)
-    return estimate, np.where(count >= 2, error, np.nan)
+    return estimate, np.where(count == n, error, np.nan)
 
 
 def jackknife_table(func, sums: dict, *args) -> dict:

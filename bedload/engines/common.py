@@ -16,7 +16,7 @@ import signal
 import subprocess
 import textwrap
 import time as wallclock
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import jinja2
@@ -44,6 +44,9 @@ TIMEOUT_BASE = 120.0  # s
 TIMEOUT_PER_STEP = 3e-3  # s
 TIMEOUT_PER_UPDATE = 2e-5  # s per particle-step
 ORIGIN_TOLERANCE = 1e-9  # m: the engine's flow origin against build.surface_origin
+# LAMMPS (and so LIGGGHTS) keeps a periodic image count in 10 bits a dimension of a 32-bit
+# integer: ix runs from -512 to 511 and wraps around past either end
+IMAGE_PERIOD = 1024
 
 
 # -- the numbers a scene renders to ---------------------------------------------------
@@ -267,6 +270,21 @@ class Reader:
 
     plan: Plan
     inertia: float  # the rotational inertia the engine integrates (for the energy)
+    # the last frame's image counts as dumped, and the wraps of each since the first
+    last_image: np.ndarray | None = field(default=None, init=False)
+    wraps: np.ndarray | None = field(default=None, init=False)
+
+    def images(self, ix: np.ndarray) -> np.ndarray:
+        """Image counts continued past the engine's wrap-around (IMAGE_PERIOD): a grain
+        crosses far fewer than IMAGE_PERIOD / 2 seams between two frames, so a larger
+        jump is a wrap. Frames come in order, once (collect)."""
+        ix = ix.astype(np.int64)
+        if self.last_image is None:
+            self.wraps = np.zeros_like(ix)
+        else:
+            self.wraps -= np.rint((ix - self.last_image) / IMAGE_PERIOD).astype(np.int64)
+        self.last_image = ix
+        return ix + IMAGE_PERIOD * self.wraps
 
     def frames(self, snapshot: dict, t: float) -> dict:
         p = self.plan
@@ -277,7 +295,8 @@ class Reader:
         if not np.array_equal(ids, np.arange(n)):
             raise EngineError(f"frame at t = {t:g} s holds {ids.size} of {n} particles")
         x = col["x"] - p.width * np.floor(col["x"] / p.width)
-        cols = dict(t=np.full(n, t), id=ids, x=x, x_unwrapped=col["x"] + col["ix"] * p.width,
+        cols = dict(t=np.full(n, t), id=ids, x=x,
+                    x_unwrapped=col["x"] + self.images(col["ix"]) * p.width,
                     y=col["y"], vx=col["vx"], vy=col["vy"], omega=col["omegaz"],
                     fixed=np.array([o["fixed"] for o in p.bodies]),
                     ncontact=col["ncontact"].astype(np.int64), touched=col["touched"] > 0)

@@ -10,7 +10,8 @@ finished.
 
     OUT/campaign.json      stages, machine, commit, the campaign file's path
     OUT/scenes/NAME.toml   the campaign's scenes, resolved (the report checks each)
-    OUT/extremes.csv       the extreme cases run past the check (their runs are not kept)
+    OUT/extremes.csv       the extreme cases run past the check (their runs are not kept;
+                           an engine's log that a reason names is, under OUT/logs/)
     OUT/work_precision/    work_precision.csv
     OUT/sensitivity/NAME/  runs of the variants and their analysis
     OUT/sweep/NAME/        each `bedload sweep` of the campaign; the first seed's runs
@@ -25,6 +26,7 @@ from __future__ import annotations
 import copy
 import datetime
 import json
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -114,16 +116,24 @@ def _get(config: dict, dotted: str):
 
 def bedload_command(args: list, log: Path, stdout: Path | None = None) -> int:
     """Run `bedload ARGS` as a child process; its exit code. Its output goes to `log`,
-    or, where `stdout` is given, its standard output there and its errors to `log`."""
+    or, where `stdout` is given, its standard output there and its errors to `log`;
+    `stdout` is replaced only once the command has succeeded (a failed or interrupted
+    command leaves the earlier file as it was)."""
     log.parent.mkdir(parents=True, exist_ok=True)
     argv = [sys.executable, "-m", "bedload.cli", *[str(a) for a in args]]
     with open(log, "w") as err:
         if stdout is None:
             return subprocess.run(argv, stdout=err, stderr=subprocess.STDOUT,
                                   stdin=subprocess.DEVNULL).returncode
-        with open(stdout, "w") as out:
-            return subprocess.run(argv, stdout=out, stderr=err,
+        part = stdout.with_name(stdout.name + ".part")
+        with open(part, "w") as out:
+            code = subprocess.run(argv, stdout=out, stderr=err,
                                   stdin=subprocess.DEVNULL).returncode
+        if code == 0:
+            part.replace(stdout)
+        else:
+            part.unlink()
+        return code
 
 
 def _failed(code: int, log: Path) -> str:
@@ -158,7 +168,9 @@ def stage_stability(config, out: Path, progress):
             ok, worst = verdict(scene)
             for code in case.get("codes", config["campaign"]["codes"]):
                 progress(f"stability: {case['name']} in {code}")
-                observed, reason = _forced(scene, code, Path(tmp) / _slug(case["name"]) / code)
+                slug = _slug(case["name"])
+                observed, reason = _forced(scene, code, Path(tmp) / slug / code,
+                                           out / "logs" / f"stability-{slug}-{code}.log")
                 rows.append(dict(case=case["name"], code=code, kn=scene.contact.kn,
                                  dt=scene.time.dt, dt_crit=float(worst["dt_crit"]),
                                  predicted="stable" if ok else "unstable", observed=observed,
@@ -168,11 +180,13 @@ def stage_stability(config, out: Path, progress):
     return "done", "", f"{len(names)} scenes, {len(rows)} extreme runs"
 
 
-def _forced(scene: Scene, code: str, target: Path):
+def _forced(scene: Scene, code: str, target: Path, log: Path):
     """Run past the check: (observed, reason), observed "stable", "inaccurate",
     "blew-up" (bedload.crosscheck.stiffness.classify) or "not-run" (the engine is not
     installed here). An engine run the check calls unstable gets the suite's time limit:
-    a diverged state can slow an engine down without stopping it."""
+    a diverged state can slow an engine down without stopping it. The run goes into
+    `target`, which is not kept; the engine's log, where it has one, is kept as `log` and
+    the reason names that."""
     why = wp.unavailable(code)
     if why:
         return "not-run", why
@@ -180,6 +194,11 @@ def _forced(scene: Scene, code: str, target: Path):
     sheared = scene.fluid_on and scene.fluid.shields > 0
     observed, reason, _ = classify(outcome.status, outcome.error, outcome.result, scene,
                                    settles=not sheared)
+    engine_log = target / f"{code}.log"
+    if engine_log.exists():
+        log.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(engine_log, log)
+        reason = reason.replace(str(engine_log), str(log))
     return observed, reason or f"finished in {outcome.wall_s:.3g} s"
 
 
@@ -216,7 +235,6 @@ def stage_bench(config, out: Path, progress):
     log = out / "logs" / "bench.log"
     code = bedload_command(args, log, stdout=out / "bench.json")
     if code != 0:
-        (out / "bench.json").unlink(missing_ok=True)
         return "failed", _failed(code, log), _command_line(args)
     return "done", "", _command_line(args)
 

@@ -379,3 +379,32 @@ def test_browser_renders_the_report(campaign, tmp_path):
     assert width >= 800 and height >= seen["height"] * 0.9  # the whole page, not a window
     print(f"\n[browser] {len(seen['images'])} images, {width} x {height} px page, "
           f"screenshot {tmp_path / 'report.png'}")
+
+
+def test_summary_holds_the_campaign_tables_without_this_machine_paths(campaign, tmp_path,
+                                                                     monkeypatch):
+    """`python -m bedload.report.summary` (validation/README.md): the campaign's small
+    tables, with its paths written as given."""
+    from bedload.report.summary import main as summary_main
+    dest = tmp_path / "summary"
+    (dest / "stale").mkdir(parents=True)  # of an earlier campaign: it goes
+    monkeypatch.chdir(campaign.parent)
+    assert summary_main([campaign.name, str(dest)]) == 0
+    names = {str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file()}
+    assert {"campaign.json", "extremes.csv", "bench.json", "crosscheck/cells.csv",
+            "crosscheck/records.csv", "crosscheck/suites.json", "sensitivity.csv",
+            "sweep-native/transport.csv", "sweep-native/sweep_claims.csv"} <= names
+    assert {n for n in names if n.startswith("work_precision/")} == {
+        f"work_precision/{p.parent.name}.csv"
+        for p in campaign.glob("work_precision/*/work_precision.csv")}
+    for name in names:
+        text = (dest / name).read_text()
+        assert str(campaign) not in text and "/tmp" not in text, name
+    suites = json.loads((dest / "crosscheck" / "suites.json").read_text())
+    assert "records" not in suites and suites["passed"] is True
+    records = pd.read_csv(dest / "crosscheck" / "records.csv")
+    assert len(records) == sum(sum(s["counts"].values()) for s in suites["suites"].values())
+    sensitivity = pd.read_csv(dest / "sensitivity.csv")
+    assert set(sensitivity["variant"]) == {"paper", "flow-origin-offset-+0.5-d"}
+    assert sensitivity["q_star"].notna().all()
+    assert summary_main([str(tmp_path / "nothing"), str(dest)]) == 1

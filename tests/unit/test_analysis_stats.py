@@ -58,3 +58,19 @@ def test_jackknife_of_a_ratio_matches_the_delta_method():
     r = num.sum(0) / den.sum(0)
     delta = np.sqrt(((num - r * den) ** 2).sum(0) * 40 / 39) / den.sum(0)
     assert np.allclose(est, r) and np.allclose(err, delta, rtol=0.1)
+
+
+def test_an_entry_one_block_holds_has_no_error():
+    """A bin that grains reached in one block only: its leave-one-out values are the
+    estimate itself (or undefined), so its error is NaN, not zero; a bin reached in two
+    blocks has a finite error."""
+    rng = np.random.default_rng(5)
+    num = np.zeros((10, 3))
+    den = np.zeros((10, 3))
+    num[4, 0], den[4, 0] = 15.0 * 3, 3.0  # one hop, three frames, in block 4
+    num[[2, 7], 1], den[[2, 7], 1] = [10.0, 30.0], [1.0, 2.0]
+    num[:, 2], den[:, 2] = rng.normal(5.0, 1.0, 10), 1.0
+    est, err = jackknife(lambda s: ratio(s["a"], s["b"]), dict(a=num, b=den))
+    assert est[0] == 15.0 and np.isnan(err[0])
+    assert est[1] == 40.0 / 3.0 and np.isfinite(err[1]) and err[1] > 1.0
+    assert np.isfinite(err[2]) and 0.1 < err[2] < 1.0
