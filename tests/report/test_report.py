@@ -24,11 +24,8 @@ from bedload.cli import main  # noqa: E402
 from bedload.crosscheck.output import SCHEMA  # noqa: E402
 from bedload.report.build import build_report  # noqa: E402
 from bedload.report.campaign import load_campaign  # noqa: E402
-from bedload.report.work_precision import observed_order  # noqa: E402
+from check_campaign import SECTIONS, check  # noqa: E402
 from report_helpers import chromium, need_browser, open_page, sections_of  # noqa: E402
-
-SECTIONS = ("runs", "dashboard", "stability", "work-precision", "equivalence", "crosscode",
-            "paper-figures", "transport", "claims", "performance")
 
 
 @pytest.fixture(scope="module")
@@ -56,14 +53,13 @@ def test_quick_campaign_records_every_stage(campaign):
 
 def test_every_section_holds_data(campaign):
     """Every producer exists: no section of the quick campaign's page says an input is
-    missing, each shows tables or figures, and the cross-check's runs are its own."""
+    missing, each shows tables or figures, the dashboard and the transport section show
+    the campaign's own tables (tests/check_campaign.py), and the cross-check's runs are
+    its own."""
+    check(campaign)
     html = (campaign / "report.html").read_text()
     sections, _ = sections_of(html)
-    assert tuple(sections) == SECTIONS
-    for name, s in sections.items():
-        assert not s["missing"], f"section {name}: {s['missing']}"
-        assert s["tables"] + s["images"], f"section {name} is empty"
-    assert "inputs missing" not in html and "Inputs that break the contract" not in html
+    assert "inputs missing" not in html
     assert "{{" not in html and "{%" not in html
     text = {k: " ".join(s["text"].split()) for k, s in sections.items()}
     # section 6: the three suites of the quick cross-check, their figures, and a difference
@@ -82,22 +78,6 @@ def test_every_section_holds_data(campaign):
     assert "fig2_moving_layer_trend" in text["claims"] and "sweep/native" in text["claims"]
     # section 1: the cross-check's runs counted by suite and code, not listed as runs
     assert "Runs of the cross-check" in text["runs"] and "crosscheck/runs" not in text["runs"]
-
-
-def test_dashboard_shows_the_work_precision_table(campaign):
-    """Each known answer of the campaign's CSVs is a dashboard row with its error at the
-    finest dt, and the errors fall with dt at first order or better in every code."""
-    wp = pd.concat([pd.read_csv(p) for p in campaign.glob("work_precision/*/*.csv")])
-    ok = wp[wp["status"] == "ok"]
-    html = (campaign / "report.html").read_text()
-    dashboard = sections_of(html)[0]["dashboard"]["text"]
-    for (quantity, code), g in ok.groupby(["quantity", "code"]):
-        finest = g.loc[g["dt"].idxmin()]
-        assert quantity in dashboard
-        assert f"{finest['error']:.2g} (dt {finest['dt']:.2g})" in dashboard, (quantity, code)
-        if not quantity.startswith("fixed-row load"):  # a static balance: no order in dt
-            assert observed_order(g["dt"], g["error"]) > 0.8, (quantity, code, g)
-    assert set(ok["code"]) >= {"native"}
 
 
 def _png(path):
