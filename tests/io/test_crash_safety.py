@@ -63,12 +63,14 @@ def test_sigkill_keeps_whole_chunks_and_resume_is_bit_identical(short_scene, tmp
     out = tmp_path / "killed"
     proc = _start(path, out)
     assert _wait_for_chunks(out, proc, count=1), "the run ended before it could be killed"
-    time.sleep(random.uniform(0.0, 0.8))
+    time.sleep(random.uniform(0.0, 0.4))
     if proc.poll() is not None:
         pytest.skip("the run finished before the random kill")
     proc.kill()
     proc.wait()
     partial = bedload.open_result(out)
+    if partial.meta["status"] == "finished":  # between the poll and the kill
+        pytest.skip("the run finished before the random kill")
     assert partial.meta["status"] == "running"  # it never closed
     n = len(partial.frames)
     assert 0 < n < len(full.frames)
