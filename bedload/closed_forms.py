@@ -1,4 +1,4 @@
-"""Closed-form answers of the verification cases (DESIGN.md 7), beside the restitution
+"""Closed-form answers of the verification cases (docs/testing.md), beside the restitution
 and contact duration of a linear spring-dashpot impact in bedload.stability.
 
 * Gross-sliding oblique impact onto a fixed grain (Chung, Y. C. & Ooi, J. Y. (2011),

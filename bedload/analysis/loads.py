@@ -1,4 +1,4 @@
-"""Contact loads of a result: what the bed puts on its fixed row (DESIGN.md 7: once
+"""Contact loads of a result: what the bed puts on its fixed row (once
 packed in still water, the fixed row carries the submerged weight of the loose grains)."""
 
 from __future__ import annotations

@@ -8,6 +8,7 @@ import ast
 import importlib.resources
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -202,14 +203,21 @@ def test_generated_files_name_nothing_outside_the_repository(engine, tmp_path):
             assert found is None, (path.name, found and found.group())
 
 
-def test_engine_sources_name_nothing_outside_the_repository():
-    root = importlib.resources.files("bedload")
-    sources = [*(root / "templates").rglob("*"), *(root / "engines").glob("*.py")]
-    docs = root / ".." / "docs" / "engines.md"
-    for path in sources + ([docs] if docs.is_file() else []):
+def test_package_and_docs_name_nothing_outside_the_repository():
+    """The package's sources and templates, and (in a checkout) docs/, README.md and
+    validation/README.md."""
+    root = Path(str(importlib.resources.files("bedload")))
+    sources = [*(root / "templates").rglob("*"), *root.rglob("*.py")]
+    checkout = root.parent
+    sources += [*(checkout / "docs").glob("*.md"), checkout / "README.md",
+                checkout / "validation" / "README.md"]
+    checked = 0
+    for path in sources:
         if path.is_file():
             found = OUTSIDE.search(path.read_text())
-            assert found is None, (path.name, found and found.group())
+            assert found is None, (str(path.relative_to(checkout)), found and found.group())
+            checked += 1
+    assert checked > 50
 
 
 def test_liggghts_writes_both_routes(tmp_path):
