@@ -107,22 +107,19 @@ def scale_ratios(records):
     """(what, ratio, target, met) of the scale cases: the cost per particle-step of the
     largest bed over the smallest's (one thread), and one thread's over two threads' on
     the largest."""
-    one = {r.n: r.ns_per_particle_step for r in records
-           if r.case.startswith("scale-") and r.threads == 1}
-    two = {r.n: r.ns_per_particle_step for r in records
-           if r.case.startswith("scale-") and r.threads == 2}
+    cost = {(r.n, r.threads): r.ns_per_particle_step for r in records
+            if r.case.startswith("scale-")}
+    one = sorted(n for n, threads in cost if threads == 1)
     out = []
     if len(one) > 1:
-        small, large = min(one), max(one)
-        ratio = one[large] / one[small]
-        out.append((f"{small} -> {large} grains", ratio, SCALE_TARGETS["size"],
+        ratio = cost[one[-1], 1] / cost[one[0], 1]
+        out.append((f"{one[0]} -> {one[-1]} grains", ratio, SCALE_TARGETS["size"],
                     ratio <= SCALE_TARGETS["size"]))
-    if two:
-        large = max(two)
-        if large in one:
-            ratio = one[large] / two[large]
-            out.append((f"two threads at {large}", ratio, SCALE_TARGETS["threads"],
-                        ratio >= SCALE_TARGETS["threads"]))
+    two = sorted(n for n, threads in cost if threads == 2)
+    if two and (two[-1], 1) in cost:
+        ratio = cost[two[-1], 1] / cost[two[-1], 2]
+        out.append((f"two threads at {two[-1]}", ratio, SCALE_TARGETS["threads"],
+                    ratio >= SCALE_TARGETS["threads"]))
     return out
 
 

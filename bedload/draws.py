@@ -3,7 +3,9 @@ of (seed, i, k), splitmix64's finaliser of a counter, then Box-Muller. Its const
 the run's key live here, in plain Python: the native kernel (bedload.native.rng), the
 generated YADE script and LIGGGHTS' fluid fix implement the same draws, each in its own
 language (the generated files run without bedload), and the engines need the key
-without the kernel.
+without the kernel. The kernel imports the constants and the YADE script is rendered
+with them; the fix's C++ source is compiled once, not rendered, so it spells them out
+and a test holds them to these.
 """
 
 GOLDEN = 0x9E3779B97F4A7C15  # 2^64 / phi: the splitmix64 increment

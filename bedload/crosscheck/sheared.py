@@ -73,24 +73,27 @@ def run(ctx, names):
     for name, scene in plan.items():
         jobs += ctx.jobs(name, scene, codes=("native",) if name == "model-no-caps" else None)
     outcomes = ctx.run(jobs)
-    analyses, rows = {}, []
+    analyses, binding, bins, rows = {}, {}, {}, []
     for name, scene in plan.items():
         for code, o in ctx.finished(outcomes, name):
             a = analyses[name, code] = analyze(o.result, t_from=cfg["t_from"])
+            binding[name, code] = cap_binding(o.result, scene)
             t = a.transport
             rows.append(dict(scene=name, code=code, q_star=t["q_star"],
                              q_star_err=t["q_star_err"], q_star_crossings=t["q_star_crossings"],
                              q_star_crossings_err=t["q_star_crossings_err"],
                              t_from=t["t_from"], t_to=t["t_to"], block_s=t["block_s"],
-                             collisions=a.collision_method, **cap_binding(o.result, scene)))
-        _compare(ctx, name, scene, analyses)
-    _caps(ctx, plan, analyses)
+                             collisions=a.collision_method, **binding[name, code]))
+        ref = analyses.get((name, "native"))
+        for code in ctx.engines if ref is not None else ():
+            if (name, code) in analyses:  # each engine's profiles bin by bin, once
+                bins[name, code] = compare_profiles(analyses[name, code].profiles,
+                                                    ref.profiles, list(PROFILES))
+        _compare(ctx, name, scene, analyses, bins)
+    _caps(ctx, plan, analyses, binding)
     ctx.table("sheared", pd.DataFrame(rows))
-    bins = [dict(scene=n, code=c, **r) for (n, c), a in analyses.items() if c != "native"
-            and (n, "native") in analyses
-            for r in compare_profiles(a.profiles, analyses[n, "native"].profiles,
-                                      list(PROFILES)).to_dict("records")]
-    ctx.table("sheared_profiles", pd.DataFrame(bins))
+    ctx.table("sheared_profiles", pd.DataFrame(
+        [dict(scene=n, code=c, **r) for (n, c), b in bins.items() for r in b.to_dict("records")]))
     figures.sheared(ctx, analyses)
 
 
@@ -115,7 +118,7 @@ def chi2_bound(ndof: int) -> float:
     return 1.0 + 3.0 * math.sqrt(2.0 / ndof)
 
 
-def _compare(ctx, name, scene, analyses):
+def _compare(ctx, name, scene, analyses, bins):
     for code in ctx.codes:  # each code's q* by its two measures (bedload.analysis.transport)
         a = analyses.get((name, code))
         if a is not None:
@@ -140,7 +143,7 @@ def _compare(ctx, name, scene, analyses):
                                 ref.transport[key], ref.transport[f"{key}_err"])
             ctx.compare("sheared.q_star", quantity=label, value=a.transport[key],
                         reference=ref.transport[key], norm=z["err"], **common)
-        summary = summarize(compare_profiles(a.profiles, ref.profiles, list(PROFILES)))
+        summary = summarize(bins[name, code])
         for row in summary.itertuples():
             if not row.ndof:
                 continue
@@ -157,18 +160,17 @@ def _compare(ctx, name, scene, analyses):
                                                if k != "reference_kind"})
 
 
-def _caps(ctx, plan, analyses):
+def _caps(ctx, plan, analyses, binding):
     """The native model's caps: how often each binds, and q* with and without them."""
     if "model" not in plan or ("model", "native") not in analyses:
         return
     scene = plan["model"]
     with_caps = analyses["model", "native"].transport
     common = dict(test="model", case="tau* = 1.5", code="native", scene=scene)
-    binding = cap_binding(analyses["model", "native"].result, scene)
     for key, what in (("cap_n_binding", "normal (en_max)"), ("cap_s_binding",
                                                               "tangential (es_max)")):
-        ctx.report(quantity=f"share of contacts at the {what} cap", value=binding[key],
-                   **common)
+        ctx.report(quantity=f"share of contacts at the {what} cap",
+                   value=binding["model", "native"][key], **common)
     if ("model-no-caps", "native") in analyses:
         without = analyses["model-no-caps", "native"].transport
         z = compare_scalars(with_caps["q_star"], with_caps["q_star_err"],

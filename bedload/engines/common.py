@@ -432,8 +432,8 @@ def run_engine(module, scene: Scene, out, force=False, overwrite=False, parallel
             (work / stale).unlink(missing_ok=True)
         inputs = module.render_inputs(p, work)
         writer.write_meta(inputs=[f.name for f in inputs])
-        wall = execute(argv + module.arguments(inputs, **options), work, work / module.LOG, limit, env,
-                       module.TITLE, module.PACKAGE)
+        wall = execute(argv + module.arguments(inputs, **options), work, work / module.LOG,
+                       limit, env, module.TITLE, module.PACKAGE)
         writer.write_meta(engine_version=module.version(work / module.LOG), wall_time_s=wall)
         updates = collect(p, Reader(p, module.inertia(p)), work, writer, module.RENAME)
     except BlowUpError as exc:

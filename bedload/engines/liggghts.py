@@ -179,8 +179,8 @@ OPTIONS = {"mpi": "MPI ranks (mpirun -np N, domain decomposition along the bed)"
 
 def run(scene, out, force=False, overwrite=False, progress=False, mpi: int = 1,
         timeout: float | None = None, route: str = "fix"):
-    """The LIGGGHTS engine's run (bedload.engines.run); LIGGGHTS writes its log."""
-    _check_route(route)
+    """The LIGGGHTS engine's run (bedload.engines.run); LIGGGHTS writes its log. An
+    unknown route is refused by `command`, before the run directory is made."""
     return common.run_engine(sys.modules[__name__], scene, out, force=force,
                              overwrite=overwrite, parallel=mpi, timeout=timeout, route=route)
 

@@ -14,6 +14,7 @@ from numba import njit, uint64
 
 from ..draws import GOLDEN, MIX_1, MIX_2, STREAM
 
+
 @njit(cache=True)
 def _mix(z):
     z = (z ^ (z >> uint64(30))) * uint64(MIX_1)

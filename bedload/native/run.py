@@ -70,7 +70,8 @@ class NativeModel:
         self.turb = None
         if scene.turbulence_on:
             self.turb = Turbulence(xi=np.zeros(n), zeta=np.zeros(n), t_next=np.full(n, -np.inf),
-                                   counter=np.zeros(n, np.int64), key=np.uint64(seed_key(scene.run.seed)))
+                                   counter=np.zeros(n, np.int64),
+                                   key=np.uint64(seed_key(scene.run.seed)))
         # impacts per grain since the last frame, counted where a scene asks
         self.collisions = None
         if scene.output.collisions:

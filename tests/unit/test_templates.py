@@ -251,3 +251,13 @@ def test_routes_have_their_own_equivalence_rows():
         engines.equivalence("liggghts", route="tube")
     with pytest.raises(bedload.BedloadError, match="yade takes no option route"):
         engines.equivalence("yade", route="fix")
+
+
+def test_the_fluid_fix_draws_with_the_generator_constants():
+    """The compiled fix spells out the counter-based generator's constants
+    (bedload.draws); the YADE script is rendered with them."""
+    from bedload import draws
+    from bedload.engines import fluidfix
+    source = fluidfix.source_text()
+    for name in ("GOLDEN", "STREAM", "MIX_1", "MIX_2"):
+        assert f"0x{getattr(draws, name):X}ULL" in source, name
