@@ -13,7 +13,10 @@ an empty cache.
 the index (read the index, take a number, write the index and the data) and each load
 a read under a shared lock, so a load never sees an index entry whose data is not yet
 written. A cache folder that cannot hold the lock file is read-only: nothing writes it,
-so it is read without one.
+so it is read without one. A cache written without the lock may already hold a crossed
+entry: a load checks that the compiled code's signature is the one asked for, and where
+it is not, drops the entries that share its data file, so that the kernel is compiled
+again and saved under a number of its own.
 """
 
 from __future__ import annotations
@@ -37,17 +40,41 @@ def _locked(index_path: str, mode: int):
         yield
 
 
-def _under_lock(method, mode: int):
-    @functools.wraps(method)
-    def locked(self, *args):
-        with _locked(self._index_path, mode):
-            return method(self, *args)
-    locked.bedload_lock = mode
+def _compiled_for(data):
+    """The argument types a function's cached compile result was compiled for (its
+    reduced form holds the signature fourth), or None for another kind of entry."""
+    signature = data[3] if isinstance(data, tuple) and len(data) > 3 else None
+    return tuple(signature.args) if hasattr(signature, "args") else None
+
+
+def _locked_save(save):
+    @functools.wraps(save)
+    def locked(self, key, data):
+        with _locked(self._index_path, fcntl.LOCK_EX):
+            return save(self, key, data)
+    locked.bedload_lock = True
     return locked
+
+
+def _checked_load(load):
+    @functools.wraps(load)
+    def checked(self, key):
+        with _locked(self._index_path, fcntl.LOCK_SH):
+            data = load(self, key)
+        compiled = None if data is None else _compiled_for(data)
+        if compiled is None or compiled == tuple(key[0]):
+            return data
+        with _locked(self._index_path, fcntl.LOCK_EX):
+            overloads = self._load_index()
+            crossed = overloads.get(key)
+            self._save_index({k: v for k, v in overloads.items() if v != crossed})
+        return None
+    checked.bedload_lock = True
+    return checked
 
 
 def lock_numba_cache() -> None:
     """Wrap the save and load of Numba's cache files in the locks (once per process)."""
-    if getattr(IndexDataCacheFile.save, "bedload_lock", None) is None:
-        IndexDataCacheFile.save = _under_lock(IndexDataCacheFile.save, fcntl.LOCK_EX)
-        IndexDataCacheFile.load = _under_lock(IndexDataCacheFile.load, fcntl.LOCK_SH)
+    if not getattr(IndexDataCacheFile.save, "bedload_lock", False):
+        IndexDataCacheFile.save = _locked_save(IndexDataCacheFile.save)
+        IndexDataCacheFile.load = _checked_load(IndexDataCacheFile.load)

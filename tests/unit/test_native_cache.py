@@ -6,6 +6,8 @@ read. With bedload.native imported, every entry reads back as what was saved."""
 
 from __future__ import annotations
 
+import os
+import pickle
 import subprocess
 import sys
 import time
@@ -51,3 +53,55 @@ def test_the_lock_is_installed_once():
     save = IndexDataCacheFile.save
     lock_numba_cache()
     assert IndexDataCacheFile.save is save and save.bedload_lock
+
+
+KERNEL = """
+from numba import njit
+
+
+@njit(cache=True)
+def plus_one(x):
+    return x + 1
+"""
+CALL = """
+import sys
+sys.path.insert(0, sys.argv[1])
+import bedload.native
+from kernel import plus_one
+print(repr(plus_one(1)), repr(plus_one(1.5)))
+"""
+
+
+def _entries(index):
+    with open(index, "rb") as f:
+        version = pickle.load(f)
+        stamp, overloads = pickle.loads(f.read())
+    return version, stamp, overloads
+
+
+def _cross(index):
+    """Swap the data files of the index's two entries, as a lost race leaves them."""
+    version, stamp, overloads = _entries(index)
+    (a, name_a), (b, name_b) = overloads.items()
+    with open(index, "wb") as f:
+        pickle.dump(version, f, protocol=-1)
+        f.write(pickle.dumps((stamp, {a: name_b, b: name_a}), protocol=-1))
+
+
+def test_a_crossed_entry_is_compiled_again(tmp_path):
+    """An index pointing the int64 kernel at the float64 one's code (and back) would
+    return 2.0 for plus_one(1); a load that checks the signature compiles anew."""
+    (tmp_path / "kernel.py").write_text(KERNEL)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def call():
+        return subprocess.run([sys.executable, "-c", CALL, str(tmp_path)], env=env,
+                              capture_output=True, text=True, check=True).stdout.split()
+
+    assert call() == ["2", "2.5"]
+    [index] = (tmp_path / "cache").rglob("*.nbi")
+    _cross(index)
+    assert call() == ["2", "2.5"]
+    names = list(_entries(index)[2].values())  # saved anew, a data file each
+    assert len(names) == 2 and len(set(names)) == 2
+    assert call() == ["2", "2.5"]
