@@ -132,7 +132,7 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
     img, invm, invI = grains.image, grains.inv_mass, grains.inv_inertia
     touched, fdx, fdy, xr, yr = grains.touched, grains.fdx, grains.fdy, grains.x_ref, grains.y_ref
     # unsigned pair indices: see ZERO, ONE
-    pi, pj = pairs.i.view(np.uint64), pairs.j.view(np.uint64)
+    pi, pj = pairs.i.view(np.uint32), pairs.j.view(np.uint32)
     en, es, act, fno, fso = pairs.e_n, pairs.e_s, pairs.active, pairs.f_n, pairs.f_s
     apart = pairs.apart
     rows, gnx, gny, gov, live, frc = work.rows, work.nx, work.ny, work.overlap, work.live, \
@@ -344,7 +344,7 @@ def work_arrays(pairs, n, threaded):
     rows = grain_pairs(pairs.i, pairs.j, npairs if threaded else 0, n, npairs)
     forces = np.zeros((npairs + 1, 4)) if threaded else np.zeros((n, 3))
     return Work(rows, np.empty(npairs), np.empty(npairs), np.empty(npairs),
-                np.empty(npairs, np.uint64), forces, np.zeros(npairs + 1, np.uint8))
+                np.empty(npairs, np.uint32), forces, np.zeros(npairs + 1, np.uint8))
 
 
 def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, weight, fluid, turb,

@@ -5,6 +5,8 @@ A pair (i < j) is listed when the centres are closer than the cut-off d + skin
 grain has moved more than skin/2 since the last build, so no contact is missed in
 between. Spring histories travel from the old list to the new one by pair key.
 Pairs of two fixed grains are never listed: their contact carries no motion.
+Grain indices are 32-bit (PAIR_INDEX): the kernel reads them for every listed pair at
+every step, and at 10^5 grains that traffic, not arithmetic, sets its speed.
 """
 
 import numpy as np
@@ -12,10 +14,12 @@ from numba import njit
 
 from .structures import Pairs
 
+PAIR_INDEX = np.int32  # the grains of a pair (i, j)
+
 
 def empty_pairs() -> Pairs:
     """A list with no pairs: the first build's `old`."""
-    i, f = np.zeros(0, np.int64), np.zeros(0)
+    i, f = np.zeros(0, PAIR_INDEX), np.zeros(0)
     return Pairs(i, i, f, f, np.zeros(0, np.uint8), f, f, np.zeros(0, np.uint8))
 
 
@@ -77,8 +81,8 @@ def build_pairs(x, y, inv_mass, width, cutoff, old):
     first guess of the count, 8 per grain, only grows in an overlapping heap)."""
     cap = 8 * x.size + 16
     while True:
-        pi = np.empty(cap, np.int64)
-        pj = np.empty(cap, np.int64)
+        pi = np.empty(cap, PAIR_INDEX)
+        pj = np.empty(cap, PAIR_INDEX)
         npairs = _fill(x, y, inv_mass, width, cutoff, pi, pj)
         if npairs >= 0:
             break

@@ -135,7 +135,9 @@ class NativeModel:
         saved = dict(saved)
         for k, a in self.grains._asdict().items():
             a[:] = saved.pop(f"grain_{k}")
-        self.pairs = Pairs(**{k: saved.pop(f"pair_{k}") for k in Pairs._fields})
+        dtypes = {k: a.dtype for k, a in empty_pairs()._asdict().items()}
+        self.pairs = Pairs(**{k: saved.pop(f"pair_{k}").astype(dtypes[k], copy=False)
+                              for k in Pairs._fields})
         self.rebuilds, self.steps = int(saved.pop("rebuilds")), int(saved.pop("steps"))
         self.bounds = Bounds(*(float(v) for v in saved.pop("bounds")))
         y0 = float(saved.pop("y_origin"))
@@ -153,7 +155,8 @@ class NativeModel:
         """(i, j, f_n, f_s, e_n, e_s) of the pairs in contact."""
         p = self.pairs
         live = (p.active == 1) & (p.e_n > 0)
-        return p.i[live], p.j[live], p.f_n[live], p.f_s[live], p.e_n[live], p.e_s[live]
+        return (p.i[live].astype(np.int64), p.j[live].astype(np.int64), p.f_n[live],
+                p.f_s[live], p.e_n[live], p.e_s[live])
 
     def frame_columns(self, t):
         g, n = self.grains, self.n
