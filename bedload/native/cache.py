@@ -12,8 +12,8 @@ an empty cache.
 `lock_numba_cache` makes each save one step under an exclusive lock on a file beside
 the index (read the index, take a number, write the index and the data) and each load
 a read under a shared lock, so a load never sees an index entry whose data is not yet
-written. A cache folder that cannot hold the lock file is read-only: nothing writes it,
-so it is read without one. A cache written without the lock may already hold a crossed
+written. A cache folder that cannot hold the lock file is read-only (nothing writes
+it) and is read without one, as is a file system without locks. A cache written without the lock may already hold a crossed
 entry: a load checks that the compiled code's signature is the one asked for, and where
 it is not, drops the entries that share its data file, so that the kernel is compiled
 again and saved under a number of its own.
@@ -30,13 +30,18 @@ from numba.core.caching import IndexDataCacheFile
 
 @contextmanager
 def _locked(index_path: str, mode: int):
+    """Hold `mode` on the index's lock file; without one where the folder is read-only
+    or its file system has no locks (as Numba alone would)."""
     try:
         handle = open(index_path + ".lock", "a")
     except OSError:
         yield
         return
     with handle:
-        fcntl.flock(handle, mode)  # released when the file closes
+        try:
+            fcntl.flock(handle, mode)  # released when the file closes
+        except OSError:
+            pass
         yield
 
 

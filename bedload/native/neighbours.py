@@ -5,8 +5,9 @@ A pair (i < j) is listed when the centres are closer than the cut-off d + skin
 grain has moved more than skin/2 since the last build, so no contact is missed in
 between. Spring histories travel from the old list to the new one by pair key.
 Pairs of two fixed grains are never listed: their contact carries no motion.
-Grain indices are 32-bit (PAIR_INDEX): the kernel reads them for every listed pair at
-every step, and at 10^5 grains that traffic, not arithmetic, sets its speed.
+The grains of a pair are 32-bit indices (PAIR_INDEX): the kernel reads them for every
+listed pair at every step, half the bytes of 64-bit ones (2^31 grains would take some
+700 GB of state, so nothing is lost).
 """
 
 import numpy as np
