@@ -129,7 +129,7 @@ def _state_bytes(scene: Scene, threads: int) -> float:
     from .native.run import NativeModel
     model = NativeModel(scene)
     arrays = [*model.grains, *model.pairs, model.fixed, *(model.turb or ())[:-1],
-              *work_arrays(model.pairs, model.n, threads > 1)]
+              *work_arrays(model.pairs, model.n, threads)]
     return sum(a.nbytes for a in arrays) / model.n
 
 

@@ -10,11 +10,16 @@ machine code that runs it: no drag in a packing-only scene, no
 tangential spring without friction, no cap test without caps, no weight without
 gravity. A fixed grain is data, not code: its inverse mass and inertia are zero.
 
-A step is four loops (in the threaded build each free of write conflicts, see THREADED):
+A step is four loops:
 1. per pair: the separation (normal, overlap);
-2. per pair in contact (eqs. 5-13): the contact force;
+2. per pair in contact (eqs. 5-13): the contact force, added to both grains;
 3. per grain: the fluid force (eqs. 1, 2, 4, 14-18);
-4. per grain: the contact forces, the update, the blow-up bounds as reductions.
+4. per grain: the sum of its forces, the update, the blow-up bounds as reductions.
+Passes 1 and 2 run per block of consecutive grains and their pairs (work_arrays), one
+block per thread, so no two threads add to one grain. A pair between two blocks is
+worked first, its force kept; each block then adds it where a serial pass over all
+pairs would (pairs come in increasing i: those from earlier blocks before the block's
+own), so every grain's sum is the serial one to the bit on any number of threads.
 Short loops are deliberate: one loop doing all of it keeps too many values live and
 its chain of dependent operations (square root, division, springs, slip) leaves the
 processor idle; split, each loop overlaps its iterations (docs/model.md, "Speed").
@@ -33,18 +38,19 @@ import types
 import numpy as np
 from numba import njit, prange
 
-from .neighbours import ROLE, build_pairs, grain_pairs
+from .neighbours import build_pairs
 from .rng import normal_pair
 from .structures import Work
 
 OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
-# Which build a twin of `_steps` is (see `_twin`): threaded, pass 2 keeps its forces per
-# pair for pass 4 to gather; serial, it adds them to the grains directly.
+# Which build a twin of `_advance` is (see `_twin`): threaded, one block per thread;
+# serial, one block
 THREADED = False
 # Indices are unsigned in the stepping loops: a signed index costs a wrap-around test
 # (a negative index counts from the end) at every array access. Unsigned arithmetic
 # needs unsigned constants: Numba turns uint64 + int64 into a float.
 ZERO, ONE = np.uint64(0), np.uint64(1)
+CROSSING = np.uint32(1 << 31)  # a `live` entry that is a pair to a later block
 STATUS = {NAN: "a non-finite position or velocity", OVERLAP: "an overlap beyond the bound",
           SPEED: "a speed beyond the bound", LEFT: "a grain below the fixed bed",
           ENERGY: "mechanical energy growing without a source"}
@@ -122,11 +128,50 @@ def _motion_culprit(status, y, vx, vy, invm):
     return i, y[i]
 
 
+@njit(inline="always")  # arrays passed to a call would be reference-counted
+def _separation(x, y, i, j, width):
+    """dx, dy from i to j (minimum image across the seam) and the squared distance."""
+    dx = x[j] - x[i]
+    if dx > 0.5 * width:
+        dx -= width
+    elif dx < -0.5 * width:
+        dx += width
+    dy = y[j] - y[i]
+    return dx, dy, dx * dx + dy * dy
+
+
+@njit(inline="always")  # arrays passed to a call would be reference-counted
+def _apart(p, dist2, collisions, apart, act, en, es):
+    """A listed pair whose surfaces are apart: the joint opens and its history is
+    dropped; past the collision gap, its next contact is an impact."""
+    if collisions is not None and dist2 > collisions.reach2:
+        apart[p] = 1
+    if act[p]:
+        act[p] = 0
+        en[p] = 0.0
+        es[p] = 0.0
+
+
+@njit(cache=True)
+def _contact(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, was_apart, law, cap_n,
+             friction, cap_s):
+    """The contact law of a pair in contact (_contact_law: e_n, e_s, f_n, f_s), then the
+    force (fx, fy) on i (j gets the opposite), the torque -r f_s both grains get, and
+    whether an impact begins (the pair had been apart by the collision gap). Scalars in
+    and out: the caller keeps the pair's history (arrays passed to a call cost their
+    reference counts, twice the whole step's time here)."""
+    e_n, e_s, f_n, f_s = _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active,
+                                      law, cap_n, friction, cap_s)
+    # -f_n n - f_s t with t = (-n_y, n_x)
+    return (e_n, e_s, f_n, f_s, -f_n * nx + f_s * ny, -f_n * ny - f_s * nx,
+            -0.5 * law.d * f_s, active == 0 and was_apart != 0)
+
+
 def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight, fluid, turb,
            collisions, bounds):
     """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
-    value, rebuild due). `work` (structures.Work) holds one row per pair in the
-    threaded build, so that a grain's gather reads one cache line per pair."""
+    value, rebuild due). `work` (structures.Work) holds the blocks the pair list is cut
+    into (one in the serial build) and the pairs between them."""
     # locals, not attributes, in the loops: names the parallel loops capture once
     x, y, vx, vy, w = grains.x, grains.y, grains.vx, grains.vy, grains.omega
     img, invm, invI = grains.image, grains.inv_mass, grains.inv_inertia
@@ -135,9 +180,11 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
     pi, pj = pairs.i.view(np.uint32), pairs.j.view(np.uint32)
     en, es, act, fno, fso = pairs.e_n, pairs.e_s, pairs.active, pairs.f_n, pairs.f_s
     apart = pairs.apart
-    rows, gnx, gny, gov, live, frc = work.rows, work.nx, work.ny, work.overlap, work.live, \
-        work.forces
-    fresh = work.fresh
+    gnx, gny, gov, live, frc = work.nx, work.ny, work.overlap, work.live, work.forces
+    g_start, p_start, cross, cross_first = work.grain_start, work.pair_start, work.cross, \
+        work.cross_first
+    into_start, into, xf, xflag = work.into_start, work.into, work.cross_forces, \
+        work.cross_flags
     if collisions is not None:
         starts = collisions.count
     d, dt, width = law.d, law.dt, law.width
@@ -145,6 +192,10 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
     ov_limit, v2_limit, y_floor = bounds.overlap, bounds.speed2, bounds.floor
     m = np.uint64(pi.size)
     n = np.uint64(x.size)
+    nblocks = np.uint64(g_start.size - 1)
+    ncross = np.uint64(cross.size)
+    deepest_of = np.zeros(nblocks)  # each block's deepest overlap (a reduction by hand:
+    # Numba's parallel reductions cannot follow a value out of an inner loop)
     if fluid is not None:
         table, y_lo, inv_dy, c_quad, c_lin, y0 = fluid
     if turb is not None:
@@ -152,96 +203,123 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
     for step in range(n_steps):
         t = t0 + step * dt
         last = step == n_steps - 1
-        # -- 1, per pair: normal and overlap. Threaded, by pair (gov <= 0: apart);
-        # serial, only the pairs in contact, listed in order in `live`
-        nlive = ZERO
-        for p in prange(m):
+        # -- 1-2 of the pairs between two blocks (none serially): each one's force kept
+        # for the blocks of its grains to add in their pair order
+        worst = 0.0
+        for k in prange(ncross):
+            p = cross[k]
+            i = pi[p]
+            j = pj[p]
             if last:
                 fno[p] = 0.0
                 fso[p] = 0.0
-            i = pi[p]
-            j = pj[p]
-            dx = x[j] - x[i]
-            if dx > 0.5 * width:
-                dx -= width
-            elif dx < -0.5 * width:
-                dx += width
-            dy = y[j] - y[i]
-            dist2 = dx * dx + dy * dy
-            q = p if THREADED else nlive
+            dx, dy, dist2 = _separation(x, y, i, j, width)
+            flag = 0
             if dist2 < d * d:
                 dist = math.sqrt(dist2)
                 inv = 1.0 / dist
-                gnx[q] = dx * inv
-                gny[q] = dy * inv
-                gov[q] = d - dist
-                if not THREADED:
-                    live[nlive] = p
-                    nlive += ONE
-            else:
-                if THREADED:
-                    gov[p] = 0.0
-                if collisions is not None and dist2 > collisions.reach2:
-                    apart[p] = 1
-                if act[p]:  # surfaces apart: the joint opens and its history is dropped
-                    act[p] = 0
-                    en[p] = 0.0
-                    es[p] = 0.0
-        # -- 2, per pair in contact: the force on i (j gets the opposite), the torque
-        # -r f_s both grains get. Threaded, kept per pair for pass 4 to gather; serial,
-        # added to the grains at once. fno, fso: the last step's forces (contact output)
-        worst = 0.0
-        count = m if THREADED else nlive
-        for q in prange(count):
-            overlap = gov[q]
-            if overlap > 0.0:  # (the serial list holds contacts only)
-                p = q if THREADED else live[q]
+                overlap = d - dist
                 worst = max(worst, overlap)
-                i = pi[p]
-                j = pj[p]
-                nx = gnx[q]
-                ny = gny[q]
-                e_n, e_s, f_n, f_s = _contact_law(
-                    overlap, nx, ny, vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j], en[p], es[p],
-                    act[p], law, cap_n, friction, cap_s)
-                if collisions is not None:  # an impact begins: counted for both grains
-                    impact = not act[p] and apart[p]
-                    apart[p] = 0
-                    if THREADED:
-                        fresh[p] = impact
-                    elif impact:
-                        starts[i] += 1
-                        starts[j] += 1
+                e_n, e_s, f_n, f_s, xf[k, 0], xf[k, 1], xf[k, 2], impact = _contact(
+                    overlap, dx * inv, dy * inv, vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j],
+                    en[p], es[p], act[p], apart[p], law, cap_n, friction, cap_s)
                 act[p] = 1
                 en[p] = e_n
                 es[p] = e_s
-                fxp = -f_n * nx + f_s * ny  # -f_n n - f_s t with t = (-n_y, n_x)
-                fyp = -f_n * ny - f_s * nx
-                tqp = -0.5 * d * f_s
-                if THREADED:
-                    frc[p, 0] = fxp
-                    frc[p, 1] = fyp
-                    frc[p, 2] = tqp
-                    frc[p, 3] = overlap
-                else:
-                    frc[i, 0] += fxp
-                    frc[i, 1] += fyp
-                    frc[i, 2] += tqp
-                    frc[j, 0] -= fxp
-                    frc[j, 1] -= fyp
-                    frc[j, 2] += tqp
-                    touched[i] = 1
-                    touched[j] = 1
                 if last:
                     fno[p] = f_n
                     fso[p] = f_s
-            elif THREADED:  # apart: a zero for the gather
-                frc[q, 0] = 0.0
-                frc[q, 1] = 0.0
-                frc[q, 2] = 0.0
-                frc[q, 3] = 0.0
+                flag = 1
                 if collisions is not None:
-                    fresh[q] = 0
+                    apart[p] = 0
+                    flag = 3 if impact else 1
+            else:
+                _apart(p, dist2, collisions, apart, act, en, es)
+            xflag[k] = flag
+        # -- each block, one per thread: its grains' sums in the order of a serial pass
+        # over all pairs (pair order): first the pairs from earlier blocks, then its own
+        for b in prange(nblocks):
+            g_end = g_start[b + ONE]
+            lo = np.uint64(p_start[b])
+            hi = np.uint64(p_start[b + ONE])
+            # 1, per pair: normal and overlap; the contacts listed in order in `live`
+            # (a pair to a later block by its index in `cross`, marked CROSSING)
+            nlive = lo
+            k = np.uint64(cross_first[b])
+            for p in range(lo, hi):
+                j = pj[p]
+                if j >= g_end:
+                    if xflag[k]:
+                        live[nlive] = np.uint32(k) | CROSSING
+                        nlive += ONE
+                    k += ONE
+                    continue
+                if last:
+                    fno[p] = 0.0
+                    fso[p] = 0.0
+                dx, dy, dist2 = _separation(x, y, pi[p], j, width)
+                if dist2 < d * d:
+                    dist = math.sqrt(dist2)
+                    inv = 1.0 / dist
+                    gnx[nlive] = dx * inv
+                    gny[nlive] = dy * inv
+                    gov[nlive] = d - dist
+                    live[nlive] = p
+                    nlive += ONE
+                else:
+                    _apart(p, dist2, collisions, apart, act, en, es)
+            # 2, per contact: the forces added to both grains at once
+            for c in range(into_start[b], into_start[b + ONE]):
+                k = into[c]
+                if xflag[k]:
+                    j = pj[cross[k]]
+                    frc[j, 0] -= xf[k, 0]
+                    frc[j, 1] -= xf[k, 1]
+                    frc[j, 2] += xf[k, 2]
+                    touched[j] = 1
+                    if collisions is not None and xflag[k] == 3:
+                        starts[j] += 1
+            deepest = 0.0
+            for q in range(lo, nlive):
+                e = live[q]
+                if e & CROSSING:
+                    k = e & ~CROSSING
+                    i = pi[cross[k]]
+                    frc[i, 0] += xf[k, 0]
+                    frc[i, 1] += xf[k, 1]
+                    frc[i, 2] += xf[k, 2]
+                    touched[i] = 1
+                    if collisions is not None and xflag[k] == 3:
+                        starts[i] += 1
+                    continue
+                i = pi[e]
+                j = pj[e]
+                overlap = gov[q]
+                deepest = max(deepest, overlap)
+                e_n, e_s, f_n, f_s, fxp, fyp, tqp, impact = _contact(
+                    overlap, gnx[q], gny[q], vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j],
+                    en[e], es[e], act[e], apart[e], law, cap_n, friction, cap_s)
+                act[e] = 1
+                en[e] = e_n
+                es[e] = e_s
+                if last:
+                    fno[e] = f_n
+                    fso[e] = f_s
+                frc[i, 0] += fxp
+                frc[i, 1] += fyp
+                frc[i, 2] += tqp
+                frc[j, 0] -= fxp
+                frc[j, 1] -= fyp
+                frc[j, 2] += tqp
+                touched[i] = 1
+                touched[j] = 1
+                if collisions is not None:
+                    apart[e] = 0
+                    if impact:
+                        starts[i] += 1
+                        starts[j] += 1
+            deepest_of[b] = deepest
+        worst = max(worst, deepest_of.max())
         if worst > ov_limit:
             culprit, value = _overlap_culprit(x, y, pi, pj, m, width, d)
             return OVERLAP, step, culprit, value, False
@@ -271,36 +349,19 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
                 c = c_quad * math.sqrt(urx * urx + ury * ury) + c_lin
                 fdx[i] = c * urx
                 fdy[i] = c * ury
-        # -- 4, per grain: its pairs' forces in pair order, the update, the bounds
+        # -- 4, per grain: the sums of pass 2 (cleared for the next step), the update,
+        # the bounds
         v2sum = 0.0
         v2max = 0.0
         ymin = np.inf
         moved = 0.0
         for i in prange(n):
-            if THREADED:
-                fx = 0.0
-                fy = 0.0
-                tq = 0.0
-                hit = False
-                for k in range(rows.shape[1]):
-                    p = rows[i, k] & ~ROLE
-                    sign = -1.0 if rows[i, k] & ROLE else 1.0
-                    hit = hit or frc[p, 3] > 0.0
-                    fx += sign * frc[p, 0]  # zero for a pair apart: adding it is exact
-                    fy += sign * frc[p, 1]
-                    tq += frc[p, 2]
-                if hit:
-                    touched[i] = 1
-                if collisions is not None:
-                    for k in range(rows.shape[1]):
-                        starts[i] += fresh[rows[i, k] & ~ROLE]
-            else:  # the sums of pass 2, cleared for the next step
-                fx = frc[i, 0]
-                fy = frc[i, 1]
-                tq = frc[i, 2]
-                frc[i, 0] = 0.0
-                frc[i, 1] = 0.0
-                frc[i, 2] = 0.0
+            fx = frc[i, 0]
+            fy = frc[i, 1]
+            tq = frc[i, 2]
+            frc[i, 0] = 0.0
+            frc[i, 1] = 0.0
+            frc[i, 2] = 0.0
             if invm[i] == 0.0:
                 continue
             if fluid is not None:
@@ -337,29 +398,68 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
 
 
 @njit(cache=True)
-def work_arrays(pairs, n, threaded):
-    """The structures.Work `_steps` works in for one pair list of n grains. Pair index
-    npairs is the padding of the threaded grain rows: its overlap and force stay zero."""
-    npairs = pairs.i.size
-    rows = grain_pairs(pairs.i, pairs.j, npairs if threaded else 0, n, npairs)
-    forces = np.zeros((npairs + 1, 4)) if threaded else np.zeros((n, 3))
-    return Work(rows, np.empty(npairs), np.empty(npairs), np.empty(npairs),
-                np.empty(npairs, np.uint32), forces, np.zeros(npairs + 1, np.uint8))
+def work_arrays(pairs, n, blocks):
+    """The structures.Work `_steps` works in for one pair list of n grains, cut into
+    `blocks` blocks of consecutive grains with about as many pairs each (the list holds
+    its pairs in increasing i, so a block's pairs are consecutive too)."""
+    pi, pj = pairs.i, pairs.j
+    m = pi.size
+    blocks = max(1, blocks)
+    g_start = np.empty(blocks + 1, np.uint64)
+    p_start = np.empty(blocks + 1, np.uint64)
+    g_start[0] = 0
+    p_start[0] = 0
+    for b in range(1, blocks):
+        at = (b * m) // blocks
+        g_start[b] = pi[at] if at < m else n
+        p_start[b] = np.searchsorted(pi, g_start[b])
+    g_start[blocks] = n
+    p_start[blocks] = m
+    block_of = np.empty(n, np.int64)
+    for b in range(blocks):
+        block_of[g_start[b]:g_start[b + 1]] = b
+    # the pairs to a later block, in pair order; for each block, the first of its own
+    # and (`into`, from `into_start`) those whose j it holds
+    ncross = 0
+    for p in range(m):
+        ncross += block_of[pj[p]] != block_of[pi[p]]
+    cross = np.empty(ncross, np.uint32)
+    into_start = np.zeros(blocks + 1, np.uint64)
+    k = 0
+    for p in range(m):
+        if block_of[pj[p]] != block_of[pi[p]]:
+            cross[k] = p
+            into_start[block_of[pj[p]] + 1] += 1
+            k += 1
+    cross_first = np.empty(blocks, np.uint64)
+    for b in range(blocks):
+        cross_first[b] = np.searchsorted(cross, p_start[b])
+        into_start[b + 1] += into_start[b]
+    into = np.empty(ncross, np.uint64)
+    fill = into_start[:-1].copy()
+    for k in range(ncross):
+        b = block_of[pj[cross[k]]]
+        into[fill[b]] = k
+        fill[b] += 1
+    return Work(np.empty(m), np.empty(m), np.empty(m), np.empty(m, np.uint32),
+                np.zeros((n, 3)), g_start, p_start, cross, cross_first, into_start, into,
+                np.zeros((ncross, 3)), np.zeros(ncross, np.uint8))
 
 
 def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, weight, fluid, turb,
-             collisions, bounds):
+             collisions, bounds, blocks):
     """Advance n_steps. Returns (status, steps done, culprit grain, value, pairs,
     rebuilds); the pair list is rebuilt between `_steps` calls once some grain has moved
-    half the skin, and f_n, f_s of the pairs hold the forces of the last step."""
+    half the skin, and f_n, f_s of the pairs hold the forces of the last step. `blocks`:
+    how many blocks passes 1 and 2 are cut into (one per thread)."""
     n = grains.x.size
     rebuilds = 0
     done = 0
     while True:
         status, ran, culprit, value, rebuild = _steps(
             n_steps - done, t0 + done * law.dt, grains, pairs,
-            work_arrays(pairs, n, THREADED), law, friction, cap_n, cap_s, weight, fluid,
-            turb, collisions, bounds)
+            work_arrays(pairs, n, blocks), law, friction,
+            cap_n, cap_s, weight, fluid, turb, collisions, bounds)
         done += ran
         if not rebuild:
             return status, done, culprit, value, pairs, rebuilds

@@ -128,30 +128,3 @@ def _carry_history(n, old, new):
             new.f_s[q] = old.f_s[p]
             new.active[q] = old.active[p]
             new.apart[q] = old.apart[p]
-
-
-ROLE = np.uint32(1 << 31)  # set in a grain's row where the grain is the pair's j
-
-
-@njit(cache=True)
-def grain_pairs(pi, pj, npairs, n, dummy):
-    """The pairs of each grain, in increasing pair index: row g of the result lists
-    them, each a pair index with ROLE set where g is the pair's j (it gets the opposite
-    of the pair force). Summing in this order gives every grain the same sum as a serial
-    loop over the pairs, whatever the number of threads. Every row has the width of the
-    longest, padded with the pair index `dummy` (whose force is zero), so the loop over a
-    row always runs the same number of times: a loop of varying length mispredicts its
-    exit at every grain. 32 bits a slot: the rows are read at every step."""
-    count = np.zeros(n, np.int64)
-    for p in range(npairs):
-        count[pi[p]] += 1
-        count[pj[p]] += 1
-    width = max(1, count.max()) if n else 1
-    rows = np.full((n, width), dummy, np.uint32)
-    count[:] = 0
-    for p in range(npairs):
-        rows[pi[p], count[pi[p]]] = p
-        count[pi[p]] += 1
-        rows[pj[p], count[pj[p]]] = np.uint32(p) | ROLE
-        count[pj[p]] += 1
-    return rows

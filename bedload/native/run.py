@@ -112,7 +112,7 @@ class NativeModel:
     def advance(self, n_steps, t0, fluid, turb):
         status, done, culprit, value, self.pairs, rebuilds = self._advance(
             n_steps, t0, self.grains, self.pairs, self.law, self.friction, self.cap_n,
-            self.cap_s, self.weight, fluid, turb, self.collisions, self.bounds)
+            self.cap_s, self.weight, fluid, turb, self.collisions, self.bounds, self.threads)
         self.steps += done
         self.rebuilds += rebuilds
         return status, done, culprit, value

@@ -26,12 +26,15 @@ Grains = namedtuple("Grains", "x y vx vy omega image inv_mass inv_inertia touche
 # of the last step (the contact output), and whether the pair has been apart by the
 # collision gap since its last contact (its next contact is an impact)
 Pairs = namedtuple("Pairs", "i j e_n e_s active f_n f_s apart")
-# where one pair list's step keeps its intermediate values: the unit normal and overlap
-# by pair (threaded) or by contact (serial, the contacts' pair indices in `live`); the
-# contact forces (x, y, torque, and threaded the overlap) in one row per pair (threaded)
-# or summed per grain (serial); each grain's pairs (threaded, neighbours.grain_pairs);
-# which pairs began a contact this step (threaded, where contact starts are counted)
-Work = namedtuple("Work", "rows nx ny overlap live forces fresh")
+# where one pair list's step keeps its intermediate values: the unit normal, overlap and
+# pair index of each contact, listed by block from the block's first pair (`live`); the
+# contact forces (x, y, torque) summed per grain; the blocks (kernel.work_arrays) as
+# their first grain and first pair (one more entry: the ends); the pairs between two
+# blocks (`cross`, in pair order), the first of them each block holds as i, those each
+# holds as j (`into`, from `into_start`), and their forces and flags of the step (1: in
+# contact, 3: an impact begins)
+Work = namedtuple("Work", "nx ny overlap live forces grain_start pair_start cross "
+                          "cross_first into_start into cross_forces cross_flags")
 # the contact law's constants and the geometry it works in; `clip`: the total normal
 # force is clipped at zero (contact.normal_rule = "clip")
 Law = namedtuple("Law", "d kn eta_n dt width skin clip")

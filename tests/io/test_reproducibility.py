@@ -64,9 +64,49 @@ def test_two_threads_give_the_serial_result_bit_for_bit(run_scene):
     """Forces are summed per grain in a fixed order and each grain draws from its own
     counter, so the thread count cannot change a single bit."""
     scene = paper_scene(**{"fluid.shields": 1.5, "time.dt": 2e-6, "time.packing": 0.02,
-                           "time.duration": 0.05, "output.contacts": True})
+                           "time.duration": 0.05, "output.contacts": True,
+                           "output.collisions": True})
     serial = run_scene(scene)
     threaded = run_scene(scene, threads=2)
     assert threaded.meta["threads"] == 2
+    assert serial.frames["collisions"].sum() > 0
     assert frames_equal(serial.frames, threaded.frames)
     assert frames_equal(serial.contacts, threaded.contacts)
+
+
+def _advance(model, advance, blocks, steps, still):
+    """Step a NativeModel's state with one build of the kernel cut into `blocks`."""
+    status, done, _, _, model.pairs, _ = advance(
+        steps, 0.0, model.grains, model.pairs, model.law, model.friction, model.cap_n,
+        model.cap_s, model.weight, model.fluid_block(still), None if still else model.turb,
+        model.collisions, model.bounds, blocks)
+    return status, done
+
+
+@pytest.mark.parametrize("blocks", [2, 3, 7])
+def test_any_cut_into_blocks_gives_the_serial_state(blocks):
+    """The threaded build cuts grains and pairs into blocks, one a thread; each adds the
+    pairs between blocks where a serial pass would, so any number of blocks (here on
+    at most two threads) leaves every array of a packed, then sheared bed as the serial
+    build does."""
+    from bedload.native import kernel
+    from bedload.native.run import NativeModel
+    scene = paper_scene(**{"fluid.shields": 1.5, "time.dt": 2e-6, "time.duration": 0.0,
+                           "output.collisions": True})
+    packing = NativeModel(scene)
+    packing.y_origin = 0.0
+    assert _advance(packing, kernel.advance, 1, 20_000, still=True) == (kernel.OK, 20_000)
+    packed = packing.state()
+    models = []
+    for advance, cut in ((kernel.advance, 1), (kernel.advance_parallel, blocks)):
+        model = NativeModel(scene)
+        model.restore({k: np.copy(v) for k, v in packed.items()})
+        assert _advance(model, advance, cut, 5000, still=False) == (kernel.OK, 5000)
+        models.append(model)
+    serial, cut = models
+    assert kernel.work_arrays(cut.pairs, cut.n, blocks).cross.size > 0
+    for a, b in [(serial.grains, cut.grains), (serial.pairs, cut.pairs)]:
+        for name, x in a._asdict().items():
+            assert np.array_equal(x, getattr(b, name)), name
+    assert np.array_equal(serial.collisions.count, cut.collisions.count)
+    assert serial.collisions.count.sum() > 0

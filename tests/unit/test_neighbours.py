@@ -1,11 +1,12 @@
-"""The pair list and each grain's rows of it, against brute force.
+"""The pair list and its blocks, against brute force.
 
 * build_pairs lists exactly the pairs closer than the cut-off (minimum image across
   the periodic seam, no pair of two fixed grains), in order of i, in arrays of exactly
   that length, carrying the history of pairs that stay listed.
-* grain_pairs gives every grain its pairs in increasing pair index with its role,
-  padded to one width with a pair whose force is zero: the order the serial scatter
-  adds contact forces in, which makes the threaded build bit-identical to it.
+* kernel.work_arrays cuts the grains into consecutive blocks, each with the pairs whose
+  i it holds, and lists the pairs between two blocks in pair order, each under the
+  block of its i and of its j: what lets every block add its grains' forces in the
+  serial pass's order, which makes the threaded build bit-identical to it.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bedload.native.neighbours import ROLE, build_pairs, empty_pairs, grain_pairs
+from bedload.native.kernel import work_arrays
+from bedload.native.neighbours import build_pairs, empty_pairs
 
 WIDTH, CUT = 1.0, 0.13
 
@@ -54,17 +56,26 @@ def test_pair_list_is_the_brute_force_one(g):
 
 
 @settings(max_examples=60, deadline=None)
-@given(grains)
-def test_grain_rows_list_each_grains_pairs_in_pair_order(g):
+@given(grains, st.integers(1, 5))
+def test_blocks_hold_consecutive_grains_and_their_pairs(g, blocks):
     x, y, fixed = (np.array(a) for a in g)
     pairs = build_pairs(x, y, np.where(fixed, 0.0, 1.0), WIDTH, CUT, empty_pairs())
-    pi, pj, npairs = pairs.i, pairs.j, pairs.i.size
-    rows = grain_pairs(pi, pj, npairs, x.size, npairs)
-    for grain in range(x.size):
-        row = rows[grain].astype(np.int64)
-        pair, as_j = row & ~int(ROLE), (row & int(ROLE)) != 0
-        mine = [p for p in range(npairs) if grain in (pi[p], pj[p])]
-        assert pair[:len(mine)].tolist() == mine  # increasing pair index
-        assert np.all(pair[len(mine):] == npairs) and not as_j[len(mine):].any()  # padding
-        for p, j_role in zip(pair[:len(mine)], as_j):
-            assert j_role == (pj[p] == grain)
+    pi, pj, n = pairs.i, pairs.j, x.size
+    work = work_arrays(pairs, n, blocks)
+    g_start, p_start = work.grain_start.astype(int), work.pair_start.astype(int)
+    assert g_start[0] == 0 and g_start[-1] == n and np.all(np.diff(g_start) >= 0)
+    block_of = np.searchsorted(g_start, np.arange(n), side="right") - 1
+    for b in range(blocks):  # a block's pairs: those whose i it holds, consecutive
+        own = np.flatnonzero(block_of[pi] == b)
+        assert own.tolist() == list(range(p_start[b], p_start[b + 1]))
+    crossing = np.flatnonzero(block_of[pi] != block_of[pj])
+    assert work.cross.astype(int).tolist() == crossing.tolist()  # in pair order
+    for b in range(blocks):
+        first = int(work.cross_first[b])
+        assert work.cross[first:].astype(int).tolist()[:1] == \
+            crossing[crossing >= p_start[b]].tolist()[:1]
+        into = work.into[work.into_start[b]:work.into_start[b + 1]].astype(int)
+        assert work.cross[into].astype(int).tolist() == \
+            crossing[block_of[pj[crossing]] == b].tolist()
+    if blocks == 1:
+        assert work.cross.size == 0
