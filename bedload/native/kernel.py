@@ -43,9 +43,6 @@ from .rng import normal_pair
 from .structures import Work
 
 OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
-# Which build a twin of `_advance` is (see `_twin`): threaded, one block per thread;
-# serial, one block
-THREADED = False
 # Indices are unsigned in the stepping loops: a signed index costs a wrap-around test
 # (a negative index counts from the end) at every array access. Unsigned arithmetic
 # needs unsigned constants: Numba turns uint64 + int64 into a float.
@@ -475,8 +472,8 @@ def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, weight, fl
 
 def _twin(func, name, **replaced):
     """The same code under another name, with some of its globals replaced (the
-    functions it calls, THREADED): Numba's on-disk cache is keyed by the function's
-    name, and the serial and parallel builds must not share an entry."""
+    functions it calls): Numba's on-disk cache is keyed by the function's name, and the
+    serial and parallel builds must not share an entry."""
     twin = types.FunctionType(func.__code__, {**func.__globals__, **replaced}, name,
                               func.__defaults__, func.__closure__)
     twin.__qualname__ = name
@@ -486,8 +483,8 @@ def _twin(func, name, **replaced):
 # error_model="numpy": a division by zero gives inf or NaN instead of raising, which costs
 # a test per division; the NaN bound of pass 4 catches what follows from one
 steps_parallel = njit(cache=True, parallel=True, error_model="numpy")(
-    _twin(_steps, "_steps_parallel", THREADED=True))
+    _twin(_steps, "_steps_parallel"))
 _steps = njit(cache=True, error_model="numpy")(_steps)  # the serial build
 advance = njit(cache=True)(_advance)
 advance_parallel = njit(cache=True)(_twin(_advance, "_advance_parallel",
-                                          _steps=steps_parallel, THREADED=True))
+                                          _steps=steps_parallel))
