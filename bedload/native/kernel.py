@@ -220,12 +220,9 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
                 e_n, e_s, f_n, f_s, xf[k, 0], xf[k, 1], xf[k, 2], impact = _contact(
                     overlap, dx * inv, dy * inv, vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j],
                     en[p], es[p], act[p], apart[p], law, cap_n, friction, cap_s)
-                act[p] = 1
-                en[p] = e_n
-                es[p] = e_s
+                act[p], en[p], es[p] = 1, e_n, e_s  # the pair's history
                 if last:
-                    fno[p] = f_n
-                    fso[p] = f_s
+                    fno[p], fso[p] = f_n, f_s
                 flag = 1
                 if collisions is not None:
                     apart[p] = 0
@@ -296,12 +293,9 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
                 e_n, e_s, f_n, f_s, fxp, fyp, tqp, impact = _contact(
                     overlap, gnx[q], gny[q], vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j],
                     en[e], es[e], act[e], apart[e], law, cap_n, friction, cap_s)
-                act[e] = 1
-                en[e] = e_n
-                es[e] = e_s
+                act[e], en[e], es[e] = 1, e_n, e_s  # the pair's history
                 if last:
-                    fno[e] = f_n
-                    fso[e] = f_s
+                    fno[e], fso[e] = f_n, f_s
                 frc[i, 0] += fxp
                 frc[i, 1] += fyp
                 frc[i, 2] += tqp
