@@ -125,7 +125,7 @@ def _motion_culprit(status, y, vx, vy, invm):
     return i, y[i]
 
 
-@njit(inline="always")  # arrays passed to a call would be reference-counted
+@njit(cache=True, inline="always")  # in the stepping loops, as if written there
 def _separation(x, y, i, j, width):
     """dx, dy from i to j (minimum image across the seam) and the squared distance."""
     dx = x[j] - x[i]
@@ -137,7 +137,7 @@ def _separation(x, y, i, j, width):
     return dx, dy, dx * dx + dy * dy
 
 
-@njit(inline="always")  # arrays passed to a call would be reference-counted
+@njit(cache=True, inline="always")  # in the stepping loops, as if written there
 def _apart(p, dist2, collisions, apart, act, en, es):
     """A listed pair whose surfaces are apart: the joint opens and its history is
     dropped; past the collision gap, its next contact is an impact."""
@@ -155,8 +155,8 @@ def _contact(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, was_apart, law,
     """The contact law of a pair in contact (_contact_law: e_n, e_s, f_n, f_s), then the
     force (fx, fy) on i (j gets the opposite), the torque -r f_s both grains get, and
     whether an impact begins (the pair had been apart by the collision gap). Scalars in
-    and out: the caller keeps the pair's history (arrays passed to a call cost their
-    reference counts, twice the whole step's time here)."""
+    and out, the caller keeping the pair's history: with the pair arrays passed in, the
+    serial step took 2.7 times as long (docs/model.md, "Speed")."""
     e_n, e_s, f_n, f_s = _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active,
                                       law, cap_n, friction, cap_s)
     # -f_n n - f_s t with t = (-n_y, n_x)
