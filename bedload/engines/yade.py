@@ -15,7 +15,6 @@ from pathlib import Path
 
 from . import common
 from .. import draws
-from ..draws import seed_key
 
 NAME = "yade"
 TITLE = "YADE"
@@ -146,7 +145,8 @@ def render_inputs(p: common.Plan, out_dir) -> list[Path]:
     """The script and, with a fluid, the flow table it interpolates."""
     context = dict(plan=p, blocks=p.blocks, skin=common.SKIN, frames_dump=common.FRAMES_DUMP,
                    contacts_dump=common.CONTACTS_DUMP, origin_file=common.ORIGIN_FILE,
-                   flow_file=common.FLOW_FILE, turbulence_key=int(seed_key(p.scene.run.seed)),
+                   flow_file=common.FLOW_FILE,
+                   turbulence_key=int(draws.seed_key(p.scene.run.seed)),
                    draws=draws)
     paths = common.render(NAME, {SCRIPT: "script.py.j2"}, context, out_dir)
     if p.flow is not None:

@@ -1,8 +1,8 @@
 """Numba's on-disk cache under processes that save at the same time (bedload.native.cache).
 
-Unlocked, two processes saving 200 entries each to one kernel's cache lose or cross
-about half of them (Numba 0.68 here): each numbers its data file from the index it
-read. With bedload.native imported, every entry reads back as what was saved."""
+Unlocked (Numba 0.68), two processes saving entries to one kernel's cache at once can
+lose or cross them: each numbers its data file from the index it read. With
+bedload.native imported, every entry reads back as what was saved."""
 
 from __future__ import annotations
 
