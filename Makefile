@@ -34,4 +34,4 @@ demo: setup
 
 test: setup engines liggghts-fix
 	$(BIN)/bedload warmup
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -rs

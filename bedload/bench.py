@@ -210,7 +210,7 @@ def engine_cases(quick: bool):
 FLUID_ON = {"fluid.shields": 0.5, "time.dt": 2e-6}
 FLUID_OFF = {**FLUID_ON, "fluid.enabled": False, "turbulence.enabled": False}
 FLUID_ROUTES = (("liggghts", {"route": "fix"}), ("liggghts", {"route": "deck"}), ("yade", {}))
-FLUID_TARGETS = {"liggghts": 1.5, "yade": 2.0}  # fluid on / off, at most (issue 14)
+FLUID_TARGETS = {"liggghts": 1.5, "yade": 2.0}  # fluid on / off, at most
 
 
 def fluid_cases(quick: bool):

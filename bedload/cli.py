@@ -4,6 +4,7 @@ non-zero exit code, never a traceback."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -132,6 +133,14 @@ def cmd_validate(args):
 
 def cmd_analyze(args):
     from .analysis.pipeline import analyze_dir
+    from .errors import AnalysisError
+    from .results import open_result
+    scene = open_result(args.run_dir).scene
+    if not scene.flow_on:
+        # no flow: no transport, and its statistics have nothing to fluctuate (NaN)
+        why = "no fluid" if not scene.fluid_on else "still water (u* = 0)"
+        raise AnalysisError(f"{args.run_dir} is a run without a sheared flow ({why}): the "
+                            f"bed-load analysis has nothing to measure")
     return analyze_dir(args.run_dir, out=args.out, t_from=args.t_from,
                        figures=not args.no_figures)
 
@@ -229,6 +238,9 @@ def parser():
     x.add_argument("--out", default="crosscheck", help="directory for summary.json, tables, "
                    "figures and runs")
     x.add_argument("--list", action="store_true", help="list the suites and their scenes")
+    x.add_argument("--mutants", nargs="*", metavar="MUTANT", default=None,
+                   help="run the quick suites with deliberately wrong inputs given to each "
+                   "engine (all mutants, or those named); exit 1 if one survives")
     x.set_defaults(func=cmd_crosscheck)
 
     # -- analysis (bedload.analysis) and the sweep of the paper's cases (bedload.sweep) --
@@ -257,19 +269,54 @@ def parser():
     return p
 
 
+def printable(text: str) -> str:
+    """text with every control character but the newline escaped: a name or value taken
+    from a scene or a run directory cannot move the cursor or clear the terminal."""
+    return "".join(c if c == "\n" or c.isprintable() else ascii(c)[1:-1] for c in text)
+
+
+def _error(message: str):
+    print(f"bedload: error: {printable(message)}", file=sys.stderr)
+
+
 def main(argv=None):
     args = parser().parse_args(argv)
     if args.command == "generate" and not args.explain and not args.scene:
-        print("bedload: error: generate needs a SCENE (or --explain)", file=sys.stderr)
+        _error("generate needs a SCENE (or --explain)")
         return 2
+    # numbers the engines and the sweep would take on trust: "timed out after -1 s"
+    for name, low in (("timeout", 0.0), ("duration", 0.0), ("packing", None),
+                      ("t_from", None)):
+        value = getattr(args, name, None)
+        if value is None:
+            continue
+        ok = math.isfinite(value) and (value > low if low is not None else
+                                       name == "t_from" or value >= 0)
+        if not ok:
+            bound = {"timeout": " > 0", "duration": " > 0", "packing": " >= 0"}.get(name, "")
+            _error(f"--{name.replace('t_', '')} {value:g}: must be a finite number{bound}")
+            return 2
+    for name in ("threads", "mpi", "jobs", "seeds", "workers"):
+        value = getattr(args, name, None)
+        if value is not None and value < 1:
+            _error(f"--{name} {value}: must be 1 or more")
+            return 2
     try:
         return args.func(args)
     except BedloadError as exc:
-        print(f"bedload: error: {exc}", file=sys.stderr)
+        _error(str(exc))
         return exc.exit_code
     except KeyboardInterrupt:
         print("bedload: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        _error("out of memory (bedload check estimates what a scene needs)")
+        return 2
+    except OSError as exc:
+        # the file system refused (full, read-only, gone): the user's to fix, in one line
+        where = f" {exc.filename}" if exc.filename else ""
+        _error(f"cannot access{where}: {exc.strerror or exc}")
+        return 2
     except BrokenPipeError:  # `bedload ... | head`: the reader left; not an error of ours
         sys.stderr.close()
         return 0

@@ -6,6 +6,7 @@ importlib.resources, so a wheel, an editable install and a checkout find them al
     reference/transport_formulas.csv      empirical bed-load formulas (bedload.analysis.formulas)
     reference/claims.csv                  the paper's claims (bedload.analysis.claims)
     reference/crosscheck_tolerances.toml  the tolerances of `bedload crosscheck`, with reasons
+    reference/crosscheck_allowed_failures.toml  the cross-check runs that may fail, with reasons
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from .errors import SceneError
 REFERENCE = files("bedload") / "reference"
 SCENES = REFERENCE / "scenes"
 CROSSCHECK_TOLERANCES = "crosscheck_tolerances.toml"
+CROSSCHECK_ALLOWED_FAILURES = "crosscheck_allowed_failures.toml"
 
 
 def scene_names() -> list[str]:
@@ -46,6 +48,12 @@ def resolve_scene(argument) -> Path:
 def crosscheck_tolerances():
     """The tolerances of `bedload crosscheck`, each with its reason (bedload.crosscheck)."""
     return REFERENCE / CROSSCHECK_TOLERANCES
+
+
+def crosscheck_allowed_failures():
+    """The cross-check runs whose failure does not fail their suite, each with its reason
+    (bedload.crosscheck.evidence.allowed_failures)."""
+    return REFERENCE / CROSSCHECK_ALLOWED_FAILURES
 
 
 def transport_formulas_file():

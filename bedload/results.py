@@ -28,9 +28,14 @@ Columns (SI units; y from the flow origin once read):
 
 from __future__ import annotations
 
+import fcntl
 import json
 import math
 import os
+import re
+import shutil
+import stat
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -45,10 +50,20 @@ FRAME_COLUMNS = ("t", "id", "x", "x_unwrapped", "y", "vx", "vy", "omega", "fixed
 FLUID_COLUMNS = ("fdx", "fdy")
 CONTACT_COLUMNS = ("t", "i", "j", "fn", "fs", "fx", "fy", "overlap")
 SPRING_COLUMNS = ("e_n", "e_s")
+ENERGY_COLUMNS = ("t", "ke", "vmax")
 STREAMS = ("frames", "contacts", "energy")
+REQUIRED = dict(frames=FRAME_COLUMNS, contacts=CONTACT_COLUMNS, energy=ENERGY_COLUMNS)
 FLUSH_FRAMES = 200  # frames per chunk at most (every engine)
 LOCK = ".lock"
 CHECKPOINT = "checkpoint.npz"
+META = "meta.json"
+SCENE = "scene.toml"
+CHUNK = re.compile(r"[0-9]{6,}\.npz")
+# what a run, its engine, its analysis and its exports write into a run directory: an
+# --overwrite removes all of it, so that nothing of the old run is read with the new
+WRITTEN = STREAMS + (CHECKPOINT, META, SCENE, "analysis", "vtk", "frames.lammpstrj",
+                     "frames.dump", "contacts.dump", "y_origin.txt", "flow_table.txt",
+                     "yade.log", "liggghts.log")
 
 
 def energy_columns(t, vx, vy, omega, fixed, mass, inertia) -> dict:
@@ -72,15 +87,20 @@ def atomic_write(path: Path, write):
     """Write through write(file) to a temporary name, then rename: readers see the old
     file or the whole new one. A full disk or any write error is a RunDirError, and the
     files already there are untouched."""
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp = None
     try:
-        with open(tmp, "wb") as fh:
+        # mkstemp: a new name no one can guess, created with O_EXCL, so a file or link
+        # planted under a predictable name is never opened, let alone followed
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.fchmod(fd, 0o644)
+        with os.fdopen(fd, "wb") as fh:
             write(fh)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        os.replace(tmp, path)  # replaces a link at `path` itself, never its target
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
         raise RunDirError(f"cannot write {path}: {exc.strerror or exc}; "
                           f"what was written before is intact") from None
 
@@ -90,21 +110,80 @@ def atomic_write_json(path: Path, obj):
     atomic_write(path, lambda fh: fh.write(data))
 
 
-def _stale(lock: Path) -> bool:
-    """A lock left by a process that no longer exists (a killed run)."""
+def _lock_holder(lock: Path) -> str:
+    """The pid a lock file names, for the message only (the OS lock decides)."""
     try:
-        pid = int(lock.read_text().strip())
-    except (FileNotFoundError, ValueError):
-        return False
-    if pid == os.getpid():
-        return False
+        text = lock.read_text(errors="replace").strip()
+    except OSError:
+        return "?"
+    return text if text.isdigit() else "?"
+
+
+def take_lock(directory: Path):
+    """An exclusive OS lock (flock) on directory/.lock, or a RunDirError; returns the
+    open descriptor, which holds the lock until it is closed. The OS drops the lock of a
+    process that dies, so a lock file left behind (a killed run, an empty file from a
+    full disk) is taken over, and two processes can never both take it."""
+    lock = directory / LOCK
+    for _ in range(100):
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
+        except OSError as exc:
+            raise RunDirError(f"cannot open the lock {lock}: {exc.strerror}"
+                              + (" (a symbolic link; remove it)" if lock.is_symlink() else "")) \
+                from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise RunDirError(f"run directory {directory} is in use by another run "
+                              f"(process {_lock_holder(lock)})") from None
+        except OSError as exc:
+            os.close(fd)
+            raise RunDirError(f"cannot lock {lock}: {exc.strerror}") from None
+        try:
+            same = os.stat(lock, follow_symlinks=False).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)  # the holder removed the file between our open and our lock: again
+    else:
+        raise RunDirError(f"cannot lock {lock}: it keeps being replaced")
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return True
-    except PermissionError:
-        pass  # alive, and someone else's
-    return False
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+    except OSError:
+        pass  # the pid is for people reading the file; the OS lock is held regardless
+    return fd
+
+
+def _check_real_dir(path: Path):
+    """path is absent or a directory of its own, not a link to one elsewhere."""
+    if path.is_symlink() or (path.exists() and not path.is_dir()):
+        raise RunDirError(f"{path} is not a directory of the run (a symbolic link or a "
+                          f"file); refusing to write through it")
+
+
+def _remove(path: Path):
+    """Remove a file, a link (never what it points to) or a tree, without following
+    links."""
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        return
+    try:
+        if stat.S_ISDIR(mode):
+            shutil.rmtree(path)  # does not follow links inside the tree
+        else:
+            path.unlink()
+    except OSError as exc:
+        raise RunDirError(f"cannot remove {path}: {exc.strerror}") from None
+
+
+def _plain_name(name) -> bool:
+    return isinstance(name, str) and name not in ("", ".", "..") and "/" not in name \
+        and "\0" not in name
 
 
 class ResultWriter:
@@ -118,6 +197,7 @@ class ResultWriter:
                  resume: bool = False):
         self.dir = Path(out)
         self._lock = None
+        self._lock_fd = None
         self._buffers = {s: [] for s in STREAMS}
         self._counts = {s: 0 for s in STREAMS}
         self.scene = scene
@@ -129,9 +209,11 @@ class ResultWriter:
             else:
                 self._prepare(overwrite)
                 self.meta = dict(meta, scene_hash=scene.hash, status="running")
-                text = scene.to_toml().encode()
-                atomic_write(self.dir / "scene.toml", lambda fh: fh.write(text))
+                # meta.json first: from here on the folder is a run directory, which a
+                # rerun with --overwrite may clear
                 self.write_meta()
+                text = scene.to_toml().encode()
+                atomic_write(self.dir / SCENE, lambda fh: fh.write(text))
         except BaseException:
             self._release()
             raise
@@ -146,14 +228,31 @@ class ResultWriter:
                               f"(hash {self.meta.get('scene_hash')}, not {scene.hash})")
         if self.meta.get("status") == "finished":
             raise RunDirError(f"{self.dir} holds a finished run; nothing to resume")
-        with np.load(ckpt) as z:
-            self.resumed = {k: z[k] for k in z.files}
+        self.resumed = read_npz(ckpt)
         for s in STREAMS:
-            self._counts[s] = int(self.resumed.pop(f"count_{s}"))
-            for chunk in (self.dir / s).glob("[0-9]*.npz"):
-                if int(chunk.stem) >= self._counts[s]:
-                    chunk.unlink()
+            _check_real_dir(self.dir / s)
+            count = self.resumed.pop(f"count_{s}", None)
+            if count is None or count.shape != () or count.dtype.kind not in "iu" \
+                    or not 0 <= int(count) <= 10**9:
+                raise RunDirError(f"{ckpt} is damaged: count_{s} is missing or not a "
+                                  f"chunk count")
+            self._counts[s] = int(count)
+            chunks = chunk_files(self.dir, s)
+            if len(chunks) < self._counts[s]:
+                raise RunDirError(f"{ckpt} counts {self._counts[s]} {s} chunks; "
+                                  f"{self.dir / s} holds {len(chunks)}")
+
+    def continue_resumed(self):
+        """Once the caller has checked the checkpoint: remove the chunks written after
+        it and mark the run running again. Until then the directory is as it was."""
+        for s in STREAMS:
+            for chunk in chunk_files(self.dir, s)[self._counts[s]:]:
+                _remove(chunk)
         self.write_meta(status="running", resumed=self.meta.get("resumed", 0) + 1)
+
+    def abandon(self):
+        """Release the directory without writing anything (a refused resume)."""
+        self._release()
 
     def checkpoint(self, state: dict, **extra):
         """Save the state the written chunks end at (call right after flush)."""
@@ -168,33 +267,48 @@ class ResultWriter:
                 from None
         if not os.access(self.dir, os.W_OK):
             raise RunDirError(f"run directory {self.dir} is not writable")
-        lock = self.dir / LOCK
-        if _stale(lock):
-            lock.unlink(missing_ok=True)
-        try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
-            raise RunDirError(f"run directory {self.dir} is in use by another run "
-                              f"(process {lock.read_text().strip() or '?'})") from None
-        os.write(fd, str(os.getpid()).encode())
-        os.close(fd)
-        self._lock = lock
+        self._lock_fd = take_lock(self.dir)
+        self._lock = self.dir / LOCK
 
     def _prepare(self, overwrite):
-        existing = [s for s in STREAMS if any((self.dir / s).glob("*.npz"))]
+        """Clear what an earlier run wrote here (results, analysis, exports, engine
+        files); a folder that holds anything else is the user's and is refused."""
+        names = {p.name for p in self.dir.iterdir()} - {LOCK}
+        names = {n for n in names if not (n.startswith(".") and n.endswith(".tmp"))}
+        is_run = (self.dir / META).is_file() and not (self.dir / META).is_symlink()
+        if names and not is_run:
+            shown = ", ".join(repr(n) for n in sorted(names)[:3])
+            raise RunDirError(f"{self.dir} is not empty and not a run directory (it holds "
+                              f"{shown}{', ...' if len(names) > 3 else ''}); give a new or "
+                              f"empty folder")
+        existing = [s for s in STREAMS if (self.dir / s).is_symlink()
+                    or ((self.dir / s).is_dir() and any((self.dir / s).iterdir()))]
         if existing and not overwrite:
             raise RunDirError(f"run directory {self.dir} already holds results; "
                               f"use --overwrite to replace them (or --resume to continue)")
-        (self.dir / CHECKPOINT).unlink(missing_ok=True)
+        written = set(WRITTEN)
+        if is_run:
+            try:
+                old = _read_meta(self.dir)
+            except RunDirError:
+                old = {}
+            listed = old.get("inputs", [])
+            written |= {n for n in (listed if isinstance(listed, list) else [])
+                        if _plain_name(n)}
+            if _plain_name(old.get("log")):
+                written.add(old["log"])
+        for name in sorted(written):
+            _remove(self.dir / name)
         for s in STREAMS:
-            (self.dir / s).mkdir(exist_ok=True)
-            for old in (self.dir / s).glob("*.npz"):
-                old.unlink()
+            (self.dir / s).mkdir()
 
     def _release(self):
         if self._lock is not None:
             self._lock.unlink(missing_ok=True)
             self._lock = None
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)  # unlinked first: a waiter that locks it sees it gone
+            self._lock_fd = None
 
     def write_meta(self, **updates):
         self.meta.update(updates)
@@ -221,24 +335,107 @@ class ResultWriter:
             self._release()
 
 
+def chunk_files(directory: Path, stream: str) -> list[Path]:
+    """The chunks of a stream in order. Anything else named *.npz there (a stray or
+    renamed file) is a RunDirError, as is a gap in the numbering: a run writes 000000,
+    000001, ... and nothing else; temporary files start with a dot."""
+    folder = directory / stream
+    if folder.is_symlink():
+        raise RunDirError(f"{folder} is a symbolic link, not the run's own folder")
+    if not folder.is_dir():
+        return []
+    chunks = []
+    for path in folder.iterdir():
+        if path.name.startswith(".") or not path.name.endswith(".npz"):
+            continue
+        if not CHUNK.fullmatch(path.name):
+            raise RunDirError(f"{path} is not a chunk of the run (chunks are named "
+                              f"000000.npz, 000001.npz, ...); remove or rename it")
+        chunks.append((int(path.name[:-4]), path))
+    chunks.sort()
+    for k, (number, path) in enumerate(chunks):
+        if number != k:
+            raise RunDirError(f"{path}: chunk {number} where chunk {k} should be (a chunk is "
+                              f"missing or doubled)")
+    return [p for _, p in chunks]
+
+
+def read_npz(path: Path) -> dict:
+    """Every array of an .npz file, or a RunDirError naming the file and the damage."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except OSError as exc:
+        raise RunDirError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except Exception as exc:  # noqa: BLE001 - whatever the parser trips on is damage
+        raise RunDirError(f"{path} is damaged ({type(exc).__name__}: "
+                          f"{str(exc)[:80] or 'unreadable'})") from None
+
+
 def _read_stream(directory: Path, stream: str) -> pd.DataFrame:
-    chunks = sorted((directory / stream).glob("[0-9]*.npz"))
-    parts = []
-    for c in chunks:
-        with np.load(c) as z:
-            parts.append(pd.DataFrame({k: z[k] for k in z.files}))
+    parts, columns = [], None
+    for c in chunk_files(directory, stream):
+        data = read_npz(c)
+        missing = [k for k in REQUIRED[stream] if k not in data]
+        if missing:
+            raise RunDirError(f"{c} is damaged: no column {', '.join(missing)}")
+        if columns is None:
+            columns = set(data)
+        elif set(data) != columns:
+            raise RunDirError(f"{c} has the columns {', '.join(sorted(data))}, the chunks "
+                              f"before it {', '.join(sorted(columns))}")
+        lengths = {a.shape for a in data.values()}
+        bad = [k for k, a in data.items() if a.ndim != 1 or a.dtype.kind not in "biuf"]
+        if bad or len(lengths) != 1:
+            raise RunDirError(f"{c} is damaged: column {(bad or sorted(data))[0]} is not a "
+                              f"numeric column of the chunk's length")
+        parts.append(pd.DataFrame(data))
     if not parts:
         return pd.DataFrame()
     return pd.concat(parts, ignore_index=True)
 
 
+def _real(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) \
+        and math.isfinite(value)
+
+
+# meta.json keys that are read back as numbers: what each must be
+META_NUMBERS = dict(y_origin="a finite number or null", dt="a positive number",
+                    steps="a whole number >= 0", n_particles="a whole number >= 1")
+
+
+def _check_meta(path: Path, meta) -> dict:
+    if not isinstance(meta, dict):
+        raise RunDirError(f"{path} is damaged: not a JSON object")
+    for key, what in META_NUMBERS.items():
+        if key not in meta or (key == "y_origin" and meta[key] is None):
+            continue
+        v = meta[key]
+        ok = _real(v) and {"dt": lambda: v > 0,
+                           "steps": lambda: isinstance(v, int) and v >= 0,
+                           "n_particles": lambda: isinstance(v, int) and v >= 1}.get(
+            key, lambda: True)()
+        if not ok:
+            raise RunDirError(f"{path} is damaged: {key!r} is {str(v)[:40]!r}, not {what}")
+    for key in ("status", "engine", "scene_hash"):
+        if key in meta and not isinstance(meta[key], str):
+            raise RunDirError(f"{path} is damaged: {key!r} is not a string")
+    return meta
+
+
 def _read_meta(directory: Path) -> dict:
-    path = directory / "meta.json"
+    path = directory / META
     if not path.is_file():
         raise RunDirError(f"{directory} is not a run directory (no meta.json)")
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError:
+        text = path.read_bytes().decode("utf-8")
+        return _check_meta(path, json.loads(text))
+    except OSError as exc:
+        raise RunDirError(f"cannot read {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise RunDirError(f"{path} is damaged (not UTF-8 text)") from None
+    except (json.JSONDecodeError, RecursionError):
         raise RunDirError(f"{path} is damaged (not JSON)") from None
 
 
@@ -252,7 +449,7 @@ class Result:
 
     @property
     def scene(self) -> Scene:
-        return load_scene(self.dir / "scene.toml")
+        return load_scene(self.dir / SCENE)
 
     def _stream(self, name):
         if name not in self._cache:

@@ -12,6 +12,7 @@ import difflib
 import functools
 import hashlib
 import math
+import os
 import tomllib
 import typing
 from dataclasses import dataclass, field, fields
@@ -39,13 +40,32 @@ def key(default, unit: str, doc: str, *, low=None, strict: bool = False, high=No
 
 POSITIVE = dict(low=0.0, strict=True)
 NON_NEGATIVE = dict(low=0.0)
+# Every number has a physical range, wide enough for any bed-load setup and narrow
+# enough that no product of them (mass, stiffness, steps) overflows a double or an
+# integer: a value outside is refused with the key's name, never carried into NaN.
+LENGTH = 1.0e4  # m: the largest length or coordinate
+SPEED = 1.0e3  # m/s
+STIFFNESS = 1.0e15  # N/m
+DAMPING = 1.0e12  # N s/m
+FORCE = 1.0e15  # N
+SECONDS = 1.0e6  # s: the longest stage, interval or renewal time
+MAX_STEPS = 10**12  # steps of a run: far beyond any feasible run, far below 2^63
+MAX_FRAMES = 10**7  # saved frames of a run (an engine lists their steps in memory)
+# The largest seed every code takes as itself: the turbulence's key takes any integer
+# modulo 2^64, LIGGGHTS' prime seeds one modulo 10^6 (bedload.engines.liggghts).
+MAX_SEED = 999_999
+# Memory of a run per grain: the model's state and the kernel's work arrays (389 bytes
+# on one thread, 474 threaded: bedload bench, README "Speed"), the frame being written
+# and its chunk's copy, and the start-up arrays, with room to spare.
+BYTES_PER_GRAIN = 2000
 
 
 @dataclass(frozen=True)
 class Particles:
     """The grains: uniform spheres moving in the x-y plane (eqs. 1-3)."""
-    diameter: float = key(0.005, "m", "grain diameter d", **POSITIVE)
-    density: float = key(2650.0, "kg/m3", "grain density sigma", **POSITIVE)
+    diameter: float = key(0.005, "m", "grain diameter d", low=1.0e-6, high=1.0)
+    density: float = key(2650.0, "kg/m3", "grain density sigma (up to 1e12: a tracer the "
+                         "fluid cannot move)", low=1.0, high=1.0e12)
     inertia: str = key("disk", "", "rotational inertia: \"disk\" sigma pi d^5/32 (eq. 3), "
                        "\"sphere\" sigma pi d^5/60 (as the engines)", choices=("disk", "sphere"))
 
@@ -54,8 +74,9 @@ class Particles:
 class Bed:
     """The bed of a bed scene: a fixed row, then loose layers on a jittered lattice."""
     columns: int = key(5, "", "grains per layer; the domain is columns d wide (periodic in x)",
-                       low=2)
-    layers: int = key(14, "", "loose layers; the top one holds columns - 1 grains", low=1)
+                       low=2, high=10**7)
+    layers: int = key(14, "", "loose layers; the top one holds columns - 1 grains", low=1,
+                      high=10**7)
     fixed_row: bool = key(True, "", "a fixed row of grains at the bottom (the rough bed)")
     jitter: float = key(0.05, "d", "initial random displacement of the loose grains",
                         low=0.0, high=MAX_JITTER)
@@ -63,23 +84,27 @@ class Bed:
 
 @dataclass(frozen=True)
 class Domain:
-    width: float = key(0.0, "m", "width of the periodic domain; 0: bed.columns d", **NON_NEGATIVE)
+    width: float = key(0.0, "m", "width of the periodic domain; 0: bed.columns d", low=0.0,
+                       high=LENGTH)
 
 
 @dataclass(frozen=True)
 class Contact:
     """The spring-dashpot contact with capped springs and Coulomb slip (eqs. 5-13)."""
-    kn: float = key(9.45e6, "N/m", "normal spring constant k_n (Table 1)", **POSITIVE)
-    ks: float = key(2.36e6, "N/m", "tangential spring constant k_s (Table 1)", **NON_NEGATIVE)
-    eta_n: float = key(0.4, "N s/m", "normal damping coefficient eta_n (Table 1)", **NON_NEGATIVE)
+    kn: float = key(9.45e6, "N/m", "normal spring constant k_n (Table 1)", **POSITIVE,
+                    high=STIFFNESS)
+    ks: float = key(2.36e6, "N/m", "tangential spring constant k_s (Table 1)", **NON_NEGATIVE,
+                    high=STIFFNESS)
+    eta_n: float = key(0.4, "N s/m", "normal damping coefficient eta_n (Table 1)",
+                       **NON_NEGATIVE, high=DAMPING)
     eta_s: float = key(0.2, "N s/m", "tangential damping coefficient eta_s (Table 1)",
-                       **NON_NEGATIVE)
-    mu: float = key(0.5, "", "coefficient of friction (Table 1); 0: no tangential spring",
-                    **NON_NEGATIVE)
+                       **NON_NEGATIVE, high=DAMPING)
+    mu: float = key(0.5, "", "coefficient of friction (Table 1); 0: no tangential spring; "
+                    "large: no slip", **NON_NEGATIVE, high=1.0e12)
     en_max: float = key(750.0, "N", "cap of the normal spring force e_n (Table 1); inf: none",
-                        **POSITIVE, infinite=True)
+                        **POSITIVE, high=FORCE, infinite=True)
     es_max: float = key(3.5, "N", "cap of the tangential spring force e_s (Table 1); inf: none",
-                        **POSITIVE, infinite=True)
+                        **POSITIVE, high=FORCE, infinite=True)
     normal_rule: str = key("paper", "", "\"paper\": f_n = e_n + d_n may turn tensile at the end "
                            "of a contact; \"clip\": f_n = max(0, e_n + d_n), as the engines",
                            choices=("paper", "clip"))
@@ -89,20 +114,26 @@ class Contact:
 class Fluid:
     """The one-way fluid: drag, buoyancy and added mass in a log-law flow (eqs. 1, 2, 4)."""
     enabled: bool = key(True, "", "fluid forces at all; false: no drag, buoyancy, added mass")
-    density: float = key(1000.0, "kg/m3", "fluid density rho", **POSITIVE)
-    viscosity: float = key(1.0e-6, "m2/s", "kinematic viscosity nu (eq. 4)", **NON_NEGATIVE)
-    depth: float = key(0.20, "m", "water depth h above the flow origin", **POSITIVE)
+    density: float = key(1000.0, "kg/m3", "fluid density rho", low=0.1, high=1.0e5)
+    viscosity: float = key(1.0e-6, "m2/s", "kinematic viscosity nu (eq. 4)", **NON_NEGATIVE,
+                           high=10.0)
+    depth: float = key(0.20, "m", "water depth h above the flow origin", **POSITIVE,
+                       high=LENGTH)
     shields: float = key(0.5, "", "Shields number tau*: u* = sqrt(tau* (s-1) g d); 0: still "
-                         "water", **NON_NEGATIVE)
+                         "water", **NON_NEGATIVE, high=1.0e3)
     shear_velocity: float = key(0.0, "m/s", "u* given directly (instead of fluid.shields, e.g. "
-                                "without gravity); 0: from fluid.shields", **NON_NEGATIVE)
+                                "without gravity); 0: from fluid.shields", **NON_NEGATIVE,
+                                high=SPEED)
     cd_inf: float = key(0.4, "", "drag coefficient C_Dinf at high Reynolds number (eq. 4)",
-                        **NON_NEGATIVE)
-    added_mass: float = key(0.5, "", "added-mass coefficient C_M (eq. 1)", **NON_NEGATIVE)
-    ks_over_d: float = key(1.0, "d", "roughness height k_s of the log law", **POSITIVE)
+                        **NON_NEGATIVE, high=100.0)
+    added_mass: float = key(0.5, "", "added-mass coefficient C_M (eq. 1)", **NON_NEGATIVE,
+                            high=100.0)
+    ks_over_d: float = key(1.0, "d", "roughness height k_s of the log law", low=1.0e-6,
+                           high=1.0e3)
     origin_offset: float = key(0.0, "d", "shift of the flow origin from the packed surface "
-                               "(bed scenes)")
-    origin: float = key(0.0, "m", "elevation of the flow origin (explicit-body scenes)")
+                               "(bed scenes)", low=-1.0e3, high=1.0e3)
+    origin: float = key(0.0, "m", "elevation of the flow origin (explicit-body scenes)",
+                        low=-LENGTH, high=LENGTH)
     exposure: str = key("area", "", "where a grain samples the flow: \"area\" its exposed "
                         "frontal disk, \"centre\" its centre", choices=("area", "centre"))
 
@@ -113,46 +144,51 @@ class Turbulence:
     enabled: bool = key(True, "", "velocity fluctuations u', v' (needs fluid.enabled)")
     renewal_time: Union[str, float] = key(
         "eddy", "s", "how long a grain keeps its draw: seconds, or \"eddy\": the eddy "
-        "lifetime kappa y / s_u(y) at its elevation", low=0.0, strict=True)
+        "lifetime kappa y / s_u(y) at its elevation", low=0.0, strict=True, high=SECONDS)
     renewal_scale: float = key(1.0, "", "factor on the renewal time (the sensitivity of a "
-                               "result to it: halved, doubled)", **POSITIVE)
+                               "result to it: halved, doubled)", low=1.0e-6, high=1.0e6)
 
 
 @dataclass(frozen=True)
 class Time:
     dt: float = key(1.0e-6, "s", "time step (Table 1 prints 2e-5 s, past the stability limit)",
-                    **POSITIVE)
+                    low=1.0e-12, high=1.0)
     packing: float = key(0.3, "s", "settling in still water before the flow starts "
-                         "(bed scenes; the paper: 0.1 s)", **NON_NEGATIVE)
-    duration: float = key(10.0, "s", "sheared run after the packing", **NON_NEGATIVE)
+                         "(bed scenes; the paper: 0.1 s)", **NON_NEGATIVE, high=SECONDS)
+    duration: float = key(10.0, "s", "sheared run after the packing", **NON_NEGATIVE,
+                          high=SECONDS)
 
 
 @dataclass(frozen=True)
 class Output:
-    every: float = key(1.0e-3, "s", "time between saved frames", **POSITIVE)
+    every: float = key(1.0e-3, "s", "time between saved frames", **POSITIVE, high=SECONDS)
     contacts: bool = key(False, "", "save the contacts (forces, overlaps) at every frame")
     collisions: bool = key(False, "", "count the impacts each grain begins between frames "
                            "(native model: frames column `collisions`)")
     collision_gap: float = key(0.01, "d", "a contact is an impact where its grains had been "
                                "apart by more than this gap since their last contact (not "
-                               "the ringing of a packed bed)", **NON_NEGATIVE)
+                               "the ringing of a packed bed)", **NON_NEGATIVE, high=10.0)
 
 
 @dataclass(frozen=True)
 class Run:
-    seed: int = key(1, "", "seed of the lattice jitter and the turbulence", **NON_NEGATIVE)
-    gravity: float = key(9.81, "m/s2", "gravitational acceleration g; 0: none", **NON_NEGATIVE)
+    seed: int = key(1, "", "seed of the lattice jitter and the turbulence (every code takes "
+                    "the same seed as itself in this range)", **NON_NEGATIVE, high=MAX_SEED)
+    gravity: float = key(9.81, "m/s2", "gravitational acceleration g; 0: none", **NON_NEGATIVE,
+                         high=1.0e3)
 
 
 @dataclass(frozen=True)
 class Body:
     """A grain placed explicitly ([[body]]): a verification scene instead of a bed."""
-    x: float = key(dataclasses.MISSING, "m", "centre, streamwise (any real; wrapped into the "
-                   "periodic domain)")
-    y: float = key(dataclasses.MISSING, "m", "centre, vertical")
-    vx: float = key(0.0, "m/s", "start velocity (the leapfrog's v(-dt/2))")
-    vy: float = key(0.0, "m/s", "start velocity (the leapfrog's v(-dt/2))")
-    omega: float = key(0.0, "1/s", "start spin")
+    x: float = key(dataclasses.MISSING, "m", "centre, streamwise (wrapped into the periodic "
+                   "domain)", low=-LENGTH, high=LENGTH)
+    y: float = key(dataclasses.MISSING, "m", "centre, vertical", low=-LENGTH, high=LENGTH)
+    vx: float = key(0.0, "m/s", "start velocity (the leapfrog's v(-dt/2))", low=-SPEED,
+                    high=SPEED)
+    vy: float = key(0.0, "m/s", "start velocity (the leapfrog's v(-dt/2))", low=-SPEED,
+                    high=SPEED)
+    omega: float = key(0.0, "1/s", "start spin", low=-1.0e6, high=1.0e6)
     fixed: bool = key(False, "", "never moves (like the bed's fixed row)")
 
 
@@ -208,10 +244,10 @@ def _check_value(key: str, value, meta):
         raise SceneError(f"scene key '{key}': must be finite, got {value}")
     low, high = meta["low"], meta["high"]
     if low is not None and (value < low or (meta["strict"] and value == low)):
-        raise SceneError(f"scene key '{key}': must be {'>' if meta['strict'] else '>='} {low}, "
-                         f"got {value}")
-    if high is not None and value > high:
-        raise SceneError(f"scene key '{key}': must be <= {high}, got {value}")
+        raise SceneError(f"scene key '{key}': must be {'>' if meta['strict'] else '>='} "
+                         f"{low:g}, got {value}")
+    if high is not None and value > high and not (meta["infinite"] and math.isinf(value)):
+        raise SceneError(f"scene key '{key}': must be <= {high:g}, got {value}")
 
 
 def _build(cls, prefix: str, table):
@@ -222,7 +258,8 @@ def _build(cls, prefix: str, table):
     valid = {f.name: f for f in fields(cls)}
     for name in table:
         if name not in valid:
-            raise SceneError(f"unknown scene key '{prefix}.{name}'{_suggest(name, valid)}")
+            raise SceneError(f"unknown scene key {f'{prefix}.{name}'!r}"
+                             f"{_suggest(name, valid)}")
     kinds = typing.get_type_hints(cls)
     values = {}
     for f in fields(cls):
@@ -258,7 +295,7 @@ class Scene:
         valid = set(SECTIONS) | {"body"}
         for name in data:
             if name not in valid:
-                raise SceneError(f"unknown scene section '{name}'{_suggest(name, valid)}")
+                raise SceneError(f"unknown scene section {name!r}{_suggest(name, valid)}")
         sections = {name: _build(sec, name, data.get(name, {})) for name, sec in SECTIONS.items()}
         bodies = data.get("body", [])
         if not isinstance(bodies, list):
@@ -291,8 +328,11 @@ class Scene:
                 data["body"] = [dataclasses.asdict(b) if isinstance(b, Body) else b
                                 for b in value]
                 continue
-            if section not in SECTIONS or not key:
-                raise SceneError(f"unknown scene key '{dotted}'"
+            if section in SECTIONS and not key:
+                names = ", ".join(f"{section}.{f.name}" for f in fields(SECTIONS[section]))
+                raise SceneError(f"scene key {dotted!r}: a key is SECTION.NAME ({names})")
+            if section not in SECTIONS:
+                raise SceneError(f"unknown scene key {dotted!r}"
                                  f"{_suggest(section, list(SECTIONS) + ['body'])}")
             data[section][key] = value
         return Scene.from_dict(data)
@@ -407,6 +447,26 @@ class Scene:
         return self.contact.mu > 0.0
 
     # -- validation across keys ---------------------------------------------------------
+    def _check_size(self):
+        """Steps, frames and memory of the run, before anything is allocated."""
+        t = self.time
+        span = t.duration + (0.0 if self.explicit else t.packing)
+        steps = span / t.dt
+        if steps > MAX_STEPS:
+            raise SceneError(f"scene key 'time.dt': {t.dt:g} s makes {steps:.3g} steps of "
+                             f"{span:g} s, more than {MAX_STEPS:.0e}")
+        frames = span / self.output.every
+        if frames > MAX_FRAMES:
+            raise SceneError(f"scene key 'output.every': {self.output.every:g} s saves "
+                             f"{frames:.3g} frames of {span:g} s, more than {MAX_FRAMES:.0e}")
+        need = self.n_particles * BYTES_PER_GRAIN
+        have = machine_memory()
+        if need > have:
+            keys = "'body'" if self.explicit else "'bed.columns' x 'bed.layers'"
+            raise SceneError(f"scene keys {keys}: {self.n_particles:.3g} grains need about "
+                             f"{need / 2**30:.3g} GiB ({BYTES_PER_GRAIN} bytes a grain), "
+                             f"more than this machine gives ({have / 2**30:.3g} GiB)")
+
     def _check_overlaps(self):
         pair = _first_overlap([b.x for b in self.body], [b.y for b in self.body], self.width,
                               self.particles.diameter)
@@ -437,6 +497,7 @@ class Scene:
         for k, b in enumerate(self.body):
             if b.fixed and (b.vx or b.vy or b.omega):
                 raise SceneError(f"scene key 'body[{k}]': a fixed body cannot have a velocity")
+        self._check_size()
         if self.body:
             self._check_overlaps()
         if self.explicit and self.n_loose == 0:
@@ -454,6 +515,24 @@ class Scene:
                     if value != _default(section, name):
                         raise SceneError(f"scene key '{dotted}' = {value!r} has no effect "
                                          f"{rule.why}")
+
+
+def machine_memory() -> int:
+    """Bytes of memory a run may have: the machine's (physical pages), or less where this
+    process is limited (its address space); a very large number where neither is said."""
+    have = 2**62
+    try:
+        have = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        pass
+    try:
+        import resource
+        limit = resource.getrlimit(resource.RLIMIT_AS)[0]
+        if limit != resource.RLIM_INFINITY:
+            have = min(have, limit)
+    except (ImportError, OSError, ValueError):
+        pass
+    return have
 
 
 def _first_overlap(x, y, width, d):
@@ -509,11 +588,13 @@ def load_scene(path) -> Scene:
     try:
         text = path.read_text()
     except FileNotFoundError:
-        raise SceneError(f"scene file not found: {path}") from None
+        raise SceneError(f"scene file not found: {str(path)!r}") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"{str(path)!r}: not UTF-8 text") from None
     except OSError as exc:
-        raise SceneError(f"cannot read scene file {path}: {exc.strerror}") from None
+        raise SceneError(f"cannot read scene file {str(path)!r}: {exc.strerror}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{path}: not valid TOML: {exc}") from None
+        raise SceneError(f"{str(path)!r}: not valid TOML: {exc}") from None
     return Scene.from_dict(data)

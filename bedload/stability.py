@@ -13,12 +13,13 @@ springs and the spin of each grain.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 import pandas as pd
 
 from .build import initial_bodies
-from .constants import A2
+from .constants import A2, NEZU_U, OVERLAP_LIMIT, SPEED_FACTOR, SPEED_FLOOR, TURBULENT_SIGMAS
 from .geometry import close_pairs
 from .scene import Scene
 
@@ -152,6 +153,32 @@ def drag_relaxation(scene: Scene) -> float:
     u_top = float(log_law(fl.depth, scene.shear_velocity, fl.ks_over_d * d))
     slope = 0.5 * fl.density * A2 * d * d * (2.0 * fl.cd_inf * u_top + 24.0 * fl.viscosity / d)
     return scene.mass / slope if slope > 0 else math.inf
+
+
+# deepest overlap (m), squared speed (m2/s2), lowest elevation (m): the field order of the
+# kernel's Bounds structure, so that the native model passes these on unchanged
+BlowUpBounds = namedtuple("BlowUpBounds", "overlap speed2 floor")
+
+
+def blow_up_bounds(scene: Scene, bodies=None) -> BlowUpBounds:
+    """The blow-up bounds of a run of `scene` (docs/model.md, "Blow-up detection"): an
+    overlap beyond OVERLAP_LIMIT d, a speed beyond SPEED_FACTOR x the largest of
+    SPEED_FLOOR, the start speeds and U(h) + TURBULENT_SIGMAS s_u, a grain below the fixed
+    row. From the scene and its start (bodies: bedload.build.initial_bodies, found here
+    when not given), so that any code's frames can be held to the native model's bounds
+    without building the model."""
+    from .flow import log_law
+
+    b = initial_bodies(scene) if bodies is None else bodies
+    d = scene.particles.diameter
+    speeds = [SPEED_FLOOR, float(np.hypot(b.vx, b.vy).max(initial=0.0))]
+    if scene.fluid_on:
+        u_top = float(log_law(scene.fluid.depth, scene.shear_velocity,
+                              scene.fluid.ks_over_d * d))
+        speeds.append(u_top + TURBULENT_SIGMAS * NEZU_U * scene.shear_velocity)
+    floor = (b.y[b.fixed].min() - d) if b.fixed.any() else -np.inf
+    return BlowUpBounds(overlap=OVERLAP_LIMIT * d, speed2=(SPEED_FACTOR * max(speeds)) ** 2,
+                        floor=floor)
 
 
 COLUMNS = ("kind", "mode", "m_star", "omega", "dt_crit", "omega_dt", "zeta", "e", "t_contact",

@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from . import data
-from .errors import BedloadError, SceneError
+from .errors import BedloadError, InterruptedRun, SceneError
 from .results import atomic_write, atomic_write_json
 from .scene import Scene, load_scene
 
@@ -129,16 +129,18 @@ def _analysis(result, task: Task) -> dict:
     import json
 
     from .analysis import analyze, write
+    from .analysis.window import SPIN_UP
     out = result.dir / "analysis"
     done = out / "analysis.json"
     if done.is_file():
         record = json.loads(done.read_text())
         meta = result.meta
-        if (record.get("scene_hash"), record.get("run_wall_time_s"),
-                record.get("t_from_asked")) == (meta.get("scene_hash"), meta.get("wall_time_s"),
-                                                task.t_from):
+        rule = "data" if task.t_from is None else "given"
+        if (record.get("scene_hash"), record.get("run_wall_time_s"), record.get("t_from_asked"),
+                record.get("window_rule")) == (meta.get("scene_hash"), meta.get("wall_time_s"),
+                                               task.t_from, rule):
             return json.loads((out / "transport.json").read_text())
-    analysis = analyze(result, t_from=task.t_from)
+    analysis = analyze(result, t_from=SPIN_UP if task.t_from is None else task.t_from)
     write(analysis, out, figures=False, extra=dict(t_from_asked=task.t_from))
     return analysis.transport
 
@@ -149,12 +151,17 @@ def sweep(out, cases=CASES, seeds: int = 2, engines=("native",), duration=None, 
           t_from=None, progress: bool = True) -> Path:
     """Run the sweep into `out` (continuing what is there) and aggregate it."""
     out = Path(out)
+    if not isinstance(jobs, int) or jobs < 1:  # before anything is created
+        raise SweepError(f"--jobs {jobs}: one job at least")
     tasks = plan(out, cases, seeds, engines, duration, packing, settings, t_from)
     _check_same_sweep(out, tasks)
     started = wallclock.perf_counter()
     config = dict(cases=list(cases), seeds=seeds, engines=list(engines), duration=duration,
                   packing=packing, settings=settings or {}, t_from=t_from, runs={})
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SweepError(f"cannot create the sweep's folder {out}: {exc.strerror}") from None
     records = {}
     bar = _bar(len(tasks), progress)
     try:
@@ -169,8 +176,8 @@ def sweep(out, cases=CASES, seeds: int = 2, engines=("native",), duration=None, 
                 if record["status"] == "interrupted":
                     raise KeyboardInterrupt
     except KeyboardInterrupt:
-        raise SweepError(f"sweep interrupted; run the same command again to continue "
-                         f"(finished runs in {out} are kept)") from None
+        raise InterruptedRun(f"sweep interrupted; run the same command again to continue "
+                             f"(finished runs in {out} are kept)") from None
     finally:
         if bar is not None:
             bar.close()
@@ -232,8 +239,9 @@ def _local(tasks, jobs):
     import multiprocessing
     import os
     from concurrent.futures import ProcessPoolExecutor, as_completed
-    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
-    futures = [pool.submit(run_task, t) for t in tasks]
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_worker_start, initargs=(os.getpid(),))
+    futures = [pool.submit(_worker_task, t) for t in tasks]
     try:
         for future in as_completed(futures):
             yield future.result()
@@ -248,6 +256,57 @@ def _local(tasks, jobs):
         raise
     finally:
         pool.shutdown(wait=True)
+
+
+# -- a local worker's lifetime ----------------------------------------------------------
+# A worker lives only as long as the sweep that started it: were the sweep killed (SIGKILL
+# leaves it no time to stop them), its workers would go on holding their runs' locks.
+ORPHAN_POLL = 0.2  # s between a worker's looks at its parent
+_worker = dict(parent=None, busy=False)
+
+
+def _orphaned() -> bool:
+    import os
+    return _worker["parent"] is not None and os.getppid() != _worker["parent"]
+
+
+def _worker_start(parent: int):
+    """A local worker's start. SIGTERM and SIGINT (the sweep stopping it, Ctrl-C in the
+    terminal) end an idle worker at once and interrupt a busy one: an engine run ends
+    its engine, a native run checkpoints (its own handler taking over while it runs).
+    A thread watches the parent and, once it is gone, sends the worker SIGTERM."""
+    import os
+    import threading
+    _worker["parent"] = parent
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, _worker_stop)
+    if _orphaned():  # the parent died before this worker was up
+        os._exit(130)
+
+    def watch():
+        while not _orphaned():
+            wallclock.sleep(ORPHAN_POLL)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, daemon=True, name="bedload-parent-watch").start()
+
+
+def _worker_stop(signum, frame):
+    import os
+    if not _worker["busy"]:
+        os._exit(130)  # waiting for a task: nothing to save, no traceback to print
+    raise KeyboardInterrupt
+
+
+def _worker_task(task: Task) -> dict:
+    import os
+    _worker["busy"] = True
+    try:
+        return run_task(task)
+    finally:
+        _worker["busy"] = False
+        if _orphaned():  # no one to report to: end here, not wait for the next task
+            os._exit(130)
 
 
 def _dask(tasks, address):
@@ -269,19 +328,14 @@ def _dask(tasks, address):
 
 
 # -- aggregation over seeds -------------------------------------------------------------
+ONE_SEED = "one seed: no error (the seed spread is unknown)"
+
+
 def _mean_with_error(values, errors):
-    """Mean over seeds; error of the mean from the runs' errors (sqrt(sum err^2) / n),
-    or from the seeds' spread where a run has none; and the seeds' sample sd."""
-    v = np.asarray(values, dtype=float)
-    e = np.asarray(errors, dtype=float)
-    ok = np.isfinite(v)
-    n = int(ok.sum())
-    if not n:
-        return math.nan, math.nan, math.nan
-    sd = float(np.std(v[ok], ddof=1)) if n > 1 else math.nan
-    err = float(np.sqrt((e[ok] ** 2).sum()) / n) if np.isfinite(e[ok]).all() else (
-        sd / math.sqrt(n) if n > 1 else math.nan)
-    return float(v[ok].mean()), err, sd
+    """Mean over seeds, its error and the seeds' sd (bedload.analysis.stats.seed_mean:
+    the larger of the runs' errors propagated and the seeds' spread over sqrt(n))."""
+    from .analysis.stats import seed_mean
+    return seed_mean(values, errors)
 
 
 def aggregate(out, records: list[dict]):
@@ -303,6 +357,8 @@ def aggregate(out, records: list[dict]):
         for key in ("q_star", "q_star_crossings"):
             row[key], row[f"{key}_err"], row[f"{key}_seed_sd"] = _mean_with_error(
                 g[key], g[f"{key}_err"])
+            row[f"{key}_block_err"] = float(np.sqrt((g[f"{key}_err"] ** 2).sum()) / len(g))
+        row.update(_stationarity(g))
         row.update({f"formula_{k}": v for k, v in formulas.evaluate(tau).iloc[0].items()})
         row["formula_median"] = formulas.median(tau)
         transport_rows.append(row)
@@ -313,9 +369,11 @@ def aggregate(out, records: list[dict]):
                             ["mode", "definition"],
                             value_columns={"thickness_over_d": "thickness_over_d_err"})
         layer_rows.append(layers.assign(engine=engine, case=case, shields=tau))
-        m = _seed_mean([pd.read_csv(a / "measurements.csv") for a in g["analysis"]],
-                       ["quantity", "unit"], value_columns={"value": "err"})
-        measured.append(m.assign(engine=engine, case=case, shields=tau))
+        tables = [pd.read_csv(a / "measurements.csv", keep_default_na=False,
+                              na_values=["", "nan", "NaN"]) for a in g["analysis"]]
+        m = _seed_mean(tables, ["quantity", "unit"], value_columns={"value": "err"})
+        measured.append(m.assign(engine=engine, case=case, shields=tau,
+                                 note=_notes(m["quantity"], tables, len(g))))
     transport = pd.DataFrame(transport_rows)
     _csv(out / "transport.csv", transport)
     layers = pd.concat(layer_rows, ignore_index=True)
@@ -328,10 +386,33 @@ def aggregate(out, records: list[dict]):
     _figures(out / "figures", transport, layers, profiles_of, figures)
 
 
+def _stationarity(g: pd.DataFrame) -> dict:
+    """The runs' stationarity tests (transport.json's `stationary`): how many passed, and
+    the seeds whose window failed."""
+    if "stationary" not in g:
+        return dict(stationary_seeds=math.nan, non_stationary_seeds="")
+    steady = g["stationary"].astype(str).str.lower() == "true"
+    return dict(stationary_seeds=int(steady.sum()),
+                non_stationary_seeds=" ".join(str(k) for k in g.loc[~steady, "seed"]),
+                window_rule=str(g["window_rule"].iloc[0]) if "window_rule" in g else "")
+
+
+def _notes(quantities, tables, seeds: int) -> list[str]:
+    """What keeps each seed-mean quantity from deciding a claim: the runs' own notes
+    (e.g. no contact starts between frames) and, with one seed, ONE_SEED."""
+    own = {}
+    for t in tables:
+        if "note" in t:
+            for q, note in zip(t["quantity"], t["note"].astype(object).fillna("").astype(str)):
+                if note:
+                    own.setdefault(q, set()).add(note)
+    return ["; ".join(sorted(own.get(q, ())) + [ONE_SEED] * (seeds < 2)) for q in quantities]
+
+
 def _seed_mean(tables: list[pd.DataFrame], keys, value_columns=None) -> pd.DataFrame:
     """Tables of the seeds of one case merged on `keys`: each value column (default:
-    every Q with a Q_err) the mean over the seeds that have it with the error
-    sqrt(sum err^2) / n, other numeric columns their mean; `seeds` counts the tables."""
+    every Q with a Q_err) the mean over the seeds that have it with the error of
+    `_mean_with_error`, other numeric columns their mean; `seeds` counts the tables."""
     first = tables[0]
     if value_columns is None:
         value_columns = {c: f"{c}_err" for c in first.columns if f"{c}_err" in first.columns}

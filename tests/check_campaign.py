@@ -56,7 +56,7 @@ def check(campaign: Path) -> list[str]:
     if summary.exists():
         cc = json.loads(summary.read_text())
         counts = {k: sum(s["counts"][k] for s in cc["suites"].values())
-                  for k in ("pass", "fail", "reported")}
+                  for k in ("pass", "fail", "info")}
         said.append(f"crosscheck: {counts}, {len(cc['cells'])} stiffness cells")
     return said
 

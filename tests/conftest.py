@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import os
 
 import pytest
 
@@ -33,3 +34,16 @@ def run_scene_session(tmp_path_factory):
         return bedload.run(scene, out=out, **kw)
 
     return _run
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """With CI=true a skip fails the test: CI installs every engine, the browser and the
+    test extras, so a skip there can only hide a broken setup or a check that did not
+    run."""
+    outcome = yield
+    report = outcome.get_result()
+    if os.environ.get("CI") == "true" and report.skipped and not hasattr(report, "wasxfail"):
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else report.longrepr
+        report.outcome = "failed"
+        report.longrepr = f"CI=true: a skip is a failure here ({reason})"

@@ -20,6 +20,7 @@ import pytest
 
 from bedload import Scene, load_scene
 from bedload.data import scene_path
+from bedload.engines import common, fluidfix
 from bedload.engines import liggghts as liggghts_module
 from bedload.engines import yade as yade_module
 from bedload.errors import EngineError
@@ -105,9 +106,15 @@ def disk_mean(profile, yc, r, nr=400, nt=2000):
 
 
 def missing(name: str) -> str | None:
-    """Why engine `name` cannot run here, or None."""
+    """Why engine `name` cannot run here, or None. It checks the programs a run starts
+    (YADE's interpreter and library; LIGGGHTS' own binary and the launcher with the fluid
+    fix, already built) and builds nothing."""
     try:
-        (yade_module if name == "yade" else liggghts_module).command(1)
+        if name == "yade":
+            yade_module.command(1)
+        else:
+            common.require(liggghts_module.BINARY, liggghts_module.PACKAGE, "LIGGGHTS")
+            fluidfix.launcher(build=False)
     except EngineError as exc:
         return str(exc)
     return None

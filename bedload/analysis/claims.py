@@ -11,18 +11,28 @@ value of a range claim is that of its worst case (or pair of cases).
 Verdicts: the margin is the distance of the measured value from the edge of the claim's
 band in units of its error (positive inside). "holds" where it lies inside by at least
 SIGNIFICANCE errors, "does not hold" where it lies outside by as much, "undecided"
-between, "not measured" where the quantity is undefined (nothing moved, no drag, no
-collision count) or its cases were not run. Nothing here is tuned to make a claim hold.
+between, "not measured" where the quantity is undefined (nothing moved, no drag) or its
+cases were not run. A value exactly on the edge of a strict comparison (greater, less, a
+trend) with no error does not hold: 0 is not greater than 0. A measurement that cannot
+decide carries a note and leaves its claim "undecided" whatever its margin: a collision
+quantity of a result without the contact starts between frames (the engines), a sweep's
+value from one seed (no seed spread: bedload.sweep). A claim whose `built_in` column
+says why the model makes it true wherever grains move is "built into the model"; the
+verdict its measurement alone would give is `measured_verdict`. Nothing here is tuned
+to make a claim hold; tests/unit/test_claims_counterfactual.py gives every claim an
+input on which it holds and one on which it must not.
 
 Every quantity is a function of the analysis' per-block sums, so its error is the
 jackknife over blocks; an elevation read off the bins adds the bin's quantisation
-(step / sqrt(12)) in quadrature.
+(step / sqrt(12)) in quadrature, except a thickness that is exactly zero because no bin
+met its condition in any block (no edge was read).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import pandas as pd
@@ -41,10 +51,17 @@ PRESENT = 0.01  # bins with n below this share of its maximum hold too few grain
 ZERO_FREQUENCY = 0.05  # a collision frequency below this share of its peak is zero
 UPPER_EDGE = 0.1  # n below this share of its maximum is the profile's upper edge
 LAYER_WINDOW = 8  # fine bins per hexagonal layer spacing (bedload.constants.HEX_LAYER)
+SNAPSHOT_TOP = 20.0  # y/d: half the paper's water depth (h = 20 cm = 40 d)
+EXCHANGE_REST_S = 0.1  # s: a grain stopped rests this long at least
+EXCHANGE_FROM = 0.5  # y/d: a moving grain above this (on the surface) before it stops
+BUILT_IN = "built into the model"
 # claims.csv: the reference record's value is the paper's; `holds` is verdict == "holds"
 COLUMNS = ("id", "quantity", "case", "comparison", "tolerance", "paper_value", "measured",
-           "measured_err", "margin", "verdict", "cases_measured", "note", "reading",
-           "sentence")
+           "measured_err", "margin", "verdict", "measured_verdict", "cases_measured", "note",
+           "built_in", "reading", "sentence")
+NO_STARTS = ("no contact starts between frames in this result (collisions from '{method}': "
+             "the contacts at saved frames, a lower bound that misses most impacts and "
+             "counts a packed bed's ringing); Fig. 11 needs the starts counted at every step")
 
 
 @dataclass(frozen=True)
@@ -55,16 +72,19 @@ class Quantity:
     func: object
     elevation: bool | str = False  # read off the bins ("layer": the layer-spacing grid)
     direct: bool = False  # measured from the analysis itself, not from block sums
+    exact_zero: bool = False  # a thickness: 0 means no bin met the condition
+    starts: bool = False  # needs the contact starts of every step (Fig. 11)
 
 
 QUANTITIES: dict = {}
 
 
-def quantity(unit: str, elevation: bool | str = False, direct: bool = False):
+def quantity(unit: str, elevation: bool | str = False, direct: bool = False,
+             exact_zero: bool = False, starts: bool = False):
     """Register a measurement named after its function; its docstring defines it."""
     def register(func):
         QUANTITIES[func.__name__] = Quantity(func.__name__, unit, " ".join(func.__doc__.split()),
-                                             func, elevation, direct)
+                                             func, elevation, direct, exact_zero, starts)
         return func
     return register
 
@@ -169,9 +189,11 @@ def n_peak_prominence(c, a):
 
 @quantity("errors", direct=True)
 def n_peak_significance(a, measured):
-    """n_peak_prominence over its error."""
+    """n_peak_prominence over its error (0 for no peak, with no error)."""
     value, err = measured["n_peak_prominence"]
-    return (value / err if err > 0 else np.nan), np.nan
+    if not err > 0:
+        return (0.0 if value == 0 else np.nan), (0.0 if value == 0 else np.nan)
+    return value / err, np.nan
 
 
 @quantity("1/d^2")
@@ -189,7 +211,7 @@ def n_top_curvature(c, a):
     return float(2.0 * coef[0] / n[sel].mean())
 
 
-@quantity("d")
+@quantity("d", exact_zero=True)
 def moving_layer_thickness(c, a):
     """Height of the moving layer: from the bottom edge of the lowest to the top edge of the
     highest bin with u_p/u* >= MOVING_UP holding at least PRESENT of the densest bin's n."""
@@ -202,13 +224,38 @@ def moving_layer_thickness(c, a):
 
 @quantity("y/d", elevation=True, direct=True)
 def max_height(a, measured):
-    """Highest centre elevation of a loose grain in the window (an extreme value: no
-    error)."""
+    """Highest centre elevation of a loose grain in the window (an extreme value that
+    grows with the window: no error, and no claim reads it)."""
     return float(a.sample.Y.max()), np.nan
 
 
+def snapshot_sums(sample, blocks) -> dict:
+    """Per block: the frames whose highest loose grain centre is above SNAPSHOT_TOP."""
+    from .stats import block_sums
+    return dict(top_above=block_sums(sample.Y.max(axis=0) > SNAPSHOT_TOP, blocks))
+
+
+@quantity("y/d", direct=True)
+def snapshot_top_median(a, measured):
+    """Median over the window's frames of the highest loose grain centre in the frame
+    (the snapshot statistic of Fig. 2); its error is the spread of the blocks' medians
+    over sqrt(blocks)."""
+    top = a.sample.Y.max(axis=0)
+    index = a.blocks.index()
+    per_block = np.array([np.median(top[index == b]) for b in range(a.blocks.n)])
+    err = per_block.std(ddof=1) / math.sqrt(per_block.size) if per_block.size > 1 else np.nan
+    return float(np.median(top)), float(err * a.blocks.inflation)
+
+
+@quantity("1")
+def snapshots_above_20d(c, a):
+    """Share of the window's frames (snapshots) whose highest loose grain centre is above
+    y/d = SNAPSHOT_TOP, half the water depth."""
+    return float(ratio(c["top_above"], c["frames"].sum()))
+
+
 # -- Fig. 6: particle velocity ---------------------------------------------------------
-@quantity("d", elevation=True)
+@quantity("d", elevation=True, exact_zero=True)
 def nonzero_velocity_depth(c, a):
     """Thickness of the layer below the zero-velocity level of the flow (y = k_s/30) in
     which u_p/u* >= MOVING_UP, counted downward from that level through adjacent bins."""
@@ -248,7 +295,8 @@ def _layer(name):
 
 for _mode in ("suspension", "transition", "saltation", "sheetflow"):
     for _layer_name in ("whole", "pure"):
-        quantity("d", elevation=True)(_layer(f"{_mode}_{_layer_name}_thickness"))
+        quantity("d", elevation=True, exact_zero=True)(
+            _layer(f"{_mode}_{_layer_name}_thickness"))
 
 
 @quantity("1")
@@ -261,6 +309,39 @@ def share_suspension(c, a):
 def share_saltation(c, a):
     """Share of saltation in the moving trajectory length of the window."""
     return float(c["share_saltation"])
+
+
+def exchange_sums(sample, trajectories, blocks) -> dict:
+    """Per block: the exchanges (`exchange_rate`) that begin in it, counted at the frame
+    the grain stops."""
+    from .modes import RESTING
+    from .stats import block_sums
+    rest_frames = max(1, int(round(EXCHANGE_REST_S / sample.frame_s)))
+    mode = trajectories.step_mode
+    events = np.zeros(sample.n_frames)
+    for g in range(sample.n_grains):  # a loop over grains (tens), not frames
+        resting = mode[g] == RESTING
+        moving = (mode[g] >= 0) & ~resting
+        edges = np.diff(np.concatenate([[0], resting.astype(np.int8), [0]]))
+        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        last_rest_end = 0
+        for k0, k1 in zip(starts, ends):
+            long_enough = k1 - k0 >= rest_frames
+            came_moving = k0 > 0 and moving[k0 - 1]
+            if long_enough and came_moving and sample.Y[g, k0] < 0.0 and \
+                    sample.Y[g, last_rest_end:k0].max() >= EXCHANGE_FROM:
+                events[k0] += 1.0
+            last_rest_end = k1
+    return dict(exchanges=block_sums(events, blocks))
+
+
+@quantity("1/s")
+def exchange_rate(c, a):
+    """Exchanges between moving and bed grains per second (Fig. 3): a grain that moved
+    with its centre above y/d = EXCHANGE_FROM (on the surface) stops (rests, slower than
+    the mode rules' rest speed, for EXCHANGE_REST_S at least) with its centre below the
+    initial sand surface (y/d = 0, the surface layer's mean centre after packing)."""
+    return float(ratio(c["exchanges"].sum(), c["frames"].sum() * a.sample.frame_s))
 
 
 @quantity("1")
@@ -277,13 +358,13 @@ def suspension_bottom(c, a):
     return float(c["suspension_whole_bottom"])
 
 
-@quantity("d", elevation=True)
+@quantity("d", elevation=True, exact_zero=True)
 def coexist_saltation_suspension(c, a):
     """Thickness of the bins where saltation and suspension both exist."""
     return float(c["coexist_saltation_suspension"])
 
 
-@quantity("d", elevation=True)
+@quantity("d", elevation=True, exact_zero=True)
 def coexist_saltation_sheetflow(c, a):
     """Thickness of the bins where saltation and sheet flow both exist."""
     return float(c["coexist_saltation_sheetflow"])
@@ -301,13 +382,31 @@ def saltation_to_suspension_y(c, a):
 
 
 # -- Fig. 8: transport rate -----------------------------------------------------------
-@quantity("1", direct=True)
-def q_star_over_formulas(a, measured):
-    """q* (flux) over the median of the empirical formulas at the case's tau*."""
-    reference = formulas.median(a.sample.scene.fluid.shields)
-    if not reference > 0:
-        return np.nan, np.nan
-    return a.transport["q_star"] / reference, a.transport["q_star_err"] / reference
+@lru_cache(maxsize=64)
+def _formulas_at(shields: float) -> dict:
+    return {k: float(v) for k, v in formulas.evaluate(shields).iloc[0].items()}
+
+
+def _formula_quantities(formula_id, name):
+    def over(a, measured):
+        reference = _formulas_at(float(a.sample.scene.fluid.shields))[formula_id]
+        if not reference > 0:
+            return np.nan, np.nan
+        return a.transport["q_star"] / reference, a.transport["q_star_err"] / reference
+
+    def minus(a, measured):
+        reference = _formulas_at(float(a.sample.scene.fluid.shields))[formula_id]
+        return a.transport["q_star"] - reference, a.transport["q_star_err"]
+
+    over.__name__, minus.__name__ = f"q_star_over_{formula_id}", f"q_star_minus_{formula_id}"
+    over.__doc__ = f"q* (flux) over the formula of {name} at the case's tau*."
+    minus.__doc__ = f"q* (flux) minus the formula of {name} at the case's tau*."
+    quantity("1", direct=True)(over)
+    quantity("1", direct=True)(minus)
+
+
+for _formula in formulas.table().itertuples():
+    _formula_quantities(_formula.id, _formula.name)
 
 
 # -- Figs. 9, 10: drag -----------------------------------------------------------------
@@ -361,7 +460,7 @@ def _collision_peak(c):
     return _peak(c["collision_frequency"], _present(c))
 
 
-@quantity("y/d", elevation=True)
+@quantity("y/d", elevation=True, starts=True)
 def collision_peak_y(c, a):
     """Bin centre of the largest collision frequency, among bins holding at least PRESENT
     of the densest bin's n."""
@@ -379,28 +478,35 @@ def _collision_zero(c, a, step):
     return np.nan if found is None else float(a.sample.grid.centres[found])
 
 
-@quantity("y/d", elevation=True)
+@quantity("y/d", elevation=True, starts=True)
 def collision_zero_below(c, a):
     """Going down from the peak, the first bin centre where the collision frequency is
     below ZERO_FREQUENCY of the peak's."""
     return _collision_zero(c, a, -1)
 
 
-@quantity("y/d", elevation=True)
+@quantity("y/d", elevation=True, starts=True)
 def collision_zero_above(c, a):
     """Going up from the peak, the first bin centre where the collision frequency is below
     ZERO_FREQUENCY of the peak's (a bin no grain reaches counts as zero)."""
     return _collision_zero(c, a, 1)
 
 
-@quantity("1")
+@quantity("1", starts=True)
 def p_sheetflow_at_collision_peak(c, a):
-    """Existence probability of sheet flow in the bin of the collision-frequency peak."""
+    """Existence probability of sheet flow in the bin of the collision-frequency peak;
+    undefined where that bin holds less than the mode rules' min_share of all moving
+    trajectory length (a probability of almost no motion, as at the fixed row)."""
     k = _collision_peak(c)
-    return np.nan if k is None else float(c["p_sheetflow"][k])
+    if k is None:
+        return np.nan
+    moving = sum(c[f"len_{m}"] for m in MODES)
+    if not moving[k] >= a.rules.min_share * moving.sum() > 0:
+        return np.nan
+    return float(c["p_sheetflow"][k])
 
 
-@quantity("1/d")
+@quantity("1/d", starts=True)
 def free_path_log_slope_above_5(c, a):
     """Slope of ln(free path) against y/d fitted over the bins above y/d = 5."""
     lam = c["free_path_over_d"]
@@ -420,19 +526,22 @@ def measure(analysis) -> pd.DataFrame:
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.array([_safe(QUANTITIES[k].func, columns, analysis) for k in names])
 
-    est, err = jackknife(all_quantities, analysis.sums)
+    est, err = jackknife(all_quantities, analysis.sums, inflation=analysis.blocks.inflation)
     measured = {}
     for k, v, e in zip(names, est, err):
-        grid = dict(layer=analysis.layer_grid).get(QUANTITIES[k].elevation,
-                                                   analysis.sample.grid)
-        if QUANTITIES[k].elevation:
+        q = QUANTITIES[k]
+        grid = dict(layer=analysis.layer_grid).get(q.elevation, analysis.sample.grid)
+        if q.elevation and not (q.exact_zero and v == 0.0 and e == 0.0):
             e = math.hypot(e, grid.step / math.sqrt(12.0))
         measured[k] = (float(v), float(e))
     for k, q in QUANTITIES.items():
         if q.direct:
             measured[k] = tuple(float(x) for x in q.func(analysis, measured))
     case = analysis.sample.scene.fluid.shields
-    return pd.DataFrame([dict(quantity=k, case=case, value=v, err=e, unit=QUANTITIES[k].unit)
+    method = analysis.collision_method
+    no_starts = NO_STARTS.format(method=method) if method != "kernel" else ""
+    return pd.DataFrame([dict(quantity=k, case=case, value=v, err=e, unit=QUANTITIES[k].unit,
+                              note=no_starts if QUANTITIES[k].starts else "")
                          for k, (v, e) in measured.items()])
 
 
@@ -464,7 +573,9 @@ def _margin(comparison, m, err, value, tolerance):
         distance = value - m
     if err > 0:
         return distance / err
-    return math.copysign(math.inf, distance) if distance else 0.0
+    if distance:
+        return math.copysign(math.inf, distance)
+    return 0.0 if comparison == "approx" else -math.inf  # 0 is not greater than 0
 
 
 def _verdict(margin):
@@ -483,6 +594,12 @@ def evaluate(measurements: pd.DataFrame, claims: pd.DataFrame | None = None) -> 
     lies in its range (two for a trend; the others are left out); returns claims.csv's
     rows."""
     claims = table() if claims is None else claims
+    if "built_in" not in claims:
+        claims = claims.assign(built_in="")
+    claims = claims.assign(built_in=claims["built_in"].astype(object).fillna("").astype(str))
+    notes = measurements["note"].astype(object).fillna("").astype(str) \
+        if "note" in measurements else \
+        pd.Series("", index=measurements.index)
     rows = []
     for claim in claims.itertuples(index=False):
         lo, hi = _cases(claim.case)
@@ -492,6 +609,7 @@ def evaluate(measurements: pd.DataFrame, claims: pd.DataFrame | None = None) -> 
         trend = claim.comparison in ("increasing", "decreasing")
         row = dict(claim._asdict(), measured=np.nan, measured_err=np.nan, margin=np.nan,
                    cases_measured=" ".join(f"{c:g}" for c in m["case"]))
+        blockers = sorted({n for n in notes[m.index] if n})
         if len(m) < (2 if trend else 1):
             continue  # a trend needs two of its cases; one run alone judges no trend
         values, errors = m["value"].to_numpy(), np.nan_to_num(m["err"].to_numpy())
@@ -506,8 +624,15 @@ def evaluate(measurements: pd.DataFrame, claims: pd.DataFrame | None = None) -> 
         else:
             worst = int(np.argmin(margins))
             note = ""
+        measured_verdict = _verdict(margins[worst])
+        verdict = measured_verdict
+        if blockers and verdict != "not measured":
+            verdict, note = "undecided", "; ".join([note] * bool(note) + blockers)
+        if claim.built_in:
+            verdict = BUILT_IN
         row.update(measured=values[worst], measured_err=errors[worst] or np.nan,
-                   margin=margins[worst], verdict=_verdict(margins[worst]), note=note)
+                   margin=margins[worst], verdict=verdict, measured_verdict=measured_verdict,
+                   note=note)
         rows.append(row)
     table_ = pd.DataFrame(rows, columns=COLUMNS[:5] + ("value",) + COLUMNS[6:])
     return table_.rename(columns={"value": "paper_value"}).assign(

@@ -12,7 +12,8 @@ columns Q and Q_err (profiles.csv, collisions.csv, a sweep's seed-averaged profi
     compare_analyses(dir_a, dir_b)           # the two on `bedload analyze` outputs
     error_columns(table)                     # the quantities Q of a table (with Q_err)
 
-For each bin: diff = a - b, err = sqrt(a_err^2 + b_err^2 + floor^2), z = diff / err. A bin
+For each bin: diff = a - b, err = sqrt(a_err^2 + b_err^2 + floor^2 + (relative b)^2),
+z = diff / err. A bin
 counts (`valid`) where both values and both errors are finite and err > 0. The summary
 gives chi2 = sum z^2 over the valid bins, ndof = their number, chi2/ndof (about 1 for
 two results that differ only by their statistical errors) and the largest |z| with its
@@ -42,9 +43,11 @@ def error_columns(table: pd.DataFrame) -> list[str]:
 
 
 def compare_profiles(a: pd.DataFrame, b: pd.DataFrame, quantities: list[str] | None = None,
-                     floor: dict | None = None) -> pd.DataFrame:
+                     floor: dict | None = None, relative: float = 0.0) -> pd.DataFrame:
     """a and b bin by bin, for the quantities both tables hold (or those named). Bins
-    only one table has are left out. Returns one row per (quantity, bin): BIN_COLUMNS."""
+    only one table has are left out. `relative`: a systematic difference the two may
+    have, as a fraction of |b|, added to each bin's error in quadrature. Returns one row
+    per (quantity, bin): BIN_COLUMNS."""
     floor = floor or {}
     shared = [q for q in (quantities or error_columns(a)) if q in error_columns(b)]
     key_a = np.round(a["y_over_d"].to_numpy(), 6)
@@ -55,7 +58,7 @@ def compare_profiles(a: pd.DataFrame, b: pd.DataFrame, quantities: list[str] | N
         va, ea = a[q].to_numpy(float)[ia], a[f"{q}_err"].to_numpy(float)[ia]
         vb, eb = b[q].to_numpy(float)[ib], b[f"{q}_err"].to_numpy(float)[ib]
         diff = va - vb
-        err = np.sqrt(ea**2 + eb**2 + float(floor.get(q, 0.0)) ** 2)
+        err = np.sqrt(ea**2 + eb**2 + float(floor.get(q, 0.0)) ** 2 + (relative * vb) ** 2)
         valid = np.isfinite(diff) & np.isfinite(err) & (err > 0)
         with np.errstate(invalid="ignore", divide="ignore"):
             z = np.where(valid, diff / np.where(valid, err, 1.0), np.nan)

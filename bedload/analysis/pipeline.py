@@ -58,6 +58,8 @@ class Analysis:
         self.sums = dict(profiles.profile_sums(sample, self.blocks),
                          **modes.mode_sums(sample, self.trajectories, self.blocks),
                          **collisions.collision_sums(sample, started, self.blocks),
+                         **claims_module.snapshot_sums(sample, self.blocks),
+                         **claims_module.exchange_sums(sample, self.trajectories, self.blocks),
                          area_layer=sample.area_sums(self.layer_grid, self.blocks))
         self.profiles = self._profiles()
         self.layers = self._layers()
@@ -83,7 +85,7 @@ class Analysis:
                     **modes.layer_columns(totals, s, self.rules), **modes.share_columns(totals, s))
 
     def _profiles(self) -> pd.DataFrame:
-        table = jackknife_table(self.bin_columns, self.sums)
+        table = jackknife_table(self.bin_columns, self.sums, inflation=self.blocks.inflation)
         s = self.sample
         out = dict(y_over_d=s.grid.centres,
                    grains=self.sums["count"].sum(0) / self.sums["frames"].sum())
@@ -96,7 +98,7 @@ class Analysis:
 
     def _layers(self) -> pd.DataFrame:
         table = jackknife_table(lambda t: modes.layer_columns(t, self.sample, self.rules),
-                                self.sums)
+                                self.sums, inflation=self.blocks.inflation)
         quantised = self.sample.grid.step / np.sqrt(6.0)  # two edges, each step / sqrt(12)
         rows = []
         for mode in modes.MODES:
@@ -130,7 +132,8 @@ class Analysis:
                     frame_s=self.sample.frame_s, n_grains=self.sample.n_grains,
                     bin_width_d=self.sample.grid.step, blocks=self.blocks.record(),
                     transport_blocks={k: self.transport[k] for k in
-                                      ("block_s", "n_blocks", "tau_int_s", "block_limited")},
+                                      ("block_s", "n_blocks", "tau_int_s", "block_limited",
+                                       "block_inflation", "stationary", "drift_z")},
                     collisions=dict(method=self.collision_method,
                                     meaning=collisions.METHODS[self.collision_method]),
                     mode_rules=self.rules.record())
@@ -180,9 +183,12 @@ def analyze_dir(run_dir, out=None, t_from: float | None = None, figures: bool = 
     write(analysis, out, figures=figures)
     t = analysis.transport
     verdicts = analysis.claims["verdict"].value_counts()
+    steady = ("steady" if t["stationary"] else
+              f"NOT STATIONARY: halves differ by {t['drift_z']:.2g} errors")
     print(f"t = {t['t_from']:g} .. {t['t_to']:g} s (blocks of {t['block_s']:.3g} s): "
           f"q* = {t['q_star']:.4g} +- {t['q_star_err']:.2g} (flux), "
-          f"{t['q_star_crossings']:.4g} +- {t['q_star_crossings_err']:.2g} (seam crossings)")
+          f"{t['q_star_crossings']:.4g} +- {t['q_star_crossings_err']:.2g} (seam crossings); "
+          f"{steady}")
     print("claims: " + (", ".join(f"{n} {v}" for v, n in verdicts.items()) or "none for "
                         f"tau* = {analysis.sample.scene.fluid.shields:g}") + f" -> {out}")
     return 0

@@ -10,6 +10,17 @@ error is the delete-one-block jackknife of that function. For a plain mean this 
 familiar standard error of the block means; for ratios (a mean velocity = sum of
 velocities / count), standard deviations and thresholds it propagates the error without
 a formula per quantity.
+
+The block rule: blocks span BLOCK_PER_TAU tau_int where the window holds MIN_BLOCKS of
+them; otherwise the window is cut into MIN_BLOCKS blocks (a jackknife over fewer blocks
+has an error of its own of 1/sqrt(2 (n - 1)), a third at five). Block means of a series
+correlated over tau_int spread less than independent ones would: for an exponential
+autocorrelation their variance is R = 1 - x (1 - exp(-1/x)) times the one an
+independent block would have, x = tau_int / block length, so every block error is
+multiplied by 1/sqrt(R) (`Blocks.inflation`: 1.05 at ten tau_int, 1.65 at one). On AR(1)
+series whose window allows blocks of two tau_int only, the corrected error is 0.94 of the
+exact error of the mean, the uncorrected one 0.74 (rms over 100 series:
+`pytest -s tests/unit/test_analysis_stats.py -k shorter`).
 """
 
 from __future__ import annotations
@@ -20,8 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 
 SOKAL_WINDOW = 5.0  # 1: the sum of autocorrelations stops at the first lag M >= 5 tau(M)
-BLOCK_PER_TAU = 10.0  # 1: a block spans 10 tau_int; the error is then ~5 % low at most
+BLOCK_PER_TAU = 10.0  # 1: a block spans 10 tau_int where the window allows it
 MIN_BLOCKS = 10  # blocks at least; a longer correlation than T / (10 * 10) caps the block
+#                  (and `Blocks.inflation` corrects the error for the shorter block)
 
 
 def integrated_time(series: np.ndarray) -> np.ndarray:
@@ -55,7 +67,7 @@ class Blocks:
     """How the frames of a window are grouped: `n` blocks of about `length` frames.
     `tau_frames` is the largest integrated autocorrelation time of the series the length
     was chosen from; `limited` is true where MIN_BLOCKS forced shorter blocks than
-    BLOCK_PER_TAU tau_int (the errors are then lower bounds)."""
+    BLOCK_PER_TAU tau_int (the errors then rest on `inflation` more than by 5 %)."""
 
     n_frames: int
     length: int
@@ -68,13 +80,21 @@ class Blocks:
     def seconds(self) -> float:
         return self.length * self.frame_s
 
+    @property
+    def inflation(self) -> float:
+        """1/sqrt(R): the factor by which the spread of block means of a series with an
+        exponential autocorrelation over tau_frames understates the error of the mean."""
+        x = self.tau_frames / max(self.length, 1)
+        return 1.0 / math.sqrt(1.0 - x * -math.expm1(-1.0 / x)) if x > 0 else 1.0
+
     def index(self) -> np.ndarray:
         """Block of each frame: nearly equal blocks covering every frame."""
         return (np.arange(self.n_frames) * self.n) // self.n_frames
 
     def record(self) -> dict:
         return dict(block_s=self.seconds, block_frames=self.length, n_blocks=self.n,
-                    tau_int_s=self.tau_frames * self.frame_s, block_limited=self.limited)
+                    tau_int_s=self.tau_frames * self.frame_s, block_limited=self.limited,
+                    block_inflation=self.inflation)
 
 
 def choose_blocks(n_frames: int, frame_s: float, *series) -> Blocks:
@@ -99,14 +119,15 @@ def block_sums(values: np.ndarray, blocks: Blocks) -> np.ndarray:
     return out
 
 
-def jackknife(func, sums: dict, *args):
+def jackknife(func, sums: dict, *args, inflation: float = 1.0):
     """Estimate and error of func(totals, *args), where totals maps each name of `sums`
     (arrays of per-block sums, blocks along axis 0) to its sum over all blocks. The
     error is the delete-one-block jackknife. An entry gets a NaN error where some
     leave-one-out value is not finite: then one block holds all of that entry's data
     (a bin high above the bed that one hop reached), the other leave-one-out values are
-    the estimate itself, and their spread of zero (or round-off) is no error. Returns
-    (estimate, error) as arrays of func's shape."""
+    the estimate itself, and their spread of zero (or round-off) is no error. The error
+    is multiplied by `inflation` (the blocks' Blocks.inflation). Returns (estimate,
+    error) as arrays of func's shape."""
     total = {k: v.sum(axis=0) for k, v in sums.items()}
     estimate = np.asarray(func(total, *args), dtype=float)
     n = next(iter(sums.values())).shape[0]
@@ -121,10 +142,10 @@ def jackknife(func, sums: dict, *args):
         mean = np.where(good, loo, 0.0).sum(axis=0) / count
         dev2 = np.where(good, (loo - mean) ** 2, 0.0).sum(axis=0)
         error = np.sqrt((count - 1) / count * dev2)
-    return estimate, np.where(count == n, error, np.nan)
+    return estimate, np.where(count == n, inflation * error, np.nan)
 
 
-def jackknife_table(func, sums: dict, *args) -> dict:
+def jackknife_table(func, sums: dict, *args, inflation: float = 1.0) -> dict:
     """jackknife for a func that returns {name: array}: {name: (estimate, error)}."""
     names = []
 
@@ -133,8 +154,27 @@ def jackknife_table(func, sums: dict, *args) -> dict:
         names[:] = list(columns)
         return np.stack([np.asarray(v, dtype=float) for v in columns.values()])
 
-    estimate, error = jackknife(stacked, sums, *args)
+    estimate, error = jackknife(stacked, sums, *args, inflation=inflation)
     return {k: (estimate[m], error[m]) for m, k in enumerate(names)}
+
+
+def seed_mean(values, errors):
+    """(mean, error, sd) over independent seeds: the error is the larger of the runs'
+    errors propagated, sqrt(sum err^2) / n, and the seeds' spread over sqrt(n) (the
+    runs' errors alone where one seed has a value, the spread alone where a run has no
+    error); sd is the seeds' sample standard deviation. Seeds without a value are left
+    out."""
+    v = np.asarray(values, dtype=float)
+    e = np.asarray(errors, dtype=float)
+    ok = np.isfinite(v)
+    n = int(ok.sum())
+    if not n:
+        return math.nan, math.nan, math.nan
+    sd = float(np.std(v[ok], ddof=1)) if n > 1 else math.nan
+    spread = sd / math.sqrt(n) if n > 1 else math.nan
+    runs = float(np.sqrt((e[ok] ** 2).sum()) / n) if np.isfinite(e[ok]).all() else math.nan
+    known = [x for x in (runs, spread) if math.isfinite(x)]
+    return float(v[ok].mean()), (max(known) if known else math.nan), sd
 
 
 def ratio(num, den):

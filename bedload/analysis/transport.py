@@ -13,18 +13,27 @@ width of channel; the 2-D domain is W wide and one diameter deep.
 The two agree within their errors for any correct result; their errors come from the
 same blocks (bedload.analysis.stats), whose length follows the slower of the two series.
 q* of the window's first and second halves, and their difference in combined errors
-(`drift_z`), show a window that has not reached a steady state.
+(`drift_z`), show a window that has not reached a steady state: the stationarity test
+passes (`stationary`) where |drift_z| <= DRIFT_LIMIT. Each half's error comes from its
+own five or more blocks (a t-distribution of four degrees of freedom or more), so a
+steady window fails the test about once in 25 windows at most. The halves' errors are
+corrected for short blocks (bedload.analysis.stats) with the autocorrelation time of
+the flux less its straight-line fit: a drift itself looks like a long correlation, and
+would otherwise inflate the errors that are to detect it.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from ..constants import A3
 from .sampling import Sample
-from .stats import block_sums, choose_blocks, jackknife, ratio
+from .stats import block_sums, choose_blocks, integrated_time, jackknife, ratio
+
+DRIFT_LIMIT = 3.0  # combined errors: a larger difference of the halves is a drift
 
 
 def q_scale(sample: Sample) -> float:
@@ -49,6 +58,13 @@ def crossing_series(sample: Sample) -> np.ndarray:
     return out
 
 
+def _detrended(series: np.ndarray) -> np.ndarray:
+    k = np.arange(series.size, dtype=float)
+    if series.size < 3:
+        return series - series.mean()
+    return series - np.polyval(np.polyfit(k, series, 1), k)
+
+
 def transport(sample: Sample) -> dict:
     """transport.json's record: q* by both methods with their errors, the window and the
     blocks."""
@@ -61,16 +77,25 @@ def transport(sample: Sample) -> dict:
                 crossings=block_sums(crossings, blocks), steps=block_sums(steps, blocks))
     per_crossing = A3 * sample.d**2 / sample.frame_s / q_scale(sample)
     mean = lambda s: ratio(s["flux"], s["frames"])  # noqa: E731
-    q, q_err = jackknife(mean, sums)
-    qc, qc_err = jackknife(lambda s: per_crossing * ratio(s["crossings"], s["steps"]), sums)
+    grow = blocks.inflation
+    q, q_err = jackknife(mean, sums, inflation=grow)
+    qc, qc_err = jackknife(lambda s: per_crossing * ratio(s["crossings"], s["steps"]), sums,
+                           inflation=grow)
     # a window that is not yet stationary shows as a difference of its two halves
     half = blocks.n // 2
-    (q1, e1), (q2, e2) = (jackknife(mean, {k: v[part] for k, v in sums.items()})
+    steady_grow = replace(blocks, tau_frames=float(max(
+        integrated_time(_detrended(flux))[0], integrated_time(_detrended(crossings))[0]))
+                          ).inflation
+    (q1, e1), (q2, e2) = (jackknife(mean, {k: v[part] for k, v in sums.items()},
+                                    inflation=steady_grow)
                           for part in (slice(0, half), slice(half, None)))
-    drift = (q2 - q1) / np.hypot(e1, e2) if np.hypot(e1, e2) > 0 else np.nan
+    combined = float(np.hypot(e1, e2))
+    drift = (q2 - q1) / combined if combined > 0 else np.nan
+    stationary = bool(abs(drift) <= DRIFT_LIMIT) if combined > 0 else bool(q1 == q2)
     return dict(q_star=float(q), q_star_err=float(q_err), q_star_crossings=float(qc),
                 q_star_crossings_err=float(qc_err), crossings=int(crossings.sum()),
                 q_star_first_half=float(q1), q_star_first_half_err=float(e1),
                 q_star_second_half=float(q2), q_star_second_half_err=float(e2),
-                drift_z=float(drift), shields=sample.scene.fluid.shields,
+                drift_z=float(drift), stationary=stationary, drift_limit=DRIFT_LIMIT,
+                shields=sample.scene.fluid.shields,
                 **sample.window.record(), n_frames=sample.n_frames, **blocks.record())

@@ -28,6 +28,7 @@ from ..build import tiled
 from ..scene import Scene
 from . import figures
 from .context import Job
+from .packing import ROW_SPLIT
 from .tolerances import NATIVE
 from .variants import VARIANTS, variant
 
@@ -171,6 +172,9 @@ def _compare_pairs(ctx, name, scene, forces, done, tables):
     ref = forces[name, NATIVE]
     ref_dist = distribution(ref)
     keys = sorted(shared)
+    native_frames = done[NATIVE][0]
+    y = native_frames[native_frames["t"] == native_frames["t"].max()].set_index("id")["y"]
+    weak = sum(abs(y[i] - y[j]) < ROW_SPLIT * scene.particles.diameter for i, j in ref.index)
     for code in codes:
         f = forces[name, code]
         for key in keys:
@@ -189,16 +193,17 @@ def _compare_pairs(ctx, name, scene, forces, done, tables):
         worst = float(max(abs(f[k] - ref[k]) for k in keys) / ref_dist["mean"])
         ctx.report(quantity="shared contacts: max |fn - fn_native| / mean fn",
                    case=f"{len(keys)} contacts", value=worst, reference=0.0,
-                   note=HYPERSTATIC, rows=("tangential_spring", "slip_rule"), **common)
+                   note=HYPERSTATIC, **common)
         ctx.compare("contact_forces.contacts", quantity="contacts not shared with native",
                     case="all contacts", value=len(set(f.index) ^ set(ref.index)),
-                    reference=0.0, reference_kind="native", **common)
+                    reference=0.0, reference_kind="native",
+                    case_bounds={"tangential_spring": weak}, weak_contacts=weak, **common)
         native_counts = _per_grain(ref.index)
         differ = sum(counts.get(g, 0) != n for g, n in native_counts.items()) + \
             sum(g not in native_counts for g in counts)
         ctx.compare("contact_forces.contacts", quantity="grains whose contact count differs",
                     case="all grains", value=differ, reference=0.0, reference_kind="native",
-                    **common)
+                    case_bounds={"tangential_spring": 2 * weak}, weak_contacts=weak, **common)
 
 
 HYPERSTATIC = ("hyperstatic: the forces depend on the relax path through each code's "

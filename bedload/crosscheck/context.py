@@ -14,6 +14,8 @@ from ..engines import equivalence, run
 from ..errors import BedloadError, BlowUpError, EngineError, UnstableError
 from ..results import Result, open_result
 from ..scene import Scene
+from .evidence import allowed_failure, classify
+from .mutants import mutate
 from .tolerances import NATIVE, Tolerances, judge
 
 # YADE and LIGGGHTS run as subprocesses: this many at a time beside the native runs,
@@ -82,6 +84,8 @@ class Context:
     gaps: list = field(default_factory=list)
     runs: list = field(default_factory=list)
     files: dict = field(default_factory=dict)
+    mutant: object = None  # bedload.crosscheck.mutants.Mutant given to mutant_engine
+    mutant_engine: str = ""
     _tables: dict = field(default_factory=dict)  # equivalence tables by (code, scene hash)
 
     @property
@@ -101,14 +105,20 @@ class Context:
         Outcome too: the suites classify, they do not crash."""
         root = self.out / "runs" / self.suite
         outcomes = {}
+        given = {}  # the job each code runs: under a mutant, one engine's scene is wrong
+        for j in jobs:
+            scene, forced = mutate(self.mutant, self.mutant_engine, j.code, j.scene)
+            given[j.name, j.code] = Job(j.name, scene, j.code, j.force or forced, j.timeout)
         with ThreadPoolExecutor(max_workers=ENGINE_WORKERS) as pool:
-            pending = {(j.name, j.code): pool.submit(execute, j, root / j.name / j.code)
-                       for j in jobs if j.code != NATIVE}
-            for j in jobs:
-                if j.code == NATIVE:
-                    outcomes[j.name, j.code] = execute(j, root / j.name / j.code)
+            pending = {key: pool.submit(execute, job, root / job.name / job.code)
+                       for key, job in given.items() if job.code != NATIVE}
+            for key, job in given.items():
+                if job.code == NATIVE:
+                    outcomes[key] = execute(job, root / job.name / job.code)
             for key, future in pending.items():
                 outcomes[key] = future.result()
+        for j in jobs:  # the suites judge against the scene they meant
+            outcomes[j.name, j.code].scene = j.scene
         for o in outcomes.values():
             meta = o.result.meta if o.result is not None else {}
             self.runs.append(dict(suite=self.suite, scene=o.name, code=o.code,
@@ -120,8 +130,10 @@ class Context:
         return outcomes
 
     def finished(self, outcomes: dict, name: str):
-        """(code, Outcome) of each code's finished run of scene `name`; a run that did not
-        finish is recorded as a gap."""
+        """(code, Outcome) of each code's finished run of scene `name`. A run that did not
+        finish fails its suite (a record with status "fail" naming how it ended), unless
+        the list of allowed failures (reference/crosscheck_allowed_failures.toml) names
+        its suite, scene and code with the reason, which the record then carries."""
         for code in self.codes:
             o = outcomes.get((name, code))
             if o is None:
@@ -129,7 +141,20 @@ class Context:
             if o.finished:
                 yield code, o
             else:
-                self.gap(self.suite, f"{name} in {code}", f"the run {o.status}: {o.error}")
+                self.failed_run(o)
+
+    def failed_run(self, o: "Outcome"):
+        """Record a run that did not finish as the evidence says it ended."""
+        kind, evidence = classify(o)
+        allowed = allowed_failure(self.suite, o.name, o.code)
+        self.records.append(dict(
+            suite=self.suite, test=o.name, case="run", quantity="the run finished",
+            code=o.code, value=None, reference=None, reference_kind="run", unit="",
+            law="scene", dt=o.scene.time.dt, scene_hash=o.scene.hash,
+            note=f"{kind}: {evidence}" + (f"; allowed: {allowed}" if allowed else ""),
+            error=None, tolerance=None, tolerance_name=None, error_kind=None,
+            status="info" if allowed else "fail", explained_by=[], rows_detail=[],
+            dt_error=None, outcome=kind))
 
     def jobs(self, name: str, scene: Scene, codes=None, force: bool = False,
              timeout: float | None = None) -> list[Job]:
@@ -149,14 +174,16 @@ class Context:
                 scene: Scene, value: float, reference: float, reference_kind: str = "exact",
                 norm: float | None = None, scale: float | None = None,
                 dt_error: float | None = None, unit: str = "", note: str = "",
-                law: str = "scene", **extra):
+                law: str = "scene", case_bounds: dict | None = None, **extra):
         """Judge `value` of `code` against `reference` with the named tolerance and keep
         the record. law: "scene" (the reference is the scene's law: rows of the
-        equivalence table may explain a difference) or "own" (the exact result of the
-        law the code integrates)."""
+        equivalence table add their bounds to the tolerance) or "own" (the exact result of
+        the law the code integrates). case_bounds: {row: bound} for the rows whose bound
+        the case computes (bedload.crosscheck.tolerances)."""
         tol = self.tolerances[tolerance]
         verdict = judge(tol, float(value), float(reference), self.equivalence(code, scene),
-                        norm=norm, scale=scale, dt_error=dt_error, own_law=law == "own")
+                        norm=norm, scale=scale, dt_error=dt_error, own_law=law == "own",
+                        case_bounds=case_bounds)
         notes = "; ".join(n for n in (note, verdict.pop("judge_note")) if n)
         record = dict(suite=self.suite, test=test, case=case, quantity=quantity, code=code,
                       value=float(value), reference=float(reference),
@@ -167,19 +194,16 @@ class Context:
 
     def report(self, *, test: str, case: str, quantity: str, code: str, scene: Scene,
                value: float, reference: float | None = None, reference_kind: str = "native",
-               rows=(), unit: str = "", note: str = "", **extra):
-        """A record with no tolerance: a value shown beside the others (status
-        "reported"), with the rows of the equivalence table it depends on."""
-        from .tolerances import not_exact
-        law = not_exact(self.equivalence(code, scene), rows)
+               unit: str = "", note: str = "", **extra):
+        """A measured value shown beside the comparisons (status "info"): no verdict, and
+        counted apart from them."""
         record = dict(suite=self.suite, test=test, case=case, quantity=quantity, code=code,
                       value=float(value),
                       reference=None if reference is None else float(reference),
                       reference_kind=reference_kind, unit=unit, law="scene", dt=scene.time.dt,
                       scene_hash=scene.hash, note=note, error=None, tolerance=None,
-                      tolerance_name=None, error_kind=None, status="reported",
-                      explained_by=[r["row"] for r in law], rows_detail=law, dt_error=None,
-                      **extra)
+                      tolerance_name=None, error_kind=None, status="info",
+                      explained_by=[], rows_detail=[], dt_error=None, **extra)
         self.records.append(record)
         return record
 

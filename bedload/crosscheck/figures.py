@@ -196,30 +196,40 @@ def contact_forces(ctx, plan, forces, planes: pd.DataFrame):
     ctx.figure(fig, "contact_forces")
 
 
-def stiffness(ctx, cells: pd.DataFrame):
-    """The kn x dt map of each code: what the run did (colour) and whether bedload check
-    predicted it (hollow: the check disagrees), against the predicted limit dt = dt_crit."""
+def stiffness(ctx, cells: pd.DataFrame, boundary: pd.DataFrame | None = None):
+    """The map of each code: its columns (mode, damping ratio, inertia) across, dt /
+    dt_crit up; what the run did (colour) and whether bedload check predicted it (hollow:
+    the check disagrees), and the observed limit of the bisection (black bar) against the
+    predicted one, dt = dt_crit."""
     grid = cells[cells["fraction"].notna()] if len(cells) else cells
     if grid.empty:
         return
     colour = {"stable": "tab:green", "inaccurate": "tab:orange", "blew-up": "tab:red",
-              "not-run": "0.7"}
+              "timed-out": "0.6", "failed": "k", "refused": "0.8"}
+    names = list(dict.fromkeys(grid["column"]))
+    where = {n: k for k, n in enumerate(names)}
     codes = [c for c in ctx.codes if c in set(grid["code"])]
-    fig, axes = plt.subplots(1, len(codes), figsize=(4.5 * len(codes), 4), squeeze=False,
-                             sharey=True)
+    fig, axes = plt.subplots(1, len(codes), figsize=(1.0 + 0.7 * len(names) * len(codes)
+                                                     + 1.5 * len(codes), 4.5),
+                             squeeze=False, sharey=True)
     for ax, code in zip(axes[0], codes):
         g = grid[grid["code"] == code]
-        for observed, rows in g.groupby("observed"):
-            agree = rows["agreement"].isin(("agree",))
-            ax.scatter(rows.loc[agree, "kn"], rows.loc[agree, "dt_over_crit"], s=120,
+        x = g["column"].map(where)
+        for observed in g["observed"].unique():
+            pick = g["observed"] == observed
+            agree = g["agreement"] == "agree"
+            ax.scatter(x[pick & agree], g.loc[pick & agree, "dt_over_crit"], s=90,
                        color=colour.get(observed, "k"), label=observed, marker="s")
-            ax.scatter(rows.loc[~agree, "kn"], rows.loc[~agree, "dt_over_crit"], s=120,
+            ax.scatter(x[pick & ~agree], g.loc[pick & ~agree, "dt_over_crit"], s=90,
                        facecolors="none", edgecolors=colour.get(observed, "k"), marker="s",
                        label=f"{observed}, check disagrees")
+        if boundary is not None and len(boundary):
+            b = boundary[(boundary["code"] == code) & boundary["column"].isin(names)]
+            ax.scatter(b["column"].map(where), b["ratio"], marker="_", s=400, color="k",
+                       label="observed limit (bisection)")
         ax.axhline(1.0, color="k", lw=0.8, ls="--", label="dt = dt_crit (bedload check)")
-        ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("kn (N/m)")
+        ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=7)
         ax.set_title(code, fontsize=9)
         ax.legend(fontsize=6)
     axes[0, 0].set_ylabel("dt / dt_crit")
@@ -230,7 +240,8 @@ def stiffness(ctx, cells: pd.DataFrame):
 def sheared(ctx, analyses):
     """Suite 4: the number density and the mean particle velocity of each code against
     y/d, with their errors, one row of panels per law."""
-    laws = sorted({name for name, _ in analyses if name != "model-no-caps"})
+    laws = sorted({name for name, _ in analyses
+                   if name not in ("model-no-caps", "engine-equivalent-disk")})
     if not laws:
         return
     fig, axes = plt.subplots(len(laws), 2, figsize=(10, 4 * len(laws)), squeeze=False)
@@ -249,3 +260,29 @@ def sheared(ctx, analyses):
         row[0].legend(fontsize=8)
     fig.tight_layout()
     ctx.figure(fig, "sheared_profiles")
+
+
+def forcing(ctx, plan, paths, closed_forms):
+    """Suite 6: each free grain's velocity against time in every code, with the closed
+    form where there is one (`closed_forms`: {case: function of t})."""
+    if not paths:
+        return
+    fig, axes = plt.subplots(1, len(plan), figsize=(5 * len(plan), 3.6), squeeze=False)
+    for ax, name in zip(axes[0], plan):
+        column = "vy" if name == "settling" else "vx"
+        for code in ctx.codes:
+            p = paths.get((name, code))
+            if p is None:
+                continue
+            sign = -1.0 if name == "settling" else 1.0
+            ax.plot(p["t"], sign * p[column], lw=0, ms=2, **_style(code))
+        if name in closed_forms:
+            t = np.linspace(0.0, max(p["t"].max() for (n, _), p in paths.items()
+                                     if n == name), 200)
+            ax.plot(t, [closed_forms[name](x) for x in t], "k-", lw=0.8, label="closed form")
+        ax.set_title(name)
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("settling velocity (m/s)" if name == "settling" else "u_p (m/s)")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    ctx.figure(fig, "forcing")

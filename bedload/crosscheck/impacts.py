@@ -271,16 +271,22 @@ def _compare_normal(ctx, scene, unit, m, code, history: bool, note: str = ""):
     m_star = target_pair(unit.target, scene, scene.inertia).m_star
     omega, zeta, _ = oscillator(c.kn, c.eta_n, m_star)
     omega_dt = omega * scene.time.dt
+    own_rule_ = own_rule(code, scene)
+    t_own = contact_duration(omega, zeta, own_rule_)
     for law, rule, _ in laws(code, scene, inertia=False):
         common = dict(test=unit.test, case=unit.case, code=code, scene=scene, law=law,
                       rule=rule, zeta=zeta, phase=unit.phase, note=note)
+        t_c = contact_duration(omega, zeta, rule)
+        # against the scene's law, the difference of the two rules' closed forms is the
+        # bound of row no_tension (bedload.crosscheck.tolerances: value "case")
+        gap = (lambda value: {"no_tension": value}) if law == "scene" else (lambda value: None)
         ctx.compare("impacts.restitution", quantity="restitution", value=m["vn1"] / m["vn0"],
                     reference=restitution(zeta, rule), scale=step_error(scene, m_star),
+                    case_bounds=gap(abs(restitution(zeta, own_rule_) - restitution(zeta, rule))),
                     **common)
-        t_c = contact_duration(omega, zeta, rule)
         ctx.compare("impacts.contact_duration", quantity="contact duration",
                     value=m["t_part"] - t_touch(unit, scene), reference=t_c, unit="s",
-                    scale=omega_dt, **common)
+                    scale=omega_dt, case_bounds=gap(abs(t_own / t_c - 1.0)), **common)
         if history:
             ctx.compare("impacts.peak_force", quantity="peak force", value=m["peak"],
                         reference=peak_force(c.kn, c.eta_n, m_star, unit.vn), unit="N",
@@ -288,9 +294,15 @@ def _compare_normal(ctx, scene, unit, m, code, history: bool, note: str = ""):
             error, shift = history_error(m["times"] - t_touch(unit, scene), m["force"],
                                          c.kn, c.eta_n, m_star, unit.vn, rule, t_c,
                                          scene.time.dt)
+            t = np.linspace(0.0, max(t_c, t_own), 2001)
+            rules_gap = math.sqrt(np.mean(
+                (normal_force(t, c.kn, c.eta_n, m_star, unit.vn, own_rule_, t_own)
+                 - normal_force(t, c.kn, c.eta_n, m_star, unit.vn, rule, t_c)) ** 2)) \
+                / peak_force(c.kn, c.eta_n, m_star, unit.vn)
             ctx.compare("impacts.force_history", quantity="force history (rms / peak)",
                         value=error, reference=0.0, scale=omega_dt,
-                        alignment_dt=shift / scene.time.dt, **common)
+                        alignment_dt=shift / scene.time.dt, case_bounds=gap(rules_gap),
+                        **common)
 
 
 def history_error(t, force, kn, eta_n, m_star, vn, rule, t_c, dt) -> tuple[float, float]:
@@ -310,8 +322,10 @@ def history_error(t, force, kn, eta_n, m_star, vn, rule, t_c, dt) -> tuple[float
 def _compare_tangential(ctx, scene, unit, m, code):
     """The friction impulse against its Coulomb bound; in gross sliding (and with no
     slip at all) tangential restitution, spin and the rebound angle of the contact point,
-    each judged by the error of the change it undergoes."""
+    each judged by the error of the change it undergoes. Against the scene's law the
+    closed forms of the code's own law bound the rows no_tension and inertia."""
     c = scene.contact
+    own_rule_, own_k = own_rule(code, scene), own_inertia(code, scene)
     for law, rule, inertia in laws(code, scene):
         pair = target_pair(unit.target, scene, inertia)
         e = restitution(_zeta(scene, pair.m_star), rule)
@@ -330,19 +344,40 @@ def _compare_tangential(ctx, scene, unit, m, code):
         # the exact result for the approach the code met: its velocities resolved on the
         # mid-contact line of centres
         vn, vt = m["vn0"], m["vt0"]
-        ex = rebound(pair, vn, vt, unit.w_g, unit.w_b, c.mu, e)
+
+        def exact(rule_, inertia_):
+            pair_ = target_pair(unit.target, scene, inertia_)
+            return rebound(pair_, vn, vt, unit.w_g, unit.w_b, c.mu,
+                           restitution(_zeta(scene, pair_.m_star), rule_))
+
+        ex = exact(rule, inertia)
+        # (own rule, scene inertia) between the two laws: each row's share of the gap
+        steps = (exact(own_rule_, own_k), exact(own_rule_, inertia), ex) if law == "scene" \
+            else None
+
+        def gaps(of, norm):
+            if steps is None:
+                return None
+            own, mid, scene_ = (of(x) for x in steps)
+            return {"inertia": abs(own - mid) / abs(norm),
+                    "no_tension": abs(mid - scene_) / abs(norm)}
+
         scale = dict(scale=sliding_error(scene, pair.m_star, m["turn"]))
         if unit.vt:
+            norm = ex["vt"] / vt - 1.0
             ctx.compare("impacts.sliding", quantity="tangential restitution e_t",
-                        value=m["vt1"] / vt, reference=ex["vt"] / vt,
-                        norm=ex["vt"] / vt - 1.0, law=law, **scale, **common)
+                        value=m["vt1"] / vt, reference=ex["vt"] / vt, norm=norm, law=law,
+                        case_bounds=gaps(lambda x: x["vt"] / vt, norm), **scale, **common)
         else:
+            norm = ex["vt"] / vn
             ctx.compare("impacts.sliding", quantity="tangential velocity / vn",
-                        value=m["vt1"] / vn, reference=ex["vt"] / vn,
-                        norm=ex["vt"] / vn, law=law, **scale, **common)
+                        value=m["vt1"] / vn, reference=ex["vt"] / vn, norm=norm, law=law,
+                        case_bounds=gaps(lambda x: x["vt"] / vn, norm), **scale, **common)
+        norm = 0.5 * D * (ex["w_g"] - unit.w_g) / vn
         ctx.compare("impacts.sliding", quantity="rebound spin R w' / vn",
                     value=0.5 * D * m["w_g1"] / vn, reference=0.5 * D * ex["w_g"] / vn,
-                    norm=0.5 * D * (ex["w_g"] - unit.w_g) / vn, law=law, **scale, **common)
+                    norm=norm, law=law, case_bounds=gaps(lambda x: 0.5 * D * x["w_g"] / vn,
+                                                         norm), **scale, **common)
         # the angle's error follows from those of the slip and of the rebound speed
         s0 = vt - pair.radius * (unit.w_g + unit.w_b)
         d_slip = scale["scale"] * abs(ex["slip"] - s0)
@@ -352,7 +387,8 @@ def _compare_tangential(ctx, scene, unit, m, code):
         ctx.compare("impacts.rebound_angle", quantity="rebound angle of the contact point",
                     value=rebound_angle(m["slip1"], m["vn1"]),
                     reference=rebound_angle(ex["slip"], ex["vn"]), scale=spread, unit="deg",
-                    law=law, **common)
+                    law=law, case_bounds=gaps(lambda x: rebound_angle(x["slip"], x["vn"]),
+                                              1.0), **common)
 
 
 def impulse_ratio(m: dict, pair: Pair, mu: float) -> float:
@@ -377,8 +413,7 @@ def _sticking(ctx, scene, units, measured, code, step_deg):
     for angle, ratio, _ in sweep:
         if math.tan(math.radians(angle)) < SLIDE_MARGIN * threshold:
             ctx.report(test="oblique", case=f"{angle:g}deg", quantity="|J_t| / (mu J_n), "
-                       "sticking", code=code, scene=scene, value=ratio, k2=pair.k2, mu=c.mu,
-                       rows=("slip_rule", "inertia"))
+                       "sticking", code=code, scene=scene, value=ratio, k2=pair.k2, mu=c.mu)
     first = None
     for angle, ratio, limit in reversed(sweep):
         if abs(ratio - 1.0) > limit:

@@ -19,7 +19,7 @@ import pandas as pd
 from ..results import atomic_write_json
 
 SCHEMA = "bedload-crosscheck/1"
-STATUSES = ("pass", "fail", "reported")
+STATUSES = ("pass", "fail", "info")  # info: a measured value, no verdict
 
 
 def _clean(value):
@@ -67,7 +67,10 @@ def summary(ctx, registry, timings: dict, wall_s: float, version: str) -> dict:
         suites=suites, records=records, cells=cells, gaps=ctx.gaps,
         runs=[_clean(r) for r in ctx.runs],
         tolerance_reasons={name: dict(value=t.value, error=t.error, scaled_by=t.scaled_by,
-                                      row=t.row, rows=list(t.rows), reason=t.reason)
+                                      row=t.row, rows=list(t.rows), reason=t.reason,
+                                      bounds={r: dict(value=b.value, error=b.error,
+                                                      reason=b.reason)
+                                              for r, b in t.bounds.items()})
                            for name, t in ctx.tolerances.entries.items()})
 
 
@@ -81,7 +84,7 @@ def write(ctx, summary: dict):
         pd.DataFrame(summary["cells"]).to_csv(ctx.out / "cells.csv", index=False)
 
 
-RANK = {"pass": 0, "reported": 1, "fail": 2}  # a group's status is its worst record's
+RANK = {"info": 0, "pass": 1, "fail": 2}  # a group's status is its worst record's
 WORST_KEYS = ("suite", "test", "quantity", "code", "law")
 
 
@@ -89,7 +92,7 @@ def worst(records: pd.DataFrame, keys=WORST_KEYS) -> pd.DataFrame:
     """One row per group of `keys` (the records of summary.json as a table): `n`, the
     worst error over its tolerance (`ratio`: NaN where no record of the group has a
     tolerance; a zero tolerance, a bound or an exact count, gives 0 where met and inf
-    where not), `status` (fail, then reported, then pass), the counts of each status and
+    where not), `status` (fail, then pass, then info), the counts of each status and
     the equivalence rows named (`rows`)."""
     keys = list(keys)
     if records.empty:
@@ -110,7 +113,7 @@ def worst(records: pd.DataFrame, keys=WORST_KEYS) -> pd.DataFrame:
 
 def table(summary: dict) -> str:
     """One line per suite, test, quantity and code: cases, the worst error against its
-    tolerance, the status (fail > reported > pass) and the rows named."""
+    tolerance, the status (fail > pass > info) and the rows named."""
     lines = []
     if summary["records"]:
         head = f"{'suite':<15}{'test':<17}{'quantity':<38}{'code':<9}{'law':<6}{'n':>4}" \
@@ -131,7 +134,7 @@ def table(summary: dict) -> str:
     for g in summary["gaps"]:
         lines.append(f"gap [{g['suite']}/{g['test']}] {g['what']}: {g['why']}")
     counts = summary["counts"]
-    lines.append(f"{counts['pass']} passed, {counts['fail']} failed, {counts['reported']} "
-                 f"reported; {'PASSED' if summary['passed'] else 'FAILED'} in "
+    lines.append(f"{counts['pass']} passed, {counts['fail']} failed, {counts['info']} "
+                 f"shown; {'PASSED' if summary['passed'] else 'FAILED'} in "
                  f"{summary['wall_s']:.0f} s")
     return "\n".join(lines)

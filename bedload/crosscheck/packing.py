@@ -15,12 +15,18 @@ What is judged against what:
   solid fraction agrees between codes to the bed's elastic compression, and the
   contacts between rows (each grain rests on two) count exactly 4 - 2 columns / N per
   grain;
-* the path to rest (time to rest, energy history, the weak contacts within a row, which
-  a row of columns grains in a width of columns diameters may or may not close): the
-  packing is chaotic, so the round-off by which the engines' total normal spring differs
-  from the incremental one grows through the first collisions into different paths. These
-  are compared with the native model and, beyond their tolerance, reported with the rows
-  of the equivalence table that make the paths differ.
+* the path to rest (time to rest, the decay of the kinetic energy, the coordination
+  number, which counts the weak contacts within a row that a row of columns grains in a
+  width of columns diameters may or may not close): the packing is chaotic, so the
+  round-off by which the engines' total normal spring differs from the incremental one
+  grows through the first collisions into a different path. A path is one sample of the
+  bed's statistics, so each engine's value is judged against the spread of an ensemble of
+  native packings under the engines' law (ENSEMBLE seeds, the first the engines' own;
+  the native run of the engine-equivalent case is its first member): within four of the
+  ensemble's standard deviations of its mean, times sqrt(1 + 1/K) for the engine's own
+  sample. Halving the friction coefficient moves none of these beyond that spread (the
+  mutant friction-halved passes this suite: `bedload crosscheck --mutants
+  friction-halved`): the impact suite is the one that tests friction.
 
 Run for both laws (bedload.crosscheck.variants): the engine-equivalent one and (full
 configuration) the model's.
@@ -36,7 +42,7 @@ import pandas as pd
 from ..constants import REST_SPEED
 from ..scene import Scene
 from . import figures
-from .variants import variant
+from .variants import engine_equivalent, variant
 
 NUMBER = 2
 NAME = "packing"
@@ -46,6 +52,8 @@ DT = 2e-6  # s: half the bed's critical step with Table 1 (bedload check: 3.65e-
 FULL = dict(layers=14, packing=0.3, quiet=0.05, variants=("engine-equivalent", "model"))
 QUICK = dict(layers=4, packing=0.25, quiet=0.02, variants=("engine-equivalent",))
 EVERY = 1e-3  # s between frames
+ENSEMBLE = 6  # native packings from seeds seed, seed + 1, ...: the spread of a path
+DECAY = 1e-3  # the kinetic energy's decay is timed to this fraction of its peak
 ROW_SPLIT = 0.25  # d: contacts whose centres differ less than this in y lie within a row
 
 
@@ -66,6 +74,15 @@ def scenes(quick: bool) -> dict:
 
 def cases(quick: bool = False) -> list[str]:
     return list(scenes(quick))
+
+
+def ensemble(quick: bool) -> dict:
+    """{name: scene} of the native ensemble the engines' paths are judged against: the bed
+    under the engine-equivalent law (the law the engines integrate) from ENSEMBLE seeds,
+    the first the engines' own."""
+    base = engine_equivalent(bed_scene(quick))
+    return {f"ensemble@seed{base.run.seed + k}": base.replace(**{"run.seed": base.run.seed + k})
+            for k in range(ENSEMBLE)}
 
 
 def band_area(yc, radius: float, lo: float, hi: float):
@@ -138,7 +155,8 @@ def measures(result, scene: Scene) -> dict:
     packed = f[f["t"] == 0.0]
     loose = packed[~packed["fixed"]]
     contacts = result.contacts
-    return dict(t_rest=t_rest + scene.time.packing, vmax_quiet=float(speed.max()),
+    return dict(t_rest=t_rest + scene.time.packing, t_decay=decay_time(e) + scene.time.packing,
+                vmax_quiet=float(speed.max()),
                 vmean_quiet=float(speed.mean()), drift=float(np.hypot(dx, dy).max()),
                 solid_fraction=solid_fraction(packed, scene),
                 coordination=float(loose["ncontact"].mean()),
@@ -146,31 +164,57 @@ def measures(result, scene: Scene) -> dict:
                 coordination_quiet=float(quiet["ncontact"].mean()))
 
 
-def history_difference(energy: pd.DataFrame, reference: pd.DataFrame) -> float:
-    """max |KE - KE_native| over the frames of both, over the native run's peak KE."""
-    both = energy.merge(reference, on="t", suffixes=("", "_ref"))
-    return float((both["ke"] - both["ke_ref"]).abs().max() / reference["ke"].max())
+def decay_time(energy: pd.DataFrame) -> float:
+    """The first time after its peak at which the kinetic energy falls below DECAY of the
+    peak (the sheared stage's clock: the packing ends at t = 0)."""
+    ke, t = energy["ke"].to_numpy(), energy["t"].to_numpy()
+    peak = int(ke.argmax())
+    below = np.nonzero(ke[peak:] < DECAY * ke[peak])[0]
+    return float(t[peak + below[0]]) if len(below) else float(t[-1])
+
+
+# the path's quantities: (key, tolerance, label, case, unit, resolution(scene)): the
+# resolution (a frame, one contact) floors the ensemble's spread, which can be zero
+PATH = (("t_rest", "packing.time_to_rest", "time to rest", "packing", "s",
+         lambda scene: EVERY),
+        ("t_decay", "packing.ke_decay", f"kinetic energy down to {DECAY:g} of its peak",
+         "packing", "s", lambda scene: EVERY),
+        ("coordination", "packing.coordination", "mean coordination number", "packed", "",
+         lambda scene: 2.0 / scene.n_loose))
 
 
 def run(ctx, cases=None):
     plan = {n: s for n, s in scenes(ctx.quick).items() if not cases or n in cases}
-    outcomes = ctx.run([j for n, s in plan.items() for j in ctx.jobs(n, s)])
-    rows, energies = [], {}
+    # a member that a case of the plan already runs natively (the engine-equivalent bed,
+    # seed 1) is read from that run, not run twice
+    planned = {s.hash: n for n, s in plan.items()}
+    members_plan = {planned.get(s.hash, n): s for n, s in ensemble(ctx.quick).items()}
+    jobs = [j for n, s in plan.items() for j in ctx.jobs(n, s)]
+    jobs += [j for n, s in members_plan.items() if n not in plan
+             for j in ctx.jobs(n, s, ("native",))]
+    outcomes = ctx.run(jobs)
+    rows, energies, members = [], {}, []
+    for name, scene in members_plan.items():
+        if name in plan:  # the case's own native run, recorded with the case below
+            o = outcomes[name, "native"]
+            if o.finished:
+                members.append(measures(o.result, scene))
+            continue
+        for _, o in ctx.finished(outcomes, name):
+            members.append(measures(o.result, scene))
+            rows.append(dict(scene=name, code="native", seed=scene.run.seed, **members[-1]))
     for name, scene in plan.items():
         values = {}
         for code, o in ctx.finished(outcomes, name):
             values[code] = measures(o.result, scene)
             energies[name, code] = o.result.energy
-            if code != "native" and (name, "native") in energies:
-                values[code]["ke_history"] = history_difference(
-                    o.result.energy, energies[name, "native"])
-            rows.append(dict(scene=name, code=code, **values[code]))
-        _compare(ctx, name, scene, values)
+            rows.append(dict(scene=name, code=code, seed=scene.run.seed, **values[code]))
+        _compare(ctx, name, scene, values, pd.DataFrame(members))
     ctx.table("packing", pd.DataFrame(rows))
     figures.packing(ctx, plan, energies)
 
 
-def _compare(ctx, name, scene, values):
+def _compare(ctx, name, scene, values, members: pd.DataFrame):
     quiet = scene.time.duration
     hex_phi = hexagonal_fraction(scene)
     strain = compression(scene)
@@ -193,20 +237,20 @@ def _compare(ctx, name, scene, values):
                     value=v["between_rows"], reference=lattice_coordination(scene),
                     reference_kind="hexagonal lattice", scale=1.0 / scene.n_loose,
                     **dict(common, case="packed"))
-        if code == "native":
+        if code == "native" or "native" not in values:
             continue
-        ref = values.get("native")
-        if ref is None:
-            continue
-        common = dict(test=name, code=code, scene=scene, reference_kind="native")
-        ctx.compare("packing.time_to_rest", quantity="time to rest", case="packing",
-                    value=v["t_rest"], reference=ref["t_rest"], unit="s", scale=EVERY,
-                    **common)
+        common = dict(test=name, code=code, scene=scene)
         ctx.compare("packing.solid_fraction", quantity="solid fraction", case="packed",
-                    value=v["solid_fraction"], reference=ref["solid_fraction"],
-                    scale=strain * hex_phi, **common)
-        ctx.compare("packing.coordination", quantity="mean coordination number",
-                    case="packed", value=v["coordination"], reference=ref["coordination"],
-                    scale=2.0 / scene.n_loose, **common)
-        ctx.compare("packing.ke_history", quantity="kinetic-energy history (max diff / peak)",
-                    case="packing", value=v["ke_history"], reference=0.0, **common)
+                    value=v["solid_fraction"], reference=values["native"]["solid_fraction"],
+                    scale=strain * hex_phi, reference_kind="native", **common)
+        if len(members) < 3:
+            ctx.gap(name, f"{code}'s path to rest", f"{len(members)} native packings "
+                    f"finished: no spread to judge a path against")
+            continue
+        for key, tolerance, label, case, unit, resolution in PATH:
+            spread = max(float(members[key].std(ddof=1)), resolution(scene)) * \
+                math.sqrt(1.0 + 1.0 / len(members))
+            ctx.compare(tolerance, quantity=label, case=case, value=v[key],
+                        reference=float(members[key].mean()), norm=spread,
+                        reference_kind=f"native ensemble of {len(members)}", unit=unit,
+                        note=f"ensemble sd {members[key].std(ddof=1):.3g}", **common)

@@ -14,11 +14,11 @@ from pathlib import Path
 
 from .._version import __version__
 from ..errors import BedloadError
-from . import output
+from . import mutants, output
 from .context import Context, require_native
 from .tolerances import load
 
-SUITE_MODULES = ("impacts", "packing", "contact_forces", "sheared", "stiffness")
+SUITE_MODULES = ("impacts", "packing", "contact_forces", "sheared", "stiffness", "forcing")
 
 
 def suites() -> dict:
@@ -51,12 +51,13 @@ def select(names, quick: bool) -> dict:
 
 
 def crosscheck(names=(), codes=("native", "yade", "liggghts"), quick: bool = False,
-               out="crosscheck") -> dict:
+               out="crosscheck", mutant=None, mutant_engine: str = "") -> dict:
     """Run the selected suites; writes out/summary.json (bedload.crosscheck.output) and
-    returns it."""
+    returns it. `mutant` (bedload.crosscheck.mutants) gives `mutant_engine` its wrong
+    scenes."""
     chosen = select(names, quick)
     ctx = Context(out=Path(out), codes=require_native(codes), quick=quick,
-                  tolerances=load())
+                  tolerances=load(), mutant=mutant, mutant_engine=mutant_engine)
     ctx.out.mkdir(parents=True, exist_ok=True)
     registry = suites()
     started = time.perf_counter()
@@ -81,6 +82,28 @@ def main(args) -> int:
                 print(f"    {case}")
         return 0
     codes = args.engines.split(",")
+    if args.mutants is not None:
+        return run_mutants(args.mutants, codes, args.out)
     summary = crosscheck(args.targets, codes, args.quick, args.out)
     print(output.table(summary))
     return 0 if summary["passed"] else 1
+
+
+def run_mutants(names, codes, out) -> int:
+    """`bedload crosscheck --mutants [NAME ...]`: the quick suites with each mutant in each
+    engine; 0 when every mutant is killed, 1 if one survives."""
+    unknown = [n for n in names if n not in mutants.BY_NAME]
+    if unknown:
+        raise BedloadError(f"unknown mutant {unknown[0]!r} (choose from "
+                           f"{', '.join(mutants.BY_NAME)})")
+    engines = [c for c in require_native(codes) if c != "native"]
+    if not engines:
+        raise BedloadError("--mutants needs an engine to give the wrong inputs to (--engines)")
+
+    def run_suites(suites, engine, mutant, where):
+        return crosscheck(suites, ("native", engine), quick=True, out=where, mutant=mutant,
+                          mutant_engine=engine)
+
+    result = mutants.run(names, engines, out, run_suites)
+    print(mutants.table(result))
+    return 0 if result["survived"] == 0 else 1

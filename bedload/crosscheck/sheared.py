@@ -5,8 +5,9 @@ lattice, seed and forcing statistics, analysed by the one shared analysis
 
 The run is chaotic: codes agree when their q* and profiles are statistically
 indistinguishable (|z| <= 3 for q*, chi2/ndof of a profile within three standard
-deviations of the chi2 distribution of its ndof, 1 + 3 sqrt(2/ndof)), or differ where
-rows of the equivalence table say why. Run for the engine-equivalent law (the three
+deviations of the chi2 distribution of its ndof, 1 + 3 sqrt(2/ndof)) once the bounds of
+the rows of the equivalence table that are not exact (row_bounds) are allowed for: a
+difference beyond both fails. Run for the engine-equivalent law (the three
 codes integrate one law) and, in the full configuration, for the model's (the engines
 then follow it only where their table says exact), with a native run of the model
 without its caps beside it: how often each cap binds, and what the caps do to q*.
@@ -26,8 +27,10 @@ import pandas as pd
 from ..analysis.compare import compare_profiles, compare_scalars, summarize
 from ..analysis.pipeline import analyze
 from ..data import scene_path
+from ..engines import liggghts
 from ..scene import load_scene
 from . import figures
+from .impact_theory import oscillator
 from .variants import variant
 
 NUMBER = 4
@@ -43,6 +46,11 @@ QUICK = dict(layers=6, packing=0.15, duration=0.3, t_from=0.1,
 NO_CAPS = {"contact.en_max": math.inf, "contact.es_max": math.inf}
 PROFILES = ("number_density", "up_over_ustar", "fdx_mean", "fdy_mean", "fdx_std")
 TRANSPORT = (("q_star", "q* (flux)"), ("q_star_crossings", "q* (seam crossings)"))
+# d ln q* / d ln (friction) taken as at most 1: q* changes at most in proportion to a
+# change of the friction law. Far above the threshold q* depends on the friction through
+# the threshold alone, and Meyer-Peter & Mueller's law gives 1.5 tau_c / (tau* - tau_c)
+# = 0.05 at tau* = 1.5, so 1 is a conservative bound.
+FRICTION_ELASTICITY = 1.0
 
 
 def case_scene(quick: bool):
@@ -53,10 +61,17 @@ def case_scene(quick: bool):
         "output.collisions": True})
 
 
+NATIVE_ONLY = ("model-no-caps", "engine-equivalent-disk")
+
+
 def scenes(quick: bool) -> dict:
-    """{name: scene}: each law, and (full) the model without caps for the native model."""
+    """{name: scene}: each law, and for the native model alone the runs that measure the
+    bounds of rows (sheared.q_star.bounds): the engine-equivalent law with the disk's
+    inertia (row inertia) and (full) the model without caps (spring_caps, no_tension)."""
     base = case_scene(quick)
     out = {v: variant(base, v) for v in (QUICK if quick else FULL)["variants"]}
+    out["engine-equivalent-disk"] = variant(base, "engine-equivalent").replace(
+        **{"particles.inertia": "disk"})
     if "model" in out:
         out["model-no-caps"] = base.replace(**NO_CAPS)
     return out
@@ -71,9 +86,9 @@ def run(ctx, names):
     plan = {n: s for n, s in scenes(ctx.quick).items() if names is None or n in names}
     jobs = []
     for name, scene in plan.items():
-        jobs += ctx.jobs(name, scene, codes=("native",) if name == "model-no-caps" else None)
+        jobs += ctx.jobs(name, scene, codes=("native",) if name in NATIVE_ONLY else None)
     outcomes = ctx.run(jobs)
-    analyses, binding, bins, rows = {}, {}, {}, []
+    analyses, binding, bins, fractions, rows = {}, {}, {}, {}, []
     for name, scene in plan.items():
         for code, o in ctx.finished(outcomes, name):
             a = analyses[name, code] = analyze(o.result, t_from=cfg["t_from"])
@@ -84,12 +99,18 @@ def run(ctx, names):
                              q_star_crossings_err=t["q_star_crossings_err"],
                              t_from=t["t_from"], t_to=t["t_to"], block_s=t["block_s"],
                              collisions=a.collision_method, **binding[name, code]))
+    for name, scene in plan.items():  # once every law has run: some bounds are measured
         ref = analyses.get((name, "native"))
         for code in ctx.engines if ref is not None else ():
             if (name, code) in analyses:  # each engine's profiles bin by bin, once
+                own = row_bounds(ctx, code, scene, name, analyses)
+                if own is None:
+                    continue
+                fractions[name, code] = own
                 bins[name, code] = compare_profiles(analyses[name, code].profiles,
-                                                    ref.profiles, list(PROFILES))
-        _compare(ctx, name, scene, analyses, bins)
+                                                    ref.profiles, list(PROFILES),
+                                                    relative=sum(own.values()))
+        _compare(ctx, name, scene, analyses, bins, fractions)
     _caps(ctx, plan, analyses, binding)
     ctx.table("sheared", pd.DataFrame(rows))
     ctx.table("sheared_profiles", pd.DataFrame(
@@ -113,12 +134,47 @@ def cap_binding(result, scene) -> dict:
     return out
 
 
+def row_bounds(ctx, code: str, scene, name: str, analyses: dict) -> dict | None:
+    """{row: the fraction of q* (and of each profile bin) the row may change} for the rows
+    of the engine's table that are not exact for the scene (the reasons are those of
+    sheared.q_star.bounds in the tolerances). None, with a gap recorded, where a bound is
+    measured from native runs of the other laws and they did not run."""
+    table = ctx.equivalence(code, scene)
+    open_ = {r for r, row in table.items() if row["treatment"] not in ("exact", "unused")}
+    m_pair = 0.5 * scene.mass
+    omega, zeta, _ = oscillator(scene.contact.kn, scene.contact.eta_n, m_pair)
+    out = {"slip_rule": FRICTION_ELASTICITY * 2.0 * zeta,
+           "tangential_spring": FRICTION_ELASTICITY * omega * scene.time.dt / math.pi,
+           "log_law_flow": 2.0 * liggghts.RTOL}
+    # measured: the change of q* between native runs of two laws. The model's law differs
+    # from the engines' in the no-tension rule and the inertia together; LIGGGHTS' spin
+    # inertia with the engine-equivalent law ((sigma + C_M rho) pi d^5 / 60) lies between
+    # the sphere's and the disk's, so (q* being monotonic in it) the disk bounds it
+    model = name == "model"
+    measured = {"spring_caps": ("model", "model-no-caps"),
+                "no_tension": ("model-no-caps", "engine-equivalent"),
+                "inertia": ("engine-equivalent-disk", "engine-equivalent")}
+    if model:
+        out["inertia"] = 0.0  # measured with no_tension
+    for row, (a, b) in measured.items():
+        if row not in open_ or row in out:
+            continue
+        if (a, "native") not in analyses or (b, "native") not in analyses:
+            ctx.gap(name, f"{code}: bound of row {row}", f"the native runs '{a}' and '{b}' "
+                    f"that measure it did not both run")
+            return None
+        ta, tb = analyses[a, "native"].transport, analyses[b, "native"].transport
+        z = compare_scalars(ta["q_star"], ta["q_star_err"], tb["q_star"], tb["q_star_err"])
+        out[row] = (abs(z["diff"]) + 2.0 * z["err"]) / abs(tb["q_star"])
+    return {r: v for r, v in out.items() if r in open_}
+
+
 def chi2_bound(ndof: int) -> float:
     """chi2/ndof three standard deviations above its mean for ndof degrees of freedom."""
     return 1.0 + 3.0 * math.sqrt(2.0 / ndof)
 
 
-def _compare(ctx, name, scene, analyses, bins):
+def _compare(ctx, name, scene, analyses, bins, row_fractions):
     for code in ctx.codes:  # each code's q* by its two measures (bedload.analysis.transport)
         a = analyses.get((name, code))
         if a is not None:
@@ -134,15 +190,18 @@ def _compare(ctx, name, scene, analyses, bins):
         return
     for code in ctx.engines:
         a = analyses.get((name, code))
-        if a is None:
+        if a is None or (name, code) not in bins:
             continue
         common = dict(test=name, case="tau* = 1.5", code=code, scene=scene,
                       reference_kind="native")
+        fractions = row_fractions[name, code]
         for key, label in TRANSPORT:
             z = compare_scalars(a.transport[key], a.transport[f"{key}_err"],
                                 ref.transport[key], ref.transport[f"{key}_err"])
             ctx.compare("sheared.q_star", quantity=label, value=a.transport[key],
-                        reference=ref.transport[key], norm=z["err"], **common)
+                        reference=ref.transport[key], norm=z["err"],
+                        case_bounds={r: f * abs(ref.transport[key]) / z["err"]
+                                     for r, f in fractions.items()}, **common)
         summary = summarize(bins[name, code])
         for row in summary.itertuples():
             if not row.ndof:
@@ -150,13 +209,16 @@ def _compare(ctx, name, scene, analyses, bins):
             ctx.compare("sheared.profile", quantity=f"{row.quantity}(y): chi2/ndof over "
                         f"{row.ndof} bins (max |z| {row.max_abs_z:.2g} at y/d = "
                         f"{row.y_max_z:g})", value=row.chi2_ndof,
+                        case_bounds=dict.fromkeys(fractions, 0.0),
+                        note="the rows' bounds are in the bins' errors: "
+                        + ", ".join(f"{r} {f:.3g}" for r, f in fractions.items()),
                         **dict(common, reference=chi2_bound(row.ndof),
                                reference_kind="chi2 bound"))
         ctx.report(quantity="collision frequency at its peak (1/s): native impacts, "
                    f"{code} from its contact output ({a.collision_method})",
                    value=float(np.nanmax(a.profiles["collision_frequency"])),
                    reference=float(np.nanmax(ref.profiles["collision_frequency"])),
-                   rows=("contact_output",), **{k: v for k, v in common.items()
+                   **{k: v for k, v in common.items()
                                                if k != "reference_kind"})
 
 
@@ -177,4 +239,4 @@ def _caps(ctx, plan, analyses, binding):
                             without["q_star"], without["q_star_err"])
         ctx.report(quantity=f"q* with the caps against without them (z = {z['z']:.2g})",
                    value=with_caps["q_star"], reference=without["q_star"],
-                   reference_kind="native without caps", rows=("spring_caps",), **common)
+                   reference_kind="native without caps", **common)

@@ -9,11 +9,14 @@ their input, how to start the engine and how it names its columns.
 
 from __future__ import annotations
 
+import functools
+import io
 import math
 import os
 import shutil
 import signal
 import subprocess
+import sys
 import textwrap
 import time as wallclock
 from dataclasses import dataclass, field
@@ -24,10 +27,11 @@ import numpy as np
 
 from .._version import __version__
 from ..build import initial_bodies, surface_origin
-from ..errors import BlowUpError, EngineError
+from ..errors import BedloadError, BlowUpError, EngineError, RunDirError
 from ..constants import A2, A3, NEZU_U, SKIN, TURBULENT_SIGMAS
 from ..flow import FlowTable
-from ..results import FLUSH_FRAMES, ResultWriter, energy_columns, open_result, packing_record
+from ..results import (FLUSH_FRAMES, ResultWriter, atomic_write, energy_columns, open_result,
+                       packing_record)
 from ..scene import Scene
 from ..stability import require_stable, restitution
 
@@ -153,7 +157,7 @@ def render(engine: str, files: dict, context: dict, out_dir) -> list[Path]:
     paths = []
     for name, template in files.items():
         path = out_dir / name
-        path.write_text(env.get_template(f"{engine}/{template}").render(**context))
+        write_input(path, env.get_template(f"{engine}/{template}").render(**context))
         paths.append(path)
     return paths
 
@@ -165,8 +169,19 @@ def write_flow_table(p: Plan, out_dir, engine: str) -> Path:
     path = Path(out_dir) / FLOW_FILE
     columns = ("# columns: flow elevation (m), U_e (m/s), s_u phi, s_v phi (m/s), gamma, "
                "sqrt(1 - gamma^2), renewal time (s)")
-    np.savetxt(path, table, fmt="%.17g", header=header(engine, p.scene) + columns, comments="")
+    text = io.StringIO()
+    np.savetxt(text, table, fmt="%.17g", header=header(engine, p.scene) + columns, comments="")
+    write_input(path, text.getvalue())
     return path
+
+
+def write_input(path: Path, text: str):
+    """An input file of the engine, written atomically: a link planted under its name in
+    a run directory is replaced, never written through."""
+    try:
+        atomic_write(Path(path), lambda fh: fh.write(text.encode()))
+    except RunDirError as exc:
+        raise EngineError(str(exc)) from None
 
 
 # -- running ----------------------------------------------------------------------------
@@ -187,6 +202,54 @@ def log_tail(path: Path, lines: int = LOG_TAIL) -> str:
     return "\n".join(text[-lines:]) or "(empty log)"
 
 
+# OpenMPI, which LIGGGHTS links, would open TCP listeners on every interface: the byte
+# transfer layer between ranks, the daemon's out-of-band channel and PMIx's tool port. A
+# run is on one machine, so ranks talk through shared memory and PMIx on loopback. The
+# out-of-band channel of OpenMPI 4 binds every interface whatever its settings say (a
+# socket scan of a run showed it): hence the run's own network namespace (isolated).
+MPI_ENVIRONMENT = {
+    "OMPI_MCA_btl": "self,vader",
+    "OMPI_MCA_btl_tcp_if_include": "lo",
+    "OMPI_MCA_oob_tcp_if_include": "lo",
+    "PMIX_MCA_ptl_tcp_if_include": "lo",
+    "PMIX_MCA_ptl_tcp_remote_connections": "0",
+}
+
+
+ISOLATE = Path(__file__).with_name("isolate.py")
+
+
+@functools.lru_cache(maxsize=1)
+def network_namespace() -> str | None:
+    """None where an engine can be started in a network namespace of its own
+    (bedload/engines/isolate.py); else why not. Asked once per process."""
+    try:
+        done = subprocess.run([sys.executable, "-I", str(ISOLATE), shutil.which("true")
+                               or "/bin/true"], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return str(exc)
+    return None if done.returncode == 0 else (done.stderr.strip() or f"exit {done.returncode}")
+
+
+def isolated(argv: list) -> tuple[list, str]:
+    """argv started in its own network namespace where the system allows one, and what
+    the run's network is (meta.json's `network`)."""
+    why = network_namespace()
+    if why is None:
+        return [sys.executable, "-I", str(ISOLATE)] + list(argv), "none (loopback only)"
+    return list(argv), f"shared with the machine ({why}); MPI kept on loopback"
+
+
+def engine_environment(**extra) -> dict:
+    """The environment of an engine's process: this one's, with MPI kept on the machine
+    and the engine's own settings (extra)."""
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("OMPI_MCA_btl", "OMPI_MCA_oob", "PMIX_MCA_ptl"))}
+    env.update(MPI_ENVIRONMENT)
+    env.update(extra)
+    return env
+
+
 def default_timeout(p: Plan) -> float:
     return TIMEOUT_BASE + (TIMEOUT_PER_STEP + TIMEOUT_PER_UPDATE * len(p.bodies)) * p.n_total
 
@@ -197,7 +260,8 @@ def execute(argv: list, cwd: Path, log: Path, timeout: float, env: dict, name: s
     non-zero exit or the time limit is an EngineError quoting the log's tail. The engine
     gets its own process group so that a time-out ends mpirun's ranks as well."""
     start = wallclock.perf_counter()
-    with open(log, "wb") as out:
+    log.unlink(missing_ok=True)  # a link planted under the log's name goes, not its target
+    with open(log, "xb") as out:
         try:
             proc = subprocess.Popen(argv, cwd=cwd, stdout=out, stderr=subprocess.STDOUT,
                                     stdin=subprocess.DEVNULL, env=env, start_new_session=True)
@@ -356,11 +420,14 @@ def collect(p: Plan, reader: Reader, work: Path, writer: ResultWriter, rename: d
                               f"{expected[count] if count < len(expected) else 'none'}")
         t = frame_time(p, step)
         frame = reader.frames(snap, t)
-        if not all(np.isfinite(frame[k]).all() for k in ("x", "y", "vx", "vy", "omega")):
+        energy = reader.energy(frame, t)
+        state = ("x", "y", "vx", "vy", "omega") + (("fdx", "fdy") if "fdx" in frame else ())
+        if not all(np.isfinite(frame[k]).all() for k in state) or \
+                not all(np.isfinite(v).all() for v in energy.values()):
             raise BlowUpError(f"the engine's state is not finite at t = {t:.6g} s; "
                               f"reduce time.dt (bedload check)")
         writer.add("frames", frame)
-        writer.add("energy", reader.energy(frame, t))
+        writer.add("energy", energy)
         if contacts is not None:
             writer.add("contacts", reader.contacts(_entries_at(contacts, step), frame, t))
         if step == p.n_pack:
@@ -418,13 +485,18 @@ def run_engine(module, scene: Scene, out, force=False, overwrite=False, parallel
     forced = require_stable(scene, force)
     if parallel < 1:
         raise EngineError(f"{module.TITLE} needs at least 1 thread or rank, got {parallel}")
+    if timeout is not None and not (isinstance(timeout, (int, float)) and math.isfinite(timeout)
+                                    and timeout > 0):
+        raise BedloadError(f"timeout = {timeout!r}: must be a finite number of seconds > 0")
     p = plan(scene)
     argv, env = module.command(parallel, **options)  # a missing engine fails before the dir
+    argv, network = isolated(argv)
     limit = default_timeout(p) if timeout is None else float(timeout)
     meta = dict(engine=module.NAME, engine_version=None, dt=scene.time.dt,
                 n_particles=len(p.bodies), steps=p.n_total, y_origin=p.y_origin,
                 forced=forced, parallel=parallel, timeout_s=limit,
-                command=argv, log=module.LOG, bedload_version=__version__, **options)
+                command=argv, network=network, log=module.LOG, bedload_version=__version__,
+                **options)
     writer = ResultWriter(out, scene, meta, overwrite=overwrite)
     work = writer.dir
     try:

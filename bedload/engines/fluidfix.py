@@ -46,14 +46,18 @@ def cache_dir() -> Path:
     return (Path(xdg) if xdg else Path.home() / ".cache") / "bedload"
 
 
-def launcher() -> Path:
-    """The built launcher (compiled on first use); an EngineError naming the Debian
-    package where a part of the toolchain is missing or the build fails."""
+def launcher(build: bool = True) -> Path:
+    """The built launcher (compiled on first use unless `build` is false); an EngineError
+    naming the Debian package where a part of the toolchain is missing or the build
+    fails, or (build false) where it has not been built."""
     text = source_text()
     key = hashlib.sha256("\0".join([text, *FLAGS, *LIBS]).encode()).hexdigest()[:16]
     path = cache_dir() / f"{NAME}-{key}"
     if path.is_file() and os.access(path, os.X_OK):
         return path
+    if not build:
+        raise EngineError(f"{NAME} is not built ({path}); build it with "
+                          f"'python -m bedload.engines.fluidfix' (make test does)")
     if not (HEADERS / "lammps.h").is_file():
         raise EngineError(f"the LIGGGHTS headers are missing ({HEADERS}); install the Debian "
                           f"package 'libliggghts-dev' (apt-get install libliggghts-dev), or "

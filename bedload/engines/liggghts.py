@@ -263,9 +263,9 @@ def turb_stride(p: common.Plan) -> int:
 
 
 def prime_seed(seed: int) -> int:
-    """The smallest prime above SEED_FLOOR + 1000 (seed mod 1e6): one per run.seed, and
-    within LIGGGHTS' 32-bit seeds."""
-    n = SEED_FLOOR + 1000 * (seed % 1_000_000) + 1
+    """The smallest prime above SEED_FLOOR + 1000 seed: one per run.seed (the scene caps
+    seeds below 10^6, so none wraps), and within LIGGGHTS' 32-bit seeds."""
+    n = SEED_FLOOR + 1000 * seed + 1
     while any(n % k == 0 for k in range(2, int(n ** 0.5) + 1)):
         n += 1
     return n
@@ -293,7 +293,7 @@ def command(ranks: int, route: str = "fix"):
         mpirun = common.require(MPIRUN, "openmpi-bin", "mpirun")
         flags = ["--oversubscribe"] + (["--allow-run-as-root"] if os.geteuid() == 0 else [])
         argv = [mpirun, "-np", str(ranks)] + flags + argv
-    return argv, dict(os.environ, OMP_NUM_THREADS="1")
+    return argv, common.engine_environment(OMP_NUM_THREADS="1")
 
 
 def arguments(inputs: list[Path], route: str = "fix") -> list[str]:
@@ -317,7 +317,8 @@ def render_inputs(p: common.Plan, out_dir) -> list[Path]:
     paths += common.render(NAME, {FIX_DECK: "in.liggghts.j2"},
                            dict(context, route="fix", deck=FIX_DECK), out_dir)
     source = Path(out_dir) / fluidfix.SOURCE
-    source.write_text(common.header(NAME, p.scene).replace("# ", "// ") + fluidfix.source_text())
+    common.write_input(source, common.header(NAME, p.scene).replace("# ", "// ")
+                       + fluidfix.source_text())
     paths.append(source)
     if p.flow is not None:
         paths.append(common.write_flow_table(p, out_dir, NAME))

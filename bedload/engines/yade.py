@@ -15,6 +15,7 @@ from pathlib import Path
 
 from . import common
 from .. import draws
+from ..stability import blow_up_bounds
 
 NAME = "yade"
 TITLE = "YADE"
@@ -133,8 +134,9 @@ def command(threads: int):
     if not library_dirs():
         raise common.EngineError(f"YADE is not installed (no {LIBRARY_GLOB}); install the "
                                  f"Debian package '{PACKAGE}' (apt-get install {PACKAGE})")
-    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
-    return [python, "-u"], env
+    # -I: the run directory is not on sys.path (a module planted there would shadow one
+    # the script imports), nor the user's site-packages or PYTHON* variables
+    return [python, "-I", "-u"], common.engine_environment(OMP_NUM_THREADS=str(threads))
 
 
 def arguments(inputs: list[Path]) -> list[str]:
@@ -147,7 +149,7 @@ def render_inputs(p: common.Plan, out_dir) -> list[Path]:
                    contacts_dump=common.CONTACTS_DUMP, origin_file=common.ORIGIN_FILE,
                    flow_file=common.FLOW_FILE,
                    turbulence_key=int(draws.seed_key(p.scene.run.seed)),
-                   draws=draws)
+                   draws=draws, speed2_limit=blow_up_bounds(p.scene).speed2)
     paths = common.render(NAME, {SCRIPT: "script.py.j2"}, context, out_dir)
     if p.flow is not None:
         paths.append(common.write_flow_table(p, out_dir, NAME))

@@ -15,16 +15,15 @@ import numba
 import numpy as np
 
 from .._version import __version__
-from ..build import initial_bodies, surface_origin
-from ..constants import (A2, ENERGY_SLACK, NEZU_U, OVERLAP_LIMIT, SETTLED_SLACK,
-                         SETTLED_SPEED, SETTLED_TIME, SKIN, SPEED_FACTOR, SPEED_FLOOR,
-                         TURBULENT_SIGMAS)
+from ..build import Bodies, initial_bodies, surface_origin
+from ..constants import A2, ENERGY_SLACK, SETTLED_SLACK, SETTLED_SPEED, SETTLED_TIME, SKIN
 from ..draws import seed_key
 from ..errors import BedloadError, BlowUpError, InterruptedRun, RunDirError
-from ..flow import FlowTable, log_law
-from ..results import FLUSH_FRAMES, ResultWriter, energy_columns, open_result, packing_record
+from ..flow import FlowTable
+from ..results import (CHECKPOINT, FLUSH_FRAMES, ResultWriter, energy_columns, open_result,
+                       packing_record)
 from ..scene import Scene
-from ..stability import describe, require_stable, verdict
+from ..stability import blow_up_bounds, describe, require_stable, verdict
 from . import kernel
 from .neighbours import build_pairs, empty_pairs
 from .structures import Bounds, Collisions, Fluid, Friction, Grains, Law, Pairs, Turbulence
@@ -89,14 +88,9 @@ class NativeModel:
         return self.grains.x.size
 
     def _bounds(self) -> Bounds:
-        s, g = self.scene, self.grains
-        speeds = [SPEED_FLOOR, float(np.hypot(g.vx, g.vy).max(initial=0.0))]
-        if s.fluid_on:
-            u_top = float(log_law(s.fluid.depth, s.shear_velocity, s.fluid.ks_over_d * self.d))
-            speeds.append(u_top + TURBULENT_SIGMAS * NEZU_U * s.shear_velocity)
-        floor = (g.y[self.fixed].min() - self.d) if self.fixed.any() else -np.inf
-        return Bounds(overlap=OVERLAP_LIMIT * self.d, speed2=(SPEED_FACTOR * max(speeds)) ** 2,
-                      floor=floor)
+        g = self.grains
+        return Bounds(*blow_up_bounds(self.scene, Bodies(g.x, g.y, g.vx, g.vy, g.omega,
+                                                         self.fixed)))
 
     def fluid_block(self, still: bool):
         """The fluid structure (drag and flow table); None when the scene has no fluid."""
@@ -149,6 +143,21 @@ class NativeModel:
         if self.collisions is not None:
             self.collisions.count[:] = saved.pop("collisions")
         return saved
+
+    def non_finite(self):
+        """None where every force, spring, velocity, position and the kinetic energy are
+        finite; else the first grain with a non-finite value (-1: a pair's or the sum's).
+        The kernel checks positions and velocities; a NaN may start elsewhere (a force,
+        a spring, an energy that overflows) and would otherwise finish as a run."""
+        g, p = self.grains, self.pairs
+        per_grain = (g.x, g.y, g.vx, g.vy, g.omega, g.fdx, g.fdy)
+        bad = ~np.logical_and.reduce([np.isfinite(a) for a in per_grain])
+        if bad.any():
+            return int(np.argmax(bad))
+        pairs_ok = all(np.isfinite(a).all() for a in (p.e_n, p.e_s, p.f_n, p.f_s))
+        if not pairs_ok or not np.isfinite(self.kinetic_energy()):
+            return -1
+        return None
 
     # -- what a frame holds ------------------------------------------------------------
     def live_contacts(self):
@@ -217,6 +226,86 @@ class NativeModel:
         fall (the dashpots, slip and drag dissipate)."""
         return (self.kinetic_energy() + self.scene.weight * self.grains.y[~self.fixed].sum()
                 + self.spring_energy())
+
+
+def check_checkpoint(saved: dict, model: NativeModel, stages, path):
+    """Every array of a checkpoint against what this scene's model holds (dtype, shape,
+    index range, finiteness) before the kernel sees any: a crafted or damaged file is a
+    RunDirError naming the entry, never a crash in compiled code."""
+    n = model.n
+
+    def bad(name, what):
+        raise RunDirError(f"{path} is damaged: {name} {what}; rerun without --resume")
+
+    def entry(name, shape=None, kinds="f"):
+        if name not in saved:
+            bad(name, "is missing")
+        a = np.asarray(saved[name])
+        if a.dtype.kind not in kinds:
+            bad(name, f"has dtype {a.dtype}")
+        if shape is not None and a.shape != shape:
+            bad(name, f"has shape {a.shape}, not {shape}")
+        return a
+
+    def finite(name, a, allow=()):
+        ok = np.isfinite(a)
+        if "-inf" in allow:
+            ok |= np.isneginf(a)
+        if "nan" in allow:
+            ok |= np.isnan(a)
+        if not ok.all():
+            bad(name, "holds a value that is not finite")
+
+    for k, a in model.grains._asdict().items():
+        b = entry(f"grain_{k}", a.shape, "f" if a.dtype.kind == "f" else "iu")
+        if a.dtype.kind == "f":
+            finite(f"grain_{k}", b)
+        elif k == "image" and (np.abs(b) > 2**40).any():
+            bad("grain_image", "holds an image count out of range")
+        elif k == "touched" and ((b < 0) | (b > 1)).any():
+            bad("grain_touched", "holds a flag other than 0 or 1")
+    i = entry("pair_i", kinds="iu")
+    if i.ndim != 1:
+        bad("pair_i", f"has shape {i.shape}")
+    m = i.size
+    for k in Pairs._fields:
+        kinds = "iu" if k in ("i", "j", "active", "apart") else "f"
+        b = entry(f"pair_{k}", (m,), kinds)
+        if kinds == "f":
+            finite(f"pair_{k}", b)
+        elif k in ("active", "apart") and ((b < 0) | (b > 1)).any():
+            bad(f"pair_{k}", "holds a flag other than 0 or 1")
+    j = entry("pair_j", (m,), "iu")
+    if m and not ((i >= 0) & (i < j) & (j < n)).all():
+        bad("pair_i, pair_j", f"name a grain outside 0..{n - 1} (or i >= j)")
+    for name in ("rebuilds", "steps", "stage", "done"):
+        v = entry(name, (), "iu")
+        if v < 0:
+            bad(name, "is negative")
+    stage = int(saved["stage"])
+    if stage >= len(stages) or int(saved["done"]) > stages[stage][2]:
+        bad("stage, done", f"= ({stage}, {int(saved['done'])}) are past this scene's stages")
+    bounds = entry("bounds", (3,))
+    finite("bounds", bounds, allow=("-inf",))
+    if not (bounds[:2] > 0).all():
+        bad("bounds", "are not positive")
+    finite("y_origin", entry("y_origin", ()), allow=("nan",))
+    finite("energy_guard", entry("energy_guard", (len(EnergyGuard.FIELDS),)), allow=("nan",))
+    wall = entry("wall", ())
+    finite("wall", wall)
+    if model.turb is not None:
+        for k, a in model.turb._asdict().items():
+            if k == "key":
+                continue
+            b = entry(f"turb_{k}", a.shape, "iu" if k == "counter" else "f")
+            if k == "counter":
+                if (b < 0).any():
+                    bad("turb_counter", "is negative")
+            else:
+                finite(f"turb_{k}", b, allow=("-inf",) if k == "t_next" else ())
+    if model.collisions is not None:
+        if (entry("collisions", (n,), "iu") < 0).any():
+            bad("collisions", "is negative")
 
 
 class EnergyGuard:
@@ -319,7 +408,12 @@ def run(scene: Scene, out, force=False, overwrite=False, progress=False, resume=
     writer = ResultWriter(out, scene, meta, overwrite=overwrite, resume=resume)
     with _Interrupts() as interrupts:
         try:
-            _Driver(scene, model, writer, progress, interrupts).run()
+            driver = _Driver(scene, model, writer, progress, interrupts)
+        except BaseException:
+            writer.abandon()  # a refused checkpoint leaves the run as it was
+            raise
+        try:
+            driver.run()
         except BaseException as exc:
             if not isinstance(exc, (BlowUpError, InterruptedRun)):
                 try:
@@ -347,7 +441,9 @@ class _Driver:
         self.last_flush = wallclock.perf_counter()
 
     def _restore(self, saved):
+        check_checkpoint(saved, self.model, self.stages, self.writer.dir / CHECKPOINT)
         extra = self.model.restore(saved)
+        self.writer.continue_resumed()
         self.position = (int(extra["stage"]), int(extra["done"]))
         guard = extra["energy_guard"]
         self.guard = None if np.isnan(guard[0]) else EnergyGuard(self.model, 0.0, guard)
@@ -403,6 +499,10 @@ class _Driver:
                 if self.bar is not None:
                     self.bar.update(ran)
                 t = t_start + done * dt
+                if status == kernel.OK:
+                    culprit = model.non_finite()
+                    if culprit is not None:
+                        status, value = kernel.NAN, np.nan
                 if status == kernel.OK and self.guard is not None:
                     gain = self.guard.gain(t)
                     if gain > 0.0:

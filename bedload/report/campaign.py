@@ -40,7 +40,7 @@ import pandas as pd
 from .. import data
 from ..analysis import analyze, write
 from ..crosscheck.context import Job, execute
-from ..crosscheck.stiffness import agreement, classify, time_limit
+from ..crosscheck.stiffness import agreement, observe, time_limit
 from ..engines import run
 from ..errors import BedloadError, ReportError, SceneError
 from ..results import atomic_write, atomic_write_json, open_result
@@ -52,7 +52,8 @@ from .inputs import CAMPAIGN, DEFAULT_ANALYSIS, EXTREMES, EXTREMES_COLUMNS, SCEN
 from .provenance import machine, source
 
 CAMPAIGN_FILE = files("bedload") / "validation" / "campaign.toml"
-STAGES = ("stability", "work-precision", "bench", "sweep", "sensitivity", "crosscheck")
+STAGES = ("stability", "work-precision", "bench", "sweep", "sensitivity", "crosscheck",
+          "mutants")
 
 
 def load_campaign(path=None, quick: bool = False) -> dict:
@@ -182,8 +183,8 @@ def stage_stability(config, out: Path, progress):
 
 def _forced(scene: Scene, code: str, target: Path, log: Path):
     """Run past the check: (observed, reason), observed "stable", "inaccurate",
-    "blew-up" (bedload.crosscheck.stiffness.classify) or "not-run" (the engine is not
-    installed here). An engine run the check calls unstable gets the suite's time limit:
+    "blew-up", "timed-out", "failed" (bedload.crosscheck.stiffness.observe, from the
+    run's evidence) or "not-run" (the engine is not installed here). An engine run the check calls unstable gets the suite's time limit:
     a diverged state can slow an engine down without stopping it. The run goes into
     `target`, which is not kept; the engine's log, where it has one, is kept as `log` and
     the reason names that."""
@@ -192,13 +193,14 @@ def _forced(scene: Scene, code: str, target: Path, log: Path):
         return "not-run", why
     outcome = execute(Job(code, scene, code, force=True, timeout=time_limit(scene)), target)
     sheared = scene.fluid_on and scene.fluid.shields > 0
-    observed, reason, _ = classify(outcome.status, outcome.error, outcome.result, scene,
-                                   settles=not sheared)
+    observed, reason, _ = observe(outcome, settles=not sheared)
     engine_log = target / f"{code}.log"
     if engine_log.exists():
         log.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(engine_log, log)
         reason = reason.replace(str(engine_log), str(log))
+        if reason and str(log) not in reason:
+            reason += f" (log: {log})"
     return observed, reason or f"finished in {outcome.wall_s:.3g} s"
 
 
@@ -299,11 +301,29 @@ def stage_crosscheck(config, out: Path, progress):
     args = ["crosscheck", *t.get("targets", []), "--engines",
             ",".join(t.get("engines", config["campaign"]["codes"]))] + \
         (["--quick"] if t.get("quick") else []) + ["--out", out / "crosscheck"]
+    return _judging_stage(args, out, "crosscheck", "summary.json",
+                          "some comparisons fail (section 6)", progress)
+
+
+def stage_mutants(config, out: Path, progress):
+    """`bedload crosscheck --mutants`: the quick suites with each wrong engine input.
+    Exit code 1 is a mutant that survived: the stage is done, the report shows which."""
+    t = config.get("mutants", {})
+    args = ["crosscheck", "--mutants", *t.get("names", []), "--engines",
+            ",".join(t.get("engines", [c for c in config["campaign"]["codes"]
+                                       if c != "native"])), "--out", out / "mutants"]
+    return _judging_stage(args, out, "mutants", "mutants.json",
+                          "a mutant survived (section 6)", progress)
+
+
+def _judging_stage(args, out: Path, name: str, written: str, judged: str, progress):
+    """Run a command whose exit code 1 is a verdict it wrote into out/name/written (the
+    stage is done, with `judged` as its note), any other non-zero code a failure."""
     progress(_command_line(args))
-    log = out / "logs" / "crosscheck.log"
+    log = out / "logs" / f"{name}.log"
     code = bedload_command(args, log)
-    if code == 1 and (out / "crosscheck" / "summary.json").is_file():
-        return "done", "some comparisons fail (section 6)", _command_line(args)
+    if code == 1 and (out / name / written).is_file():
+        return "done", judged, _command_line(args)
     return ("done", "", _command_line(args)) if code == 0 else \
         ("failed", _failed(code, log), _command_line(args))
 
@@ -331,7 +351,7 @@ def stage_sensitivity(config, out: Path, progress):
 
 RUNNERS = {"stability": stage_stability, "work-precision": stage_work_precision,
            "bench": stage_bench, "sweep": stage_sweep, "sensitivity": stage_sensitivity,
-           "crosscheck": stage_crosscheck}
+           "crosscheck": stage_crosscheck, "mutants": stage_mutants}
 
 
 def validate(out, campaign=None, quick: bool = False, only=None, progress=print) -> Path:
@@ -339,10 +359,11 @@ def validate(out, campaign=None, quick: bool = False, only=None, progress=print)
     out/report.html from all that out holds; returns the report's path."""
     out = Path(out)
     config = load_campaign(campaign, quick)
-    stages = [s for s in config["campaign"]["stages"] if not only or s in only]
     for name in only or ():
         if name not in STAGES:
             raise ReportError(f"--only {name}: no such stage (stages: {', '.join(STAGES)})")
+    # a study too long for the default campaign is a stage it leaves out: --only runs it
+    stages = [s for s in STAGES if s in only] if only else config["campaign"]["stages"]
     out.mkdir(parents=True, exist_ok=True)
     record = _previous(out)
     record.update(campaign=config["path"], quick=quick, machine=machine(), source=source(),

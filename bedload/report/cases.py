@@ -3,10 +3,7 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
-
-import numpy as np
 
 from ..scene import Scene
 
@@ -75,15 +72,6 @@ def label(path: Path) -> str:
     paper_tau1.50/seed1, the campaign's sensitivity/paper)."""
     path = Path(path)
     return f"{path.parent.name}/{path.name}" if path.parent.name else path.name
-
-
-def seed_mean(values, errors):
-    """Mean over independent seeds and its error, sqrt(sum err^2) / n."""
-    values = np.asarray(values, dtype=float)
-    errors = np.asarray(errors, dtype=float)
-    if values.size == 0:
-        return math.nan, math.nan
-    return float(values.mean()), float(math.sqrt(np.nansum(errors**2)) / values.size)
 
 
 def groups(runs, key):

@@ -54,6 +54,7 @@ EXTREMES_COLUMNS = ("case", "code", "kn", "dt", "dt_crit", "predicted", "observe
 CAMPAIGN = "campaign.json"
 DEFAULT_ANALYSIS = "analysis"  # RUN_DIR/analysis: where `bedload analyze` writes
 CROSSCHECK_RUNS = "runs"  # a cross-check's run directories, beside its summary.json
+MUTANTS = "mutants.json"  # `bedload crosscheck --mutants`: its folders are mutated runs
 SCENES = "scenes"  # a campaign's resolved scenes, NAME.toml
 
 
@@ -111,6 +112,7 @@ class Inputs:
     roots: list
     runs: list = field(default_factory=list)
     crosschecks: list = field(default_factory=list)  # Crosscheck
+    mutants: list = field(default_factory=list)  # (dir, mutants.json dict)
     sweeps: list = field(default_factory=list)  # (dir, sweep.json dict)
     sweep_claims: pd.DataFrame | None = None
     bench: list = field(default_factory=list)  # records of bedload bench --json
@@ -122,7 +124,8 @@ class Inputs:
 
     @property
     def empty(self) -> bool:
-        return not (self.runs or self.crosschecks or self.bench or self.campaigns
+        return not (self.runs or self.crosschecks or self.mutants or self.bench
+                    or self.campaigns
                     or self.sweeps or self.work_precision is not None
                     or self.extremes is not None)
 
@@ -151,6 +154,11 @@ def collect(paths) -> Inputs:
                              and not ("meta.json" in files and d in STREAMS))
             if _read_dir(here, set(files), found, analyses):  # a cross-check's own runs
                 dirs[:] = [d for d in dirs if d != CROSSCHECK_RUNS]
+            if MUTANTS in files:  # the mutated cross-checks fail on purpose: not inputs
+                record = _json(here / MUTANTS, found)
+                if isinstance(record, dict) and isinstance(record.get("mutants"), list):
+                    found.mutants.append((here, record))
+                dirs[:] = []
     _link(analyses, found)
     found.runs.sort(key=lambda r: (r.scene.explicit, r.scene.fluid.shields, str(r.dir)))
     return found

@@ -9,6 +9,7 @@ writes into DEST (validation/README.md, "The committed summary"):
     crosscheck/cells.csv, crosscheck/records.csv   the cross-check's tables
     crosscheck/suites.json                         its summary.json without the records,
                                                    cells and runs (the tables above)
+    mutants/mutants.json, mutants/mutants.csv      the mutation score (stage mutants)
     sweep-NAME/transport.csv, sweep_claims.csv     each sweep's tables
     sensitivity.csv                                q* of each sensitivity variant
 
@@ -31,7 +32,7 @@ from ..results import atomic_write
 
 PACKAGE = Path(__file__).resolve().parents[1]
 COPIED = ("campaign.json", "extremes.csv", "bench.json", "crosscheck/cells.csv",
-          "crosscheck/records.csv")
+          "crosscheck/records.csv", "mutants/mutants.json", "mutants/mutants.csv")
 TABLES_OF_THE_SUMMARY = ("records", "cells", "runs")
 SWEEP_TABLES = ("transport.csv", "sweep_claims.csv")
 SENSITIVITY_COLUMNS = ("q_star", "q_star_err", "q_star_crossings", "q_star_crossings_err",

@@ -73,14 +73,17 @@ def test_records_follow_the_schema(quick):
         assert summary["tolerance_reasons"][name]["reason"]
 
 
-def test_differences_are_explained_by_rows(quick):
+def test_differences_are_bounded_by_rows(quick):
     """LIGGGHTS spins a disk-inertia grain as a sphere: against the scene's law its
-    rebound spin differs, and the record names the inertia row."""
+    rebound spin differs, the record names the inertia row, and its bound (the difference
+    of the two inertias' closed forms) is what lets it pass: without it the record
+    would fail."""
     _, summary, _ = quick
     spin = [r for r in summary["records"] if r["code"] == "liggghts"
             and r["quantity"] == "rebound spin R w' / vn" and r["law"] == "scene"]
-    assert spin and all(r["status"] == "reported" and "inertia" in r["explained_by"]
+    assert spin and all(r["status"] == "pass" and "inertia" in r["explained_by"]
                         for r in spin)
+    assert all(r["error"] > r["tolerance_base"] for r in spin)
     own = [r for r in summary["records"] if r["code"] == "liggghts"
            and r["quantity"] == "rebound spin R w' / vn" and r["law"] == "own"]
     assert own and all(r["status"] == "pass" for r in own)
@@ -92,13 +95,30 @@ def test_stiffness_cells_beside_the_check(quick):
     assert {c["code"] for c in cells} == set(CODES)
     for c in cells:
         assert CELL_KEYS <= set(c)
+        # from evidence: no crash, time-out or short frames counts as a blow-up
         assert c["observed"] in ("stable", "inaccurate", "blew-up")
         assert c["agreement"] != "unsafe"
+        if c["observed"] == "blew-up":
+            assert c["reason"]
     paper = [c for c in cells if c["case"] == "paper-dt-2e-5"]
     assert len(paper) == 3 and all(c["predicted"] == "unstable" and c["observed"] == "blew-up"
                                    for c in paper)
     stable = [c for c in cells if c["fraction"] == 0.5]
     assert stable and all(c["observed"] == "stable" for c in stable)
+    # the map's columns are modes, not kn: one kn throughout
+    grid = [c for c in cells if c["fraction"] is not None]
+    assert len({c["kn"] for c in grid}) == 1 and len({c["mode"] for c in grid}) >= 2
+
+
+def test_stiffness_boundary_is_located_in_every_code(quick):
+    _, _, out = quick
+    import pandas as pd
+    boundary = pd.read_csv(out / "stiffness" / "boundary.csv")
+    assert set(boundary["code"]) == set(CODES)
+    assert (boundary["bisection"] == "located").all()
+    assert ((boundary["hi"] / boundary["lo"]) <= 1.02 + 1e-12).all()
+    # the check is never unsafe by more than the bisection's bracket
+    assert (boundary["ratio"] >= 1 / 1.02).all() and (boundary["status"] == "pass").all()
 
 
 def test_tables_and_figures_are_written(quick):

@@ -12,14 +12,11 @@ trajectories part by no more than dU * t.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
 import bedload
 from bedload.engines import fluidfix, liggghts
-from bedload.errors import EngineError
 from bedload.flow import FlowTable, U_E
 from helpers import need, small_bed
 
@@ -29,19 +26,9 @@ SCENE = {"contact.normal_rule": "clip", "particles.inertia": "sphere",
          "turbulence.enabled": False}
 
 
-def need_launcher():
-    need("liggghts")
-    try:
-        fluidfix.launcher()
-    except EngineError as exc:
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"CI=true but bedload-liggghts cannot be built: {exc}")
-        pytest.skip(f"bedload-liggghts cannot be built: {exc}")
-
-
 @pytest.fixture(scope="module")
 def routes(tmp_path_factory):
-    need_launcher()
+    need("liggghts")
     scene = small_bed(**SCENE)
     return scene, {route: bedload.run(scene, engine="liggghts", route=route,
                                       out=tmp_path_factory.mktemp(route) / "run")
@@ -81,7 +68,6 @@ def test_sheared_run_parts_within_the_fit_tolerance(routes):
 def test_fix_route_runs_the_same_on_two_ranks(tmp_path):
     """The fix draws the native counter-based normals: the turbulence, and so the first
     sheared frames, do not depend on the decomposition."""
-    need_launcher()
     need("liggghts", mpirun=True)
     scene = small_bed(**{**SCENE, "turbulence.enabled": True, "bed.columns": 6,
                          "time.duration": 0.002})

@@ -49,7 +49,7 @@ def test_forced_unstable_run_blows_up_cleanly_and_keeps_frames(tmp_path):
 
 @pytest.mark.parametrize("content, message", [
     ("[contact]\nkn_ = 1.0\n", "unknown scene key 'contact.kn_' (did you mean 'kn'?)"),
-    ("[time]\ndt = -1.0\n", "'time.dt': must be > 0"),
+    ("[time]\ndt = -1.0\n", "'time.dt': must be >= 1e-12"),
     ("[time\n", "not valid TOML"),
 ])
 def test_bad_scene_is_one_line(tmp_path, content, message):

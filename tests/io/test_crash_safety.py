@@ -58,19 +58,20 @@ def _same(a, b):
 def test_sigkill_keeps_whole_chunks_and_resume_is_bit_identical(short_scene, tmp_path,
                                                                 attempt):
     """Killed at a random moment after its first checkpoint: mid-step, mid-frame or
-    mid-write, whatever the moment happens to catch."""
+    mid-write, whatever the moment happens to catch. A run that finished before the kill
+    reached it is started again with a shorter wait, so the test never ends without a
+    kill to check."""
     scene, path, full = short_scene
-    out = tmp_path / "killed"
-    proc = _start(path, out)
-    assert _wait_for_chunks(out, proc, count=1), "the run ended before it could be killed"
-    time.sleep(random.uniform(0.0, 0.4))
-    if proc.poll() is not None:
-        pytest.skip("the run finished before the random kill")
-    proc.kill()
-    proc.wait()
-    partial = bedload.open_result(out)
-    if partial.meta["status"] == "finished":  # between the poll and the kill
-        pytest.skip("the run finished before the random kill")
+    for tries in range(6):
+        out = tmp_path / f"killed{tries}"
+        proc = _start(path, out)
+        assert _wait_for_chunks(out, proc, count=1), "the run ended before it could be killed"
+        time.sleep(random.uniform(0.0, 0.4 / 2**tries))
+        proc.kill()
+        proc.wait()
+        partial = bedload.open_result(out)
+        if partial.meta["status"] != "finished":
+            break
     assert partial.meta["status"] == "running"  # it never closed
     n = len(partial.frames)
     assert 0 < n < len(full.frames)
@@ -119,9 +120,18 @@ def test_stale_lock_of_a_dead_process_is_taken_over(tmp_path):
     dead.wait()
     (out / ".lock").write_text(str(dead.pid))
     assert bedload.run(scene, out=out).meta["status"] == "finished"
-    (out / ".lock").write_text(str(os.getppid()))  # a live process holds it
-    with pytest.raises(RunDirError, match="in use by another run"):
-        bedload.run(scene, out=out, overwrite=True)
+    # a live process holds it: the OS lock (flock), not the pid in the file, decides
+    code = ("import sys, time; from pathlib import Path; from bedload.results import "
+            "take_lock; take_lock(Path(sys.argv[1])); print('held', flush=True); time.sleep(60)")
+    holder = subprocess.Popen([sys.executable, "-c", code, str(out)], stdout=subprocess.PIPE,
+                              text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(RunDirError, match="in use by another run"):
+            bedload.run(scene, out=out, overwrite=True)
+    finally:
+        holder.kill()
+        holder.wait()
 
 
 def test_unwritable_directory(tmp_path):

@@ -43,7 +43,9 @@ def test_five_cases_are_run_analysed_and_aggregated(five):
     assert set(claims["engine"]) == {"native"}
     trend = claims[claims["id"] == "fig2_moving_layer_trend"].iloc[0]
     assert trend["cases_measured"] == "0.05 0.25 0.5 1.5 3"
-    assert trend["verdict"] in ("holds", "does not hold", "undecided", "not measured")
+    # one seed has no seed spread: no claim of it is decided, and the note says why
+    assert trend["verdict"] in ("undecided", "not measured") and "one seed" in trend["note"]
+    assert not claims["verdict"].isin(["holds", "does not hold"]).any()
     assert (five / "figures" / "fig8_transport.svg").is_file()
     assert json.loads((five / "sweep.json").read_text())["wall_time_s"] > 0
 

@@ -62,14 +62,19 @@ def test_every_section_holds_data(campaign):
     assert "inputs missing" not in html
     assert "{{" not in html and "{%" not in html
     text = {k: " ".join(s["text"].split()) for k, s in sections.items()}
-    # section 6: the three suites of the quick cross-check, their figures, and a difference
-    # reported with the equivalence row that explains it (the engines' shear spring)
+    # section 6: the three suites of the quick cross-check, their figures, a row whose
+    # bound was added (the engines' shear spring), and the mutation table
     for suite in ("Suite 1: Impacts", "Suite 3: Contact forces", "Suite 5: Stiffness"):
         assert suite in text["crosscode"], suite
     assert sections["crosscode"]["images"] >= 3 and "tangential_spring" in text["crosscode"]
+    assert "width-short the periodic width one grain short yade forcing killed" in \
+        text["crosscode"]
+    assert "mutants: every wrong engine input fails a test" in text["dashboard"]
     # section 3: the map of every code and the campaign's extreme cases, judged
-    assert "kn x dt (crosscheck suite 5)" in text["stability"]
-    assert "check's verdict against the runs: the kn x dt map" in text["dashboard"]
+    assert "The map (crosscheck suite 5)" in text["stability"]
+    assert "check's verdict against the runs: the map" in text["dashboard"]
+    assert "The stability boundary located (crosscheck suite 5)" in text["stability"]
+    assert "observed / predicted critical step" in text["dashboard"]
     assert re.search(r"the paper's dt = 2e-5 s native \S+ 2e-05 \S+ \S+ unstable blew-up agree",
                      text["stability"])
     # sections 4 and 9: the sweep's windows and its trend claims
@@ -153,10 +158,10 @@ def _crosscheck(cc, campaign):
                     ignore=shutil.ignore_patterns("analysis"))
     records = [_record("impacts", "normal", "restitution", "native", 1e-4, 2e-4, "pass"),
                _record("impacts", "normal", "restitution", "yade", 3e-4, 2e-4, "fail"),
-               _record("impacts", "restitution", "restitution", "liggghts", 0.02, 1e-3,
-                       "reported", law="scene", rows=["no_tension"]),
-               _record("packing", "bed", "solid fraction", "yade", None, None, "reported",
-                       law="scene", rows=["normal_spring"])]
+               _record("impacts", "restitution", "restitution", "liggghts", 0.02, 0.025,
+                       "pass", law="scene", rows=["no_tension"]),
+               _record("packing", "bed", "solid fraction", "yade", None, None, "info",
+                       law="scene")]
     cells = [_cell("kn1e+06-dt0.5crit", "native", 1e6, 0.5, "stable", "stable", "agree"),
              _cell("kn1e+06-dt2crit", "native", 1e6, 2.0, "unstable", "blew-up", "agree"),
              _cell("kn1e+06-dt1.1crit", "yade", 1e6, 1.1, "unstable", "stable", "conservative"),
@@ -164,12 +169,12 @@ def _crosscheck(cc, campaign):
     suites = dict(
         impacts=dict(number=1, title="Impacts", wall_s=1.0, cells=0, passed=False,
                      codes=["native", "yade", "liggghts"],
-                     counts={"pass": 1, "fail": 1, "reported": 1},
+                     counts={"pass": 2, "fail": 1, "info": 0},
                      files=["impacts/impacts.csv", "impacts/force_history.png"]),
         packing=dict(number=2, title="Packing", wall_s=2.0, cells=0, passed=True,
-                     codes=["yade"], counts={"pass": 0, "fail": 0, "reported": 1}, files=[]),
+                     codes=["yade"], counts={"pass": 0, "fail": 0, "info": 1}, files=[]),
         stiffness=dict(number=5, title="Stiffness", wall_s=3.0, cells=4, passed=True,
-                       codes=["native", "yade"], counts={"pass": 0, "fail": 0, "reported": 0},
+                       codes=["native", "yade"], counts={"pass": 0, "fail": 0, "info": 0},
                        files=[]))
     runs = [dict(suite="impacts", scene="x", code="yade", scene_hash="0", dt=1e-6,
                  n_particles=74, status="finished", error="", wall_s=4.5,
@@ -178,7 +183,7 @@ def _crosscheck(cc, campaign):
         schema=SCHEMA, bedload_version="0", created="2026-01-01T00:00:00+00:00",
         machine={}, quick=True, codes=["native", "yade", "liggghts"],
         engine_versions={"yade": "yade 2023.02a"}, tolerances="t.toml", wall_s=12.5,
-        passed=False, counts={"pass": 1, "fail": 1, "reported": 2}, suites=suites,
+        passed=False, counts={"pass": 2, "fail": 1, "info": 1}, suites=suites,
         records=records, cells=cells, runs=runs, tolerance_reasons={},
         gaps=[dict(suite="packing", test="bed", what="energy history",
                    why="chaotic after the first collisions")])))
@@ -244,21 +249,23 @@ def test_report_reads_the_contract_of_analysis_sweep_crosscheck_and_bench(campai
     # the paper's figures: Figs. 4-7 and 9-11 drawn, none reported missing
     figs = sections["paper-figures"]
     assert not figs["missing"] and figs["images"] >= 2 + 8 + 1
-    # cross-check: the suites, each code's worst error over tolerance, the reported row
-    # and what explains it, the value without a tolerance, the figure, folded CSV, gaps
-    assert "1 impacts Impacts native, yade, liggghts 1 1 1 0 1 failed" in text["crosscode"]
+    # cross-check: the suites, each code's worst error over tolerance, a row whose bound
+    # was added, the value without a tolerance, the figure, folded CSV, gaps
+    assert "1 impacts Impacts native, yade, liggghts 2 1 0 0 1 failed" in text["crosscode"]
     assert "normal restitution own 2 0.5 1.5 (fail)" in text["crosscode"]
-    assert "20 (reported) no_tension" in text["crosscode"]
-    assert "0.5 (reported) normal_spring" in text["crosscode"]
+    assert "restitution restitution scene 1 0.8 no_tension" in text["crosscode"]
+    assert "0.5 (info)" in text["crosscode"]
     assert sections["crosscode"]["images"] == 1 and "Table impacts/impacts.csv" in \
         text["crosscode"]
     assert "energy history chaotic after the first collisions" in text["crosscode"]
     assert "impacts: normal, restitution exact impacts.restitution 0.5 of tol. " \
         "1.5 of tol.; 1 fail fail" in text["dashboard"]
-    assert "impacts: restitution, restitution" not in text["dashboard"]  # reported only
+    assert "impacts: restitution, restitution exact impacts.restitution 0.8 of tol. " \
+        "(bounds: no_tension) pass" in text["dashboard"]
+    assert "packing: bed, solid fraction" not in text["dashboard"]  # info only
     # the stiffness map and the paper's case against the check
     assert sections["stability"]["images"] == 1
-    assert "the kn x dt map what the forced runs do no unsafe step 2 agree 1 conservative " \
+    assert "the map what the forced runs do no unsafe step 2 agree 1 conservative " \
         "pass" in text["dashboard"]
     assert "paper-dt-2e-5 native 9.45e+06" in text["stability"]
     # what was run: the sweep and the cross-check's run, which is not a run of the report

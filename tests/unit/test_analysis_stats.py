@@ -74,3 +74,35 @@ def test_an_entry_one_block_holds_has_no_error():
     assert est[0] == 15.0 and np.isnan(err[0])
     assert est[1] == 40.0 / 3.0 and np.isfinite(err[1]) and err[1] > 1.0
     assert np.isfinite(err[2]) and 0.1 < err[2] < 1.0
+
+
+def exact_error_of_mean(n, phi=PHI):
+    """The exact standard error of the mean of n samples of a stationary AR(1) series."""
+    k = np.arange(1, n)
+    return np.sqrt((1 + 2 * np.sum((1 - k / n) * phi**k)) / (n * (1 - phi**2)))
+
+
+def test_blocks_shorter_than_the_correlation_are_corrected():
+    """phi = 0.99 (tau_int = 99.5 samples) in 2000 samples: the ten blocks are two tau_int
+    long, and their spread is a quarter below the exact error of the mean; the correction
+    for short blocks brings it within 12 % (the error without it, the mutant, fails the
+    first assert)."""
+    rng = np.random.default_rng(6)
+    corrected, plain, grown = [], [], []
+    for _ in range(100):
+        x = ar1(2000, rng, phi=0.99)
+        blocks = choose_blocks(x.size, 1.0, x)
+        sums = dict(x=block_sums(x, blocks), n=block_sums(np.ones_like(x), blocks))
+        mean = lambda s: ratio(s["x"], s["n"])  # noqa: E731
+        assert blocks.limited
+        grown.append(blocks.inflation)
+        corrected.append(float(jackknife(mean, sums, inflation=blocks.inflation)[1]))
+        plain.append(float(jackknife(mean, sums)[1]))
+    exact = exact_error_of_mean(2000, 0.99)
+    rms = [np.sqrt(np.mean(np.square(e))) / exact for e in (corrected, plain)]
+    print(f"\n[short blocks] rms error / exact: corrected {rms[0]:.3f}, plain {rms[1]:.3f}, "
+          f"mean inflation {np.mean(grown):.3f}")
+    assert rms[0] == pytest.approx(1.0, abs=0.12)
+    assert rms[1] < 0.8
+    assert np.mean(grown) > 1.15
+    assert choose_blocks(20000, 1.0, ar1(20000, rng)).inflation == pytest.approx(1.05, abs=0.01)

@@ -12,7 +12,8 @@ import pytest
 from bedload import Scene
 from bedload.constants import REST_SPEED
 from bedload.crosscheck import contact_forces, packing, stiffness
-from bedload.crosscheck.tolerances import ROWS, Tolerance, ToleranceError, judge, load
+from bedload.crosscheck.tolerances import (ROWS, RowBound, Tolerance, ToleranceError,
+                                          judge, load)
 from bedload.crosscheck.variants import ENGINE_EQUIVALENT, engine_equivalent
 from bedload.engines import equivalence
 from crosscheck_helpers import fake_result
@@ -43,17 +44,53 @@ def _table(**treatments):
             for row in ROWS}
 
 
-def test_a_difference_beyond_tolerance_fails_unless_a_law_row_explains_it():
-    tol = Tolerance("t", 1e-3, "relative", "why", rows=("inertia",))
+def test_a_row_adds_its_bound_and_nothing_more():
+    """Pass or fail only: a row that is not exact adds its bound to the tolerance. The
+    mutant is the old rule, under which any exceedance with a non-exact row was
+    'reported': here 1.01 against 1.0 with a bound of 0.5 % fails."""
+    tol = Tolerance("t", 1e-3, "relative", "why", rows=("inertia",),
+                    bounds={"inertia": RowBound(5e-3, "same", "measured")})
     inside = judge(tol, 1.0005, 1.0, _table(inertia="approximated"))
-    assert inside["status"] == "pass" and inside["explained_by"] == []
-    explained = judge(tol, 1.01, 1.0, _table(inertia="approximated"))
-    assert explained["status"] == "reported" and explained["explained_by"] == ["inertia"]
-    assert judge(tol, 1.01, 1.0, _table())["status"] == "fail"
-    assert judge(tol, 1.01, 1.0, None)["status"] == "fail"  # the native model
-    # against the code's own law no row can explain a difference
-    own = judge(tol, 1.01, 1.0, _table(inertia="approximated"), own_law=True)
-    assert own["status"] == "fail"
+    assert inside["status"] == "pass" and inside["tolerance"] == pytest.approx(6e-3)
+    within_bound = judge(tol, 1.005, 1.0, _table(inertia="approximated"))
+    assert within_bound["status"] == "pass" and within_bound["explained_by"] == ["inertia"]
+    assert within_bound["rows_detail"][0]["bound"] == pytest.approx(5e-3)
+    beyond = judge(tol, 1.01, 1.0, _table(inertia="approximated"))
+    assert beyond["status"] == "fail" and beyond["explained_by"] == ["inertia"]
+    # an exact row adds nothing: 1.005 fails where the engine follows the scene
+    assert judge(tol, 1.005, 1.0, _table())["status"] == "fail"
+    assert judge(tol, 1.005, 1.0, None)["status"] == "fail"  # the native model
+    # against the code's own law no row adds a bound
+    assert judge(tol, 1.005, 1.0, _table(inertia="approximated"), own_law=True)["status"] \
+        == "fail"
+    assert {judge(tol, v, 1.0, _table(inertia="approximated"))["status"]
+            for v in np.linspace(0.9, 1.1, 41)} == {"pass", "fail"}
+
+
+def test_bounds_relative_and_from_the_case():
+    rel = Tolerance("q", 3.0, "normalised", "why", rows=("slip_rule",),
+                    bounds={"slip_rule": RowBound(0.02, "relative", "2 zeta")})
+    # 2 % of q* = 10 is 0.2 = 0.4 combined errors of 0.5: allowed 3.4 errors, 1.7
+    assert judge(rel, 11.7, 10.0, _table(slip_rule="approximated"), norm=0.5)["status"] \
+        == "pass"
+    assert judge(rel, 11.8, 10.0, _table(slip_rule="approximated"), norm=0.5)["status"] \
+        == "fail"
+    case = Tolerance("c", 0.0, "absolute", "why", rows=("no_tension",),
+                     bounds={"no_tension": RowBound(None, "same", "closed forms")})
+    table = _table(no_tension="approximated")
+    assert judge(case, 0.03, 0.0, table, case_bounds={"no_tension": 0.03})["status"] == "pass"
+    assert judge(case, 0.031, 0.0, table, case_bounds={"no_tension": 0.03})["status"] == "fail"
+    with pytest.raises(ToleranceError, match="comes from the case"):
+        judge(case, 0.03, 0.0, table)
+
+
+def test_a_row_without_a_bound_is_refused(tmp_path):
+    path = tmp_path / "t.toml"
+    path.write_text('[s.q]\nvalue = 1.0\nerror = "relative"\nreason = "r"\nrows = ["inertia"]\n')
+    with pytest.raises(ToleranceError, match="needs a bound"):
+        load(path)
+    path.write_text(path.read_text() + '[s.q.bounds.inertia]\nvalue = 0.1\nreason = "m"\n')
+    assert load(path)["s.q"].bounds["inertia"].value == 0.1
 
 
 def test_errors_scales_and_the_time_step_check():
@@ -67,6 +104,11 @@ def test_errors_scales_and_the_time_step_check():
     # a tolerance below the time-step error measured by a dt halving is a failure
     late = judge(norm, 1.1, 1.0, None, norm=0.5, scale=0.3, dt_error=0.4)
     assert late["status"] == "fail" and "dt halving" in late["judge_note"]
+    assert judge(norm, 1.1, 1.0, _table(), norm=0.5, scale=0.3, dt_error=0.4,
+                 own_law=True)["status"] == "fail"
+    # against the scene's law the step is judged by the own-law record of the case
+    assert judge(norm, 1.1, 1.0, _table(), norm=0.5, scale=0.3, dt_error=0.4)["status"] \
+        == "pass"
     with pytest.raises(ToleranceError):
         judge(norm, 1.1, 1.0, None, norm=0.5)  # scaled, but no scale given
 
@@ -83,22 +125,53 @@ def test_engine_equivalent_keys():
 
 
 # -- suite 5: classification ----------------------------------------------------------
-SCENE = stiffness.map_scene(1e7, 0.5)
+BED = stiffness.Column("bed", 0.1, "sphere")
+SCENE = stiffness.map_scene(BED, 0.5)
 
 
-@pytest.mark.parametrize("status", ["blown-up", "failed"])
-def test_a_stopped_run_blew_up(status):
-    observed, reason, _ = stiffness.classify(status, "why", None, SCENE, True)
-    assert observed == "blew-up" and "why" in reason
+def _outcome(status, error="", result=None):
+    from pathlib import Path
+
+    from bedload.crosscheck.context import Outcome
+    return Outcome("cell", "native", SCENE, status, result, error, 1.0, Path("/nonexistent"))
+
+
+def _finished(vmax_packing, vmax_quiet, overlap_max):
+    """A finished run's record: fake_result's energy and contacts, and frames as the
+    scene's schedule has them (every grain, at rest, above the fixed row)."""
+    from bedload.crosscheck.evidence import expected_frames
+    result = fake_result(vmax_packing, vmax_quiet, overlap_max)
+    n, due = SCENE.n_particles, expected_frames(SCENE)
+    fixed = np.arange(n) < SCENE.bed.columns
+    result.frames = pd.DataFrame(dict(
+        t=np.repeat(np.arange(due) * 1e-3, n), id=np.tile(np.arange(n), due), x=0.0,
+        y=np.tile(np.where(fixed, 0.0, 0.005), due), vx=0.0, vy=0.0, omega=0.0,
+        fixed=np.tile(fixed, due)))
+    return _outcome("finished", result=result)
+
+
+def test_a_crash_is_a_failed_run_and_a_time_out_undecided_never_blow_ups():
+    """The old classification called both "blew-up", which agreed with a predicted
+    instability whatever the engine did."""
+    observed, reason, _ = stiffness.observe(
+        _outcome("failed", "LIGGGHTS failed with exit code 1 (log x)"), True)
+    assert observed == "failed" and "exit code 1" in reason
+    assert stiffness.agreement(False, observed) == "failed"
+    observed, _, _ = stiffness.observe(_outcome("failed", "YADE timed out after 22 s"), True)
+    assert observed == "timed-out" and stiffness.agreement(False, observed) == "undecided"
+
+
+def test_the_native_diagnosis_is_a_blow_up():
+    observed, reason, _ = stiffness.observe(
+        _outcome("blown-up", "blow-up at t = 0.1 s: particle 3 shows a speed"), True)
+    assert observed == "blew-up" and "particle 3" in reason
 
 
 def test_a_bed_still_moving_after_settling_is_inaccurate():
-    observed, reason, values = stiffness.classify(
-        "finished", "", fake_result(0.1, 2 * REST_SPEED, 1e-9), SCENE, True)
+    observed, reason, values = stiffness.observe(_finished(0.1, 2 * REST_SPEED, 1e-9), True)
     assert observed == "inaccurate" and "not at rest" in reason
     # a sheared cell is not asked to come to rest
-    assert stiffness.classify("finished", "", fake_result(0.1, 2 * REST_SPEED, 1e-9),
-                              SCENE, False)[0] == "stable"
+    assert stiffness.observe(_finished(0.1, 2 * REST_SPEED, 1e-9), False)[0] == "stable"
 
 
 def test_an_overlap_past_the_energy_bound_is_inaccurate():
@@ -106,28 +179,33 @@ def test_an_overlap_past_the_energy_bound_is_inaccurate():
     # 2 v sqrt(m / kn) + N W / kn, worked out by hand
     m, kn = SCENE.mass, SCENE.contact.kn
     assert bound == pytest.approx(2 * 0.1 * math.sqrt(m / kn) + SCENE.n_loose * SCENE.weight / kn)
-    assert stiffness.classify("finished", "", fake_result(0.1, 0.5 * REST_SPEED, 1.01 * bound),
-                              SCENE, True)[0] == "inaccurate"
-    assert stiffness.classify("finished", "", fake_result(0.1, 0.5 * REST_SPEED, 0.99 * bound),
-                              SCENE, True)[0] == "stable"
+    assert stiffness.observe(_finished(0.1, 0.5 * REST_SPEED, 1.01 * bound), True)[0] == \
+        "inaccurate"
+    assert stiffness.observe(_finished(0.1, 0.5 * REST_SPEED, 0.99 * bound), True)[0] == \
+        "stable"
 
 
 @pytest.mark.parametrize("predicted, observed, expected", [
     (True, "stable", "agree"), (True, "inaccurate", "unsafe"), (True, "blew-up", "unsafe"),
     (False, "stable", "conservative"), (False, "inaccurate", "agree"),
-    (False, "blew-up", "agree")])
+    (False, "blew-up", "agree"), (False, "timed-out", "undecided"),
+    (True, "timed-out", "undecided"), (False, "failed", "failed")])
 def test_agreement_with_the_check(predicted, observed, expected):
     assert stiffness.agreement(predicted, observed) == expected
 
 
 def test_map_cells_sit_at_their_fraction_of_the_checks_step():
     from bedload.stability import verdict
-    for kn in (1e5, 1e9):
-        scene = stiffness.map_scene(kn, 2.0)
+    for col in stiffness.COLUMNS_FULL:
+        scene = stiffness.map_scene(col, 2.0)
         assert scene.time.dt / verdict(scene)[1]["dt_crit"] == pytest.approx(2.0, rel=1e-9)
-        # one damping ratio at every kn
+        assert scene.contact.kn == stiffness.KN  # one kn: the columns differ in kind
+    for col in (BED, stiffness.Column("bed", 0.5, "sphere")):
+        scene = stiffness.map_scene(col, 2.0)
         zeta = scene.contact.eta_n / (2 * math.sqrt(0.5 * scene.mass * scene.contact.kn))
-        assert zeta == pytest.approx(stiffness.MAP_ZETA)
+        assert zeta == pytest.approx(col.zeta)
+    names = [c.name for c in stiffness.COLUMNS_FULL]
+    assert len(set(names)) == len(names)
 
 
 # -- suites 2 and 3: geometry and statics -------------------------------------------
@@ -168,3 +246,47 @@ def test_rest_bound_follows_the_fastest_grain():
     assert contact_forces.rest_bound(frames, scene, 0.01) == pytest.approx(
         2 * 5e-6 * scene.mass / (scene.weight * 0.01))
     assert np.isfinite(contact_forces.rest_bound(frames, scene, 0.01))
+
+
+# -- suite 2's path against the native ensemble, and a run that did not finish ----------
+def _packing_ctx(tmp_path):
+    from bedload.crosscheck.context import Context
+    ctx = Context(out=tmp_path, codes=("native", "yade"), quick=True, tolerances=load())
+    ctx.suite = "packing"
+    return ctx
+
+
+def _path_status(tmp_path, t_rest_yade):
+    """The verdict of YADE's time to rest against six native packings (t_rest 0.14 s, sd
+    0.01 s)."""
+    scene = engine_equivalent(packing.bed_scene(True))
+    base = dict(vmax_quiet=1e-9, vmean_quiet=1e-10, drift=1e-15, t_rest=0.14, t_decay=-0.2,
+                solid_fraction=packing.hexagonal_fraction(scene), coordination=4.8,
+                between_rows=packing.lattice_coordination(scene))
+    members = pd.DataFrame([dict(base, t_rest=0.14 + 0.01 * k) for k in (-1.5, -1, 0, 0, 1, 1.5)])
+    ctx = _packing_ctx(tmp_path)
+    packing._compare(ctx, "bed", scene, {"native": base, "yade": dict(base, t_rest=t_rest_yade)},
+                     members)
+    rec, = [r for r in ctx.records if r["tolerance_name"] == "packing.time_to_rest"]
+    return rec
+
+
+def test_a_path_is_judged_against_the_ensembles_spread(tmp_path):
+    """Two ensemble sd from the mean passes; eight fails (the mutant: the old tolerance
+    of one frame reported either, and failed neither)."""
+    assert _path_status(tmp_path / "a", 0.16)["status"] == "pass"
+    far = _path_status(tmp_path / "b", 0.22)
+    assert far["status"] == "fail" and far["reference_kind"] == "native ensemble of 6"
+
+
+def test_a_run_that_did_not_finish_fails_its_suite(tmp_path):
+    """The mutant: the old context recorded a gap, and the suite passed."""
+    from bedload.crosscheck.context import Outcome
+    from bedload.crosscheck.output import summary
+    ctx = _packing_ctx(tmp_path)
+    ctx.failed_run(Outcome("bed", "yade", packing.bed_scene(True), "failed", None,
+                           "yade failed with exit code 1", 1.0, tmp_path / "run"))
+    rec, = ctx.records
+    assert rec["status"] == "fail" and rec["outcome"] == "failed"
+    done = summary(ctx, {"packing": packing}, {"packing": 1.0}, 1.0, version="0")
+    assert not done["passed"] and done["counts"]["fail"] == 1

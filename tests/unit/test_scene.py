@@ -52,7 +52,7 @@ def test_replace_returns_validated_new_scene():
     ({"bed": {"columns": 5.5}}, r"'bed.columns': must be int"),
     ({"fluid": {"enabled": 1}}, r"'fluid.enabled': must be bool"),
     ({"contact": {"kn": -3.0}}, r"'contact.kn': must be > 0"),
-    ({"time": {"dt": 0}}, r"'time.dt': must be > 0"),
+    ({"time": {"dt": 0}}, r"'time.dt': must be >= 1e-12"),
     ({"contact": {"kn": math.inf}}, r"'contact.kn': must be finite"),
     ({"fluid": {"exposure": "edge"}}, r"'fluid.exposure': must be one of area, centre"),
     ({"turbulence": {"renewal_time": "long"}}, r"'turbulence.renewal_time'"),

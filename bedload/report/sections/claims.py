@@ -1,7 +1,10 @@
 """Section 9, the paper's claims: every checkable sentence of the paper as the analysis
 judged it (bedload.analysis.claims), with its verdict: holds, does not hold (each by two
-errors or more), undecided (between), not measured (the quantity is undefined). First
-the sweeps' judgement on the seeds' means over all their cases (sweep_claims.csv, the
+errors or more), undecided (between, or where the measurement cannot decide: a sweep's
+single seed, a result without contact starts between frames, its note says which), not
+measured (the quantity is undefined), built into the model (the model makes it true
+wherever grains move: the measurement's own verdict stands beside it). First the
+sweeps' judgement on the seeds' means over all their cases (sweep_claims.csv, the
 trends included), then every analysed run's own (claims.csv; a run judges no trend)."""
 
 from __future__ import annotations
@@ -11,14 +14,15 @@ from pathlib import Path
 import pandas as pd
 
 from ..cases import shown
+from ...analysis.claims import BUILT_IN
 from ..inputs import VERDICTS
 from ..page import Cell, Details, Missing, Section, Table, Text, num, pm
 
 ANCHOR = "claims"
 VERDICT_CSS = {"holds": "pass", "does not hold": "fail", "undecided": "warn",
-               "not measured": ""}
+               "not measured": "", BUILT_IN: ""}
 OPTIONAL = ("paper_value", "comparison", "tolerance", "measured_err", "margin",
-            "cases_measured", "note", "reading", "sentence")
+            "measured_verdict", "cases_measured", "note", "built_in", "reading", "sentence")
 
 
 def build(inputs) -> Section:
@@ -27,9 +31,14 @@ def build(inputs) -> Section:
                       "the range of a trend), the quantity, the paper's value and comparison, "
                       "the measured value with its error, the margin in errors from the edge "
                       "of the claim's band (positive inside), and the verdict: holds or does "
-                      "not hold by two errors or more, undecided between, not measured where "
-                      "the quantity is undefined. A claim the model does not reproduce reads "
-                      "'does not hold', with the value measured.")
+                      "not hold by two errors or more, undecided between or where the "
+                      "measurement cannot decide (one seed, no contact starts between "
+                      "frames: the note says), not measured where the quantity is "
+                      "undefined, built into the model where the model makes the sentence "
+                      "true wherever grains move (the measured verdict beside it). A claim "
+                      "the model does not reproduce reads 'does not hold', with the value "
+                      "measured. Every claim has a constructed input on which it must not "
+                      "hold (tests/unit/test_claims_counterfactual.py).")
     sweeps = inputs.sweep_claims
     runs = [_complete(r.analysis.claims).assign(code=r.code, run=shown(r.dir, inputs.roots))
             for r in inputs.runs if r.analysis and r.analysis.claims is not None]
@@ -69,7 +78,8 @@ def _sweep_tables(claims: pd.DataFrame, roots) -> list:
 
 
 def _counts(claims: pd.DataFrame) -> str:
-    return ", ".join(f"{int((claims['verdict'] == v).sum())} {v}" for v in VERDICTS)
+    verdicts = list(VERDICTS) + [v for v in (BUILT_IN,) if v not in VERDICTS]
+    return ", ".join(f"{int((claims['verdict'] == v).sum())} {v}" for v in verdicts)
 
 
 def _table(claims: pd.DataFrame, extra: str | None, caption: str = "") -> Table:
@@ -79,12 +89,16 @@ def _table(claims: pd.DataFrame, extra: str | None, caption: str = "") -> Table:
                                                if _given(r["cases_measured"]) else ""),
                      r["quantity"], _paper(r), r["code"], _measured(r), num(r["margin"], 3),
                      Cell(r["verdict"], VERDICT_CSS.get(r["verdict"], "")),
+                     r["measured_verdict"] if _given(r["measured_verdict"])
+                     and r["measured_verdict"] != r["verdict"] else "",
                      *([r[extra]] if extra else []),
-                     Cell(" ".join(str(r[k]) for k in ("reading", "note") if _given(r[k])),
-                          "prose"), Cell(str(r["sentence"]), "prose")])
+                     Cell(" ".join(str(r[k]) for k in ("reading", "note") if _given(r[k]))
+                          + (f" Built into the model: {r['built_in']}."
+                             if _given(r["built_in"]) else ""), "prose"),
+                     Cell(str(r["sentence"]), "prose")])
     return Table(["claim", "tau*", "quantity", "the paper", "code", "measured",
-                  "margin (errors)", "verdict", *([extra] if extra else []), "read as",
-                  "the paper's sentence"], rows, caption)
+                  "margin (errors)", "verdict", "the measurement alone",
+                  *([extra] if extra else []), "read as", "the paper's sentence"], rows, caption)
 
 
 def _given(value) -> bool:

@@ -17,11 +17,11 @@ from ..page import Cell, Check, Details, Heading, Missing, Section, Table, Text,
 
 ANCHOR = "crosscode"
 TABLE_ROWS = 200  # rows of a cross-check CSV shown (folded) on the page
-STATUS_CSS = {"pass": "pass", "fail": "fail", "reported": "warn"}
+STATUS_CSS = {"pass": "pass", "fail": "fail", "info": ""}
 RECORD_COLUMNS = (("test", "test"), ("case", "case"), ("quantity", "quantity"),
                   ("code", "code"), ("law", "law"), ("value", "value"),
                   ("reference", "reference"), ("error", "error"), ("tolerance", "tolerance"),
-                  ("status", "status"), ("explained_by", "explained by"), ("note", "note"))
+                  ("status", "status"), ("explained_by", "rows bounded"), ("note", "note"))
 
 
 def build(inputs) -> Section:
@@ -30,18 +30,47 @@ def build(inputs) -> Section:
                       "`bedload crosscheck` against exact results and against the native "
                       "model (summary.json): per suite the worst error over its tolerance "
                       "of each test, quantity, code and law ('own': the law the code "
-                      "integrates; 'scene': the scene's, where a difference beyond the "
-                      "tolerance is reported with the equivalence rows that explain it), "
+                      "integrates; 'scene': the scene's, where the bounds of the "
+                      "equivalence rows that are not exact add to the tolerance; every "
+                      "comparison passes or fails, 'info' is a measured value with no "
+                      "verdict), "
                       "every record folded beneath, the suite's figures and tables, and "
                       "the comparisons it could not make.")
     if not inputs.crosschecks:
-        return section.add(Missing("cross-check results (summary.json)",
-                                   "bedload crosscheck --out DIR"))
+        section.add(Missing("cross-check results (summary.json)",
+                            "bedload crosscheck --out DIR"))
     for xc in inputs.crosschecks:
         section.add(*_overview(xc, inputs.roots))
         for name, suite in _suites(xc.summary):
             section.add(*_suite(xc, name, suite, inputs.roots))
+    section.add(*_mutants(inputs))
     return section
+
+
+def _mutants(inputs) -> list:
+    """The mutation table: each wrong input given to an engine, and the tests it failed."""
+    blocks = [Heading("Mutants: the verification verified", f"{ANCHOR}-mutants")]
+    if not inputs.mutants:
+        return blocks + [Missing("the mutation score (mutants.json)",
+                                 "bedload crosscheck --mutants --out DIR")]
+    for where, record in inputs.mutants:
+        rows = [[r.get("mutant", ""), r.get("what", ""), r.get("engine", ""),
+                 ", ".join(r.get("suites", [])),
+                 Cell("killed", "pass") if r.get("killed") else Cell("SURVIVED", "fail"),
+                 "; ".join(r.get("killed_by", [])[:4])
+                 + (f"; ... {len(r['killed_by']) - 4} more" if len(r.get("killed_by", [])) > 4
+                    else ""), num(r.get("wall_s"), 3)]
+                for r in record["mutants"]]
+        blocks.append(Text(f"{shown(where, inputs.roots)}: {record.get('killed', 0)} killed, "
+                           f"{record.get('survived', 0)} survived."
+                           + "".join(f" Not run: {r.get('mutant')} in {r.get('engine')} "
+                                     f"({r.get('why')})."
+                                     for r in record.get("not_applicable", []))))
+        blocks.append(Table(["mutant", "the engine is given", "engine", "suites", "result",
+                             "failed tests", "wall (s)"], rows,
+                            "Each mutant runs the quick suites with one engine given the "
+                            "wrong input; it is killed when a comparison fails"))
+    return blocks
 
 
 def _suites(summary: dict) -> list:
@@ -110,7 +139,7 @@ def _worst_table(records: pd.DataFrame) -> Table:
                  for c in codes]
         rows.append([*key, int(g["n"].sum()), *cells,
                      ", ".join(sorted({x for rs in g["rows"] for x in rs}))])
-    return Table(["test", "quantity", "law", "records", *codes, "explained by"], rows,
+    return Table(["test", "quantity", "law", "records", *codes, "rows bounded"], rows,
                  "Worst error over its tolerance of each test, quantity and law, per code; "
                  "where no tolerance applies, the value (and its reference). 'own': against "
                  "the law the code integrates, 'scene': against the scene's")
@@ -180,35 +209,33 @@ def _csv(path, name: str):
 
 def checks(inputs) -> list:
     """One row per suite, test and quantity of each cross-check: each code's worst error
-    over its tolerance among the records judged (pass or fail), and how many were
-    reported with the rows that explain them; failed where any record fails. Tests with
-    only reported values (no tolerance, or explained by the equivalence table) are left
-    to the section."""
+    over its tolerance (with the bounds of the rows it names) among the records judged,
+    and the rows bounded; failed where any record fails. Measured values with no verdict
+    ('info') are left to the section."""
     keys = ["suite", "test", "quantity"]
     out = []
     for xc in inputs.crosschecks:
         records = xc.records
         if not len(records):
             continue
-        reported = records["status"] == "reported"
-        judged = worst(records[~reported], keys + ["code"])
-        explained = {tuple(g[k] for k in keys + ["code"]): g for g in
-                     worst(records[reported], keys + ["code"]).to_dict("records")}
+        judged = worst(records[records["status"] != "info"], keys + ["code"])
         for key, g in judged.groupby(keys, sort=False):
             rows = records[(records[keys] == pd.Series(key, index=keys)).all(axis=1)]
             errors = {}
             for r in g.to_dict("records"):
-                text = f"{_ratio(r['ratio']) or '-'} of tol." + \
-                    (f"; {r['fail']} fail" if r["fail"] else "")
-                more = explained.get((*key, r["code"]))
-                if more:
-                    text += f"; {more['reported']} reported" + \
-                        (f" ({', '.join(more['rows'])})" if more["rows"] else "")
-                errors[r["code"]] = text
+                errors[r["code"]] = f"{_ratio(r['ratio']) or '-'} of tol." + \
+                    (f"; {r['fail']} fail" if r["fail"] else "") + \
+                    (f" (bounds: {', '.join(r['rows'])})" if r["rows"] else "")
             out.append(Check(f"{key[0]}: {key[1]}, {key[2]}", _words(rows, "reference_kind")
                              or "the native model", _words(rows, "tolerance_name"), errors,
                              not g["fail"].sum(), ANCHOR,
                              f"#{suite_anchor(xc, key[0], inputs.roots)}"))
+    for _, record in inputs.mutants:
+        out.append(Check("mutants: every wrong engine input fails a test",
+                         "bedload crosscheck --mutants", "every mutant killed",
+                         {"all": f"{record.get('killed', 0)} killed, "
+                                 f"{record.get('survived', 0)} survived"},
+                         not record.get("survived", 1), ANCHOR, f"#{ANCHOR}-mutants"))
     return out
 
 

@@ -2,7 +2,9 @@
 against tau*, from the flux and from the seam crossings (transport.json), beside the
 empirical formulas (bedload.analysis.formulas); and its sensitivity to the scene keys a
 variant changes (the turbulence renewal time, the flow origin offset, the exposure),
-each against the paper's case at the same tau*."""
+each against the paper's case at the same tau*. A seed mean's error is the larger of the
+runs' errors propagated and the seeds' spread over sqrt(n) (bedload.analysis.stats); beside
+q* stands each window's stationarity test (transport.json's `stationary`, `drift_z`)."""
 
 from __future__ import annotations
 
@@ -11,7 +13,8 @@ import math
 import numpy as np
 
 from ...analysis import formulas
-from ..cases import case_of, groups, in_words, longest, seed_mean, setting, variant_of
+from ...analysis.stats import seed_mean
+from ..cases import case_of, groups, in_words, longest, setting, variant_of
 from ..figures import embed, panels, style
 from ..page import Cell, Check, Missing, Section, Table, num, pm
 
@@ -20,8 +23,23 @@ AGREE_SIGMAS = 2.0  # flux and crossings agree within this many combined errors
 
 
 def _rate(runs, key="q_star"):
-    return seed_mean([r.analysis.transport[key] for r in runs],
-                     [r.analysis.transport[f"{key}_err"] for r in runs])
+    mean, err, _ = seed_mean([r.analysis.transport[key] for r in runs],
+                             [r.analysis.transport[f"{key}_err"] for r in runs])
+    return mean, err
+
+
+def _steady(runs) -> Cell:
+    """The runs' stationarity tests: every window steady, or which were not (seed: the
+    halves' difference in combined errors); a run analysed before the test has none."""
+    tested = [r for r in runs if "stationary" in r.analysis.transport]
+    if not tested:
+        return Cell("not tested", "warn")
+    drifting = [r for r in tested if not r.analysis.transport["stationary"]]
+    if not drifting:
+        return Cell(f"steady ({len(tested)} of {len(runs)})", "pass")
+    return Cell("NOT STATIONARY: " + ", ".join(
+        f"seed {r.scene.run.seed} (drift {num(r.analysis.transport['drift_z'], 2)})"
+        for r in drifting) + f" of {len(runs)}", "fail")
 
 
 def analysed(inputs):
@@ -56,8 +74,10 @@ def _rate_figure(runs) -> list:
         for key, group in groups(of_code, lambda r: setting(r.scene)).items():
             flux, crossings = _rate(group), _rate(group, "q_star_crossings")
             t = group[0].analysis.transport
-            rows.append([f"{tau:g}", code, in_words(key), len(group), pm(*flux), pm(*crossings),
-                         f"{num(t['t_from'])} .. {num(t['t_to'])}", _agreement(flux, crossings),
+            rows.append([f"{tau:g}", code, in_words(key), len(group), pm(*flux), _steady(group),
+                         pm(*crossings), f"{num(t['t_from'])} .. {num(t['t_to'])}"
+                         + (" (from the data)" if t.get("window_rule") == "data" else ""),
+                         _agreement(flux, crossings),
                          "yes" if key == setting(drawn[0].scene) else ""])
         flux, crossings = _rate(drawn), _rate(drawn, "q_star_crossings")
         st = style(code)
@@ -80,10 +100,11 @@ def _rate_figure(runs) -> list:
            ylim=(max(1e-4, min(measured + [top]) / 30.0), top))
     ax.legend(fontsize=6)
     return [embed(fig, "Fig. 8: transport rate against tau*, with the empirical formulas"),
-            Table(["tau*", "code", "runs of", "seeds", "q* (flux)", "q* (crossings)",
-                   "window (s)", "flux and crossings", "in the figure"], rows,
+            Table(["tau*", "code", "runs of", "seeds", "q* (flux)", "stationarity",
+                   "q* (crossings)", "window (s)", "flux and crossings", "in the figure"], rows,
                   "Transport rate of each case, code and setting; the figure shows the "
-                  "setting that averaged longest"),
+                  "setting that averaged longest; stationarity: the q* of each window's "
+                  "halves differ by at most three combined errors"),
             Table(["formula", "form", "a", "tau_c", "exponent", "source"],
                   [[f.name, f.form, num(f.a), num(f.tau_c), num(f.exponent), f.source]
                    for f in table.itertuples()],

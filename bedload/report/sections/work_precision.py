@@ -1,12 +1,15 @@
 """Section 4, error against run time. For each quantity with a known answer the error
-against the closed form as dt changes, against the wall time of the run, every code on
-one log-log plot with its observed order (work_precision.csv); for the statistical
+against the closed form as dt changes, against the marginal time of the run (its wall
+time less that of the same scene cut short, so that an engine's start-up cancels; the
+whole wall time where a table has no marginal time), every code on one log-log plot with
+its observed order (work_precision.csv); for the statistical
 quantities (q*, profiles) the standard error against simulated duration and wall time
 (transport.json and profiles.csv of analysed runs)."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -22,9 +25,11 @@ GUIDES = (1, 2)  # orders of the guide lines: error ~ (wall time)^-p when wall ~
 def build(inputs) -> Section:
     section = Section(ANCHOR, "Error against run time",
                       "Known answers: the relative error against the closed form at each dt, "
-                      "against the wall time of the run, with the order observed from the "
-                      "slope of log(error) against log(dt); the wall time is the whole run's "
-                      "(an engine's start-up included). Statistical answers: the standard "
+                      "down to the production steps (1e-6 s native, 2e-6 s engines), against "
+                      "the marginal time of the run (its wall time less that of the same "
+                      "scene cut to an eighth of its steps: an engine's start-up cancels), "
+                      "with the order observed from the slope of log(error) against "
+                      "log(dt). Statistical answers: the standard "
                       "error of q* and of the profiles against the simulated duration and "
                       "the wall time.")
     wp = inputs.work_precision
@@ -34,11 +39,71 @@ def build(inputs) -> Section:
     else:
         section.add(*_known_answers(wp))
     section.add(*_statistical(inputs))
+    section.add(*_dt_study(inputs))
     return section
+
+
+def dt_study(inputs):
+    """q* against dt: the sweeps that set time.dt (sweep.json `settings`), their seeds'
+    mean q* and its error (transport.csv), for each code and case run at two dt or more;
+    rows (code, case, dt, seeds, q*, error)."""
+    import pandas as pd
+    rows = []
+    for where, config in inputs.sweeps:
+        dt = (config.get("settings") or {}).get("time.dt")
+        path = Path(where) / "transport.csv"
+        if dt is None or not path.is_file():
+            continue
+        try:
+            table = pd.read_csv(path)
+        except (OSError, ValueError):
+            continue
+        for r in table.itertuples():
+            rows.append(dict(code=r.engine, case=r.case, dt=float(dt), seeds=int(r.seeds),
+                             q_star=r.q_star, q_star_err=r.q_star_err, sweep=str(where)))
+    if not rows:
+        return None
+    study = pd.DataFrame(rows)
+    many = study.groupby(["code", "case"])["dt"].transform("nunique") > 1
+    study = study[many].sort_values(["code", "case", "dt"])
+    return study if len(study) else None
+
+
+def _dt_study(inputs) -> list:
+    study = dt_study(inputs)
+    if study is None:
+        return [Missing("q* against dt at tau* = 1.5 (sweeps of paper_tau1.50 that set "
+                        "time.dt to 0.5, 1 and 2 x 1e-6 s, several seeds)",
+                        "bedload validate --only sweep")]
+    fig, (ax,) = panels(1, width=5.4, height=3.8)
+    rows = []
+    for (code, case), g in study.groupby(["code", "case"]):
+        ax.errorbar(g["dt"], g["q_star"], yerr=g["q_star_err"], capsize=3, ms=6,
+                    **style(code), ls="-")
+        ax.lines[-1].set_label(f"{case}, {code}")
+        for r in g.itertuples():
+            rows.append([case, code, num(r.dt), str(r.seeds), num(r.q_star),
+                         num(r.q_star_err, 3)])
+    ax.set(xscale="log", xlabel="dt (s)", ylabel="q* (seeds' mean)",
+           title="q* against the time step")
+    ax.legend(fontsize=7)
+    return [embed(fig, "q* against dt, the seeds' mean with its error (the larger of the "
+                       "block error and the seeds' spread over sqrt(n)): a step short "
+                       "enough leaves q* within its error"),
+            Table(["case", "code", "dt (s)", "seeds", "q*", "error of q*"], rows,
+                  "The dt study of q* (sweeps that set time.dt)")]
 
 
 def _ok(wp):
     return wp[(wp["status"] == "ok") & np.isfinite(wp["error"]) & (wp["error"] > 0)]
+
+
+def _cost(table):
+    """(column, label) of the run's cost: the marginal time where the table has it for
+    every point, else the whole wall time."""
+    if "marginal_s" in table and len(table) and (table["marginal_s"] > 0).all():
+        return "marginal_s", "marginal time of the run (s): wall less a short run's"
+    return "wall_s", "wall time of the run (s), start-up included"
 
 
 def _known_answers(wp) -> list:
@@ -49,41 +114,55 @@ def _known_answers(wp) -> list:
         q = ok[ok["quantity"] == quantity]
         if q.empty:
             continue
+        cost, xlabel = _cost(q)
         fig, (ax,) = panels(1, width=5.4, height=3.8)
         for code in ordered(q["code"]):
             g = q[q["code"] == code].sort_values("dt")
             order = observed_order(g["dt"], g["error"])
-            ax.loglog(g["wall_s"], g["error"], label=f"{code} (order {order:.2f})", ms=6,
+            ax.loglog(g[cost], g["error"], label=f"{code} (order {order:.2f})", ms=6,
                       **style(code))
-        _guides(ax, q)
+        _guides(ax, q, cost)
         at_least_a_decade(ax)
-        ax.set(xlabel="wall time of the run (s)", ylabel="relative error",
-               title=quantity)
+        ax.set(xlabel=xlabel, ylabel="relative error", title=quantity)
         ax.legend(fontsize=7)
         setup = _first(q, "setup")
+        what = "marginal time" if cost == "marginal_s" else "wall time"
         blocks.append(embed(fig, f"{quantity}{f' ({setup})' if setup else ''}: error against "
                                  f"{_first(q, 'reference') or 'the closed form'} as dt changes, "
-                                 f"against the run's wall time; dotted: error ~ (wall "
-                                 f"time)^-1 and ^-2"))
+                                 f"against the run's {what}; dotted: error ~ ({what})^-1 "
+                                 f"and ^-2"))
     for (quantity, code), g in groups(list(wp.itertuples()),
                                       lambda r: (r.quantity, r.code)).items():
         good = [r for r in g if r.status == "ok"]
         if not good:
-            rows.append([quantity, code, "", "", "", "", "", Cell(g[0].status, "warn")])
+            rows.append([quantity, code, "", "", "", "", "", "", "",
+                         Cell(g[0].status, "warn")])
             continue
         finest = min(good, key=lambda r: r.dt)
         order = observed_order([r.dt for r in good], [r.error for r in good])
         rows.append([quantity, code, f"{num(min(r.dt for r in good))} .. "
                      f"{num(max(r.dt for r in good))}", num(finest.error, 3), num(order, 3),
                      num(finest.tolerance), num(finest.wall_s, 3),
+                     _blank(getattr(finest, "marginal_s", None)),
+                     _blank(getattr(finest, "ns_per_particle_step", None)),
                      Cell("ok" if len(good) == len(g) else
                           "; ".join(sorted({r.status for r in g if r.status != 'ok'})),
                           "pass" if len(good) == len(g) else "warn")])
     blocks.append(Table(["quantity", "code", "dt (s)", "error at the finest dt",
-                         "observed order", "tolerance", "wall (s) at the finest dt", "runs"],
+                         "observed order", "tolerance", "wall (s) at the finest dt",
+                         "marginal (s) at the finest dt", "marginal ns / particle-step",
+                         "runs"],
                         rows, "Known answers: the finest dt of each code, and the order "
-                              "over all of its dt"))
+                              "over all of its dt; the marginal time is the run's wall "
+                              "time less that of the same scene cut to an eighth of its "
+                              "steps (blank where the difference is lost in the start-up's "
+                              "jitter)"))
     return blocks
+
+
+def _blank(x) -> str:
+    """A number, blank where there is none (not measured, or lost in the jitter)."""
+    return "" if x is None or not math.isfinite(float(x)) else num(x, 3)
 
 
 def _first(table, column: str) -> str:
@@ -93,10 +172,10 @@ def _first(table, column: str) -> str:
     return str(table[column].dropna().iloc[0])
 
 
-def _guides(ax, q):
+def _guides(ax, q, cost: str = "wall_s"):
     """Dotted lines of slope -1 and -2 through the middle of the points, across the
     plot (whose limits they leave as they are)."""
-    x0 = float(np.exp(np.log(q["wall_s"]).mean()))
+    x0 = float(np.exp(np.log(q[cost]).mean()))
     y0 = float(np.exp(np.log(q["error"]).mean()))
     xlim, ylim = ax.get_xlim(), ax.get_ylim()
     span = np.geomspace(*xlim, 20)

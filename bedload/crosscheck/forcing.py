@@ -1,0 +1,135 @@
+"""Suite 6, fluid forcing: single grains with no contact, so every code integrates the
+same deterministic path and nothing chaotic hides a difference.
+
+* settling: a grain released from rest in still water. Its velocity follows the closed
+  form of m dv/dt = W' - A v^2 - B v (submerged weight W', drag eqs. 1 and 4 with
+  A = 1/2 rho A2 d^2 C_Dinf, B = 1/2 rho A2 d^2 24 nu / d, m with the added mass), which
+  with the roots r1 = w_t > 0 > r2 of A v^2 + B v - W' is
+  v(t) = (r1 - q r2) / (1 - q), q = (r1 / r2) exp(-A (r1 - r2) t / m):
+  judged at the last frame, where the velocity has reached w_t (the step leaves the fixed
+  point W' = A w_t^2 + B w_t exact);
+* carried: a grain released at rest in the log-law flow with no gravity, so it
+  accelerates towards the flow its frontal disk sees, U_e(y) (bedload.flow.disk_average):
+  the slip w = U_e - u obeys m dw/dt = -A w^2 - B w, so
+  w(t) = B w0 / ((A w0 + B) exp(B t / m) - A w0) with w0 = U_e; it crosses the periodic
+  seam many times, and its wrapped position is compared with the native model's: a code
+  with another periodic width puts it elsewhere;
+* turbulent: the same in the turbulent flow. Every code draws the same normals (the
+  native counter-based generator), so the velocity history is the native one to the
+  step's round-off; a code without the turbulence, or with other draws, leaves it by
+  about the turbulence's intensity, s_u ~ 2 u*.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .. import closed_forms
+from ..flow import disk_average, log_law
+from ..scene import Scene
+from . import figures
+
+NUMBER = 6
+NAME = "forcing"
+TITLE = "Fluid forcing of free grains (settling, carried, turbulent: closed forms and paths)"
+
+D = 0.005  # m, Table 1's grain
+DT = 1e-5  # s: no contact, so the step only has to resolve the drag's relaxation time
+FULL = dict(duration=0.5)
+QUICK = dict(duration=0.3)
+Y0 = 0.01  # m above the flow origin: a grain clear of the bed's roughness
+U_STAR = 0.05  # m/s, the carried and turbulent grains' shear velocity (tau* ~ 0.03 ... 1.5)
+
+
+def _scene(duration: float, **keys) -> Scene:
+    base = {"particles": {"diameter": D}, "domain": {"width": 4 * D},
+            "fluid": {"origin": 0.0}, "turbulence": {"enabled": False},
+            "time": {"dt": DT, "duration": duration}, "output": {"every": 1e-3},
+            "body": [dict(x=2 * D, y=Y0)]}
+    for dotted, value in keys.items():
+        section, _, key = dotted.partition(".")
+        base.setdefault(section, {})[key] = value
+    return Scene.from_dict(base)
+
+
+def scenes(quick: bool) -> dict:
+    duration = (QUICK if quick else FULL)["duration"]
+    flow = {"fluid.shear_velocity": U_STAR, "run.gravity": 0.0}
+    return {"settling": _scene(duration, **{"fluid.shields": 0.0}),
+            "carried": _scene(duration, **flow),
+            "turbulent": _scene(duration, **flow, **{"turbulence.enabled": True})}
+
+
+def cases(quick: bool = False) -> list[str]:
+    return list(scenes(quick))
+
+
+def settling_velocity(scene: Scene, t: float) -> float:
+    """The closed form of the velocity (downward positive) of a grain released from rest
+    in still water, at time t (bedload.closed_forms)."""
+    a, b = closed_forms.drag_coefficients(scene)
+    return float(closed_forms.settling_velocity(t, scene.mass, a, b, scene.weight))
+
+
+def carried_velocity(scene: Scene, y: float, t: float) -> float:
+    """The closed form of the velocity of a grain released from rest at y in the mean
+    flow, at time t: U_e (the log law averaged over its frontal disk) less the slip."""
+    fl = scene.fluid
+    ks = fl.ks_over_d * scene.particles.diameter
+    profile = lambda z: log_law(np.minimum(z, fl.depth), scene.shear_velocity, ks)  # noqa: E731
+    u_e = float(disk_average(profile, np.array([y]), 0.5 * scene.particles.diameter)[0])
+    a, b = closed_forms.drag_coefficients(scene)
+    return u_e - float(closed_forms.relaxed_slip(t, scene.mass, a, b, u_e))
+
+
+def run(ctx, cases=None):
+    plan = {n: s for n, s in scenes(ctx.quick).items() if not cases or n in cases}
+    outcomes = ctx.run([j for n, s in plan.items() for j in ctx.jobs(n, s)])
+    rows, paths = [], {}
+    for name, scene in plan.items():
+        for code, o in ctx.finished(outcomes, name):
+            f = o.result.frames
+            paths[name, code] = f[f["t"] >= 0].sort_values("t").reset_index(drop=True)
+            last = paths[name, code].iloc[-1]
+            rows.append(dict(scene=name, code=code, t=last["t"], x=last["x"],
+                             x_unwrapped=last["x_unwrapped"], vx=last["vx"], vy=last["vy"]))
+        _compare(ctx, name, scene, paths)
+    ctx.table("forcing", pd.DataFrame(rows))
+    closed = {n: f for n, f in (
+        ("settling", lambda t: settling_velocity(plan["settling"], t)),
+        ("carried", lambda t: carried_velocity(plan["carried"], Y0, t))) if n in plan}
+    figures.forcing(ctx, plan, paths, closed)
+
+
+def _compare(ctx, name, scene, paths):
+    for code in ctx.codes:
+        p = paths.get((name, code))
+        if p is None:
+            continue
+        last = p.iloc[-1]
+        common = dict(test=name, case=f"t = {last['t']:g} s", code=code, scene=scene)
+        if name == "settling":
+            ctx.compare("forcing.terminal", quantity="settling velocity", value=-last["vy"],
+                        reference=settling_velocity(scene, last["t"]), unit="m/s",
+                        reference_kind="closed form", law="own", **common)
+        elif name == "carried":
+            ctx.compare("forcing.terminal", quantity="velocity carried by the flow",
+                        value=last["vx"], reference=carried_velocity(scene, Y0, last["t"]),
+                        unit="m/s", reference_kind="closed form", law="own", **common)
+        ref = paths.get((name, "native"))
+        if code == "native" or ref is None or name == "settling":
+            continue
+        both = p.merge(ref, on="t", suffixes=("", "_ref"))
+        travelled = float(ref["x_unwrapped"].iloc[-1] - ref["x_unwrapped"].iloc[0])
+        ctx.compare("forcing.path", quantity="wrapped position against native",
+                    value=float((both["x"] - both["x_ref"]).abs().max()) / travelled,
+                    reference=0.0, reference_kind="native",
+                    case_bounds={"integrator": 0.0}, **common)
+        speed = np.hypot(both["vx"] - both["vx_ref"], both["vy"] - both["vy_ref"])
+        # half a step of the acceleration at each frame, from the drag the step applied
+        accel = np.hypot(both["fdx_ref"], both["fdy_ref"]) / scene.mass
+        half_step = float(accel.max()) * scene.time.dt / 2.0 / scene.shear_velocity
+        ctx.compare("forcing.path", quantity="velocity against native (max / u*)",
+                    value=float(speed.max()) / scene.shear_velocity, reference=0.0,
+                    reference_kind="native", case_bounds={"integrator": half_step}, **common)
