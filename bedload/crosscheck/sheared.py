@@ -62,6 +62,9 @@ def case_scene(quick: bool):
 
 
 NATIVE_ONLY = ("model-no-caps", "engine-equivalent-disk")
+# the caps' binding in the sheared table: column -> field of the run's cap record
+CAP_SHARES = {"cap_n_binding": "held_n_fraction", "cap_s_binding": "held_s_fraction",
+              "capped_contacts": "capped_contact_fraction"}
 
 
 def scenes(quick: bool) -> dict:
@@ -92,7 +95,7 @@ def run(ctx, names):
     for name, scene in plan.items():
         for code, o in ctx.finished(outcomes, name):
             a = analyses[name, code] = analyze(o.result, t_from=cfg["t_from"])
-            binding[name, code] = cap_binding(o.result, scene)
+            binding[name, code] = cap_binding(o.result)
             t = a.transport
             rows.append(dict(scene=name, code=code, q_star=t["q_star"],
                              q_star_err=t["q_star_err"], q_star_crossings=t["q_star_crossings"],
@@ -118,20 +121,14 @@ def run(ctx, names):
     figures.sheared(ctx, analyses)
 
 
-def cap_binding(result, scene) -> dict:
-    """The share of the contacts at saved frames of the sheared run whose normal or
-    tangential spring sits at its cap (native: its springs e_n, e_s; NaN elsewhere or
-    without a cap)."""
-    c = result.contacts
-    c = c[c["t"] >= 0]
-    out = dict(cap_n_binding=math.nan, cap_s_binding=math.nan)
-    if not len(c) or c["e_n"].isna().all():
-        return out
-    if scene.cap_n is not None:
-        out["cap_n_binding"] = float((c["e_n"] >= scene.cap_n * (1 - 1e-12)).mean())
-    if scene.cap_s is not None and scene.friction_on:
-        out["cap_s_binding"] = float((c["e_s"].abs() >= scene.cap_s * (1 - 1e-12)).mean())
-    return out
+def cap_binding(result) -> dict:
+    """How often the caps bind in the sheared run, from the native kernel's cap tally
+    (every contact step counted, kernel.TALLY): the shares of contact steps in which a
+    cap holds e_n and e_s, and of contacts that ever reach a cap. NaN for the engines,
+    whose springs have no caps, and for a scene without caps."""
+    caps = result.meta.get("stages", {}).get("sheared", {}).get("caps") or {}
+    return {key: math.nan if caps.get(field) is None else float(caps[field])
+            for key, field in CAP_SHARES.items()}
 
 
 def row_bounds(ctx, code: str, scene, name: str, analyses: dict) -> dict | None:
@@ -229,10 +226,11 @@ def _caps(ctx, plan, analyses, binding):
     scene = plan["model"]
     with_caps = analyses["model", "native"].transport
     common = dict(test="model", case="tau* = 1.5", code="native", scene=scene)
-    for key, what in (("cap_n_binding", "normal (en_max)"), ("cap_s_binding",
-                                                              "tangential (es_max)")):
-        ctx.report(quantity=f"share of contacts at the {what} cap",
-                   value=binding["model", "native"][key], **common)
+    for key, what in (("cap_n_binding", "contact steps held at the normal cap (en_max)"),
+                      ("cap_s_binding", "contact steps held at the tangential cap (es_max)"),
+                      ("capped_contacts", "contacts that reach a cap")):
+        ctx.report(quantity=f"share of {what}", value=binding["model", "native"][key],
+                   **common)
     if ("model-no-caps", "native") in analyses:
         without = analyses["model-no-caps", "native"].transport
         z = compare_scalars(with_caps["q_star"], with_caps["q_star_err"],

@@ -28,6 +28,10 @@ A pair list stays fixed between rebuilds, so `_steps` runs until a rebuild is du
 would cost an atomic reference count per step.
 The same source is compiled twice: `advance` (serial) and `advance_parallel`.
 
+Where the scene has caps, every contact step is counted in the cap tally (how often each
+cap holds its spring, and how many contacts ever reach one): the impacts where the caps
+act last about 1e-5 s, far shorter than any frame interval, so only the kernel sees them.
+
 Blow-up (overlap, speed, NaN, a grain below the bed) is detected from what the passes
 compute anyway and returned as a status code with the culprit grain.
 """
@@ -43,6 +47,12 @@ from .rng import normal_pair
 from .structures import Work
 
 OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
+# a contact step's flags (Work.cross_flags): in contact, an impact begins; and where the
+# caps are counted: the cap held e_n, held e_s, the contact begins, it reaches a cap for
+# the first time
+IN_CONTACT, IMPACT, HELD_N, HELD_S, STARTED, REACHED = 1, 2, 4, 8, 16, 32
+# the columns of the cap tally (per grain i of its pairs; structures.py)
+TALLY = ("contact_steps", "held_n_steps", "held_s_steps", "contacts", "contacts_capped")
 # Indices are unsigned in the stepping loops: a signed index costs a wrap-around test
 # (a negative index counts from the end) at every array access. Unsigned arithmetic
 # needs unsigned constants: Numba turns uint64 + int64 into a float.
@@ -67,9 +77,10 @@ def _flow_row(s, nrow):
 @njit(cache=True)
 def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, law, cap_n, friction,
                  cap_s):
-    """Springs and forces of a pair in contact (eqs. 5-13): (e_n, e_s, f_n, f_s).
-    dv = v_i - v_j; e_n, e_s are the springs of the last step. A joint that would
-    pull (e_n < 0, eq. 11) gives no force and drops its history: all four zero."""
+    """Springs and forces of a pair in contact (eqs. 5-13): (e_n, e_s, f_n, f_s, held).
+    dv = v_i - v_j; e_n, e_s are the springs of the last step; `held` has HELD_N, HELD_S
+    where a cap holds a spring. A joint that would pull (e_n < 0, eq. 11) gives no force
+    and drops its history: all zero."""
     vn = dvx * nx + dvy * ny  # rate of approach, d(xi_n)/dt
     if active:
         e_n = e_n + law.kn * vn * law.dt  # eq. 7
@@ -80,10 +91,12 @@ def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, law, cap_n,
         # not a whole step of either (an overlap without approach: no sliding yet)
         e_n = law.kn * overlap
         t_in = min(overlap / vn, law.dt) if vn > 0.0 else 0.0
+    held = 0
     if cap_n is not None:
+        held = HELD_N if e_n > cap_n else 0
         e_n = min(e_n, cap_n)
     if e_n < 0.0:
-        return 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0
     f_n = e_n + law.eta_n * vn  # eqs. 5, 8
     if law.clip and f_n < 0.0:
         f_n = 0.0
@@ -92,13 +105,14 @@ def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, law, cap_n,
         vt = -dvx * ny + dvy * nx + 0.5 * law.d * w_sum  # sliding rate incl. spin
         e_s = e_s + friction.ks * vt * t_in  # eq. 9
         if cap_s is not None:
+            held |= HELD_S if abs(e_s) > cap_s else 0
             e_s = max(-cap_s, min(e_s, cap_s))
         limit = friction.mu * e_n
         slid = max(-limit, min(e_s, limit))  # Coulomb slip, eqs. 12-13
         # a select, not a branch: whether a grain slips is as good as random
         f_s = slid if slid != e_s else e_s + friction.eta_s * vt  # eqs. 6, 10
         e_s = slid
-    return e_n, e_s, f_n, f_s
+    return e_n, e_s, f_n, f_s, held
 
 
 @njit(cache=True)
@@ -153,19 +167,41 @@ def _apart(p, dist2, collisions, apart, act, en, es):
 def _contact(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, was_apart, law, cap_n,
              friction, cap_s):
     """The contact law of a pair in contact (_contact_law: e_n, e_s, f_n, f_s), then the
-    force (fx, fy) on i (j gets the opposite), the torque -r f_s both grains get, and
-    whether an impact begins (the pair had been apart by the collision gap). Scalars in
-    and out, the caller keeping the pair's history: with the pair arrays passed in, the
-    serial step cost more than twice as much (docs/model.md, "Speed")."""
-    e_n, e_s, f_n, f_s = _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active,
-                                      law, cap_n, friction, cap_s)
+    force (fx, fy) on i (j gets the opposite), the torque -r f_s both grains get,
+    whether an impact begins (the pair had been apart by the collision gap), and the
+    caps' flags. Scalars in and out, the caller keeping the pair's history: with the pair
+    arrays passed in, the serial step cost more than twice as much (docs/model.md,
+    "Speed")."""
+    e_n, e_s, f_n, f_s, held = _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s,
+                                            active, law, cap_n, friction, cap_s)
     # -f_n n - f_s t with t = (-n_y, n_x)
     return (e_n, e_s, f_n, f_s, -f_n * nx + f_s * ny, -f_n * ny - f_s * nx,
-            -0.5 * law.d * f_s, active == 0 and was_apart != 0)
+            -0.5 * law.d * f_s, active == 0 and was_apart != 0, held)
 
 
-def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight, fluid, turb,
-           collisions, bounds):
+@njit(cache=True, inline="always")  # in the stepping loops, as if written there
+def _cap_flags(active, held):
+    """The pair's `active` after a contact step and the step's flags for the tally: a
+    pair whose contact has reached a cap is active = 2 until the contact ends, so each
+    contact counts once among those that reach one."""
+    flags = held | (STARTED if active == 0 else 0)
+    if held != 0 and active != 2:
+        flags |= REACHED
+    return (2 if held != 0 or active == 2 else 1), flags
+
+
+@njit(cache=True, inline="always")  # in the stepping loops, as if written there
+def _count(tally, i, flags):
+    """A contact step of grain i's pair in the cap tally (columns TALLY)."""
+    tally[i, 0] += 1
+    tally[i, 1] += (flags & HELD_N) != 0
+    tally[i, 2] += (flags & HELD_S) != 0
+    tally[i, 3] += (flags & STARTED) != 0
+    tally[i, 4] += (flags & REACHED) != 0
+
+
+def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally, weight, fluid,
+           turb, collisions, bounds):
     """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
     value, rebuild due). `work` (structures.Work) holds the blocks the pair list is cut
     into (one in the serial build) and the pairs between them."""
@@ -217,16 +253,21 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
                 inv = 1.0 / dist
                 overlap = d - dist
                 worst = max(worst, overlap)
-                e_n, e_s, f_n, f_s, xf[k, 0], xf[k, 1], xf[k, 2], impact = _contact(
+                e_n, e_s, f_n, f_s, xf[k, 0], xf[k, 1], xf[k, 2], impact, held = _contact(
                     overlap, dx * inv, dy * inv, vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j],
                     en[p], es[p], act[p], apart[p], law, cap_n, friction, cap_s)
-                act[p], en[p], es[p] = 1, e_n, e_s  # the pair's history
+                flag = IN_CONTACT
+                now = 1
+                if tally is not None:  # counted by the block of i (pass 2)
+                    now, flags = _cap_flags(act[p], held)
+                    flag |= flags
+                act[p], en[p], es[p] = now, e_n, e_s  # the pair's history
                 if last:
                     fno[p], fso[p] = f_n, f_s
-                flag = 1
                 if collisions is not None:
                     apart[p] = 0
-                    flag = 3 if impact else 1
+                    if impact:
+                        flag |= IMPACT
             else:
                 _apart(p, dist2, collisions, apart, act, en, es)
             xflag[k] = flag
@@ -271,7 +312,7 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
                     frc[j, 1] -= xf[k, 1]
                     frc[j, 2] += xf[k, 2]
                     touched[j] = 1
-                    if collisions is not None and xflag[k] == 3:
+                    if collisions is not None and xflag[k] & IMPACT:
                         starts[j] += 1
             deepest = 0.0
             for q in range(lo, nlive):
@@ -283,17 +324,23 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, weight
                     frc[i, 1] += xf[k, 1]
                     frc[i, 2] += xf[k, 2]
                     touched[i] = 1
-                    if collisions is not None and xflag[k] == 3:
+                    if collisions is not None and xflag[k] & IMPACT:
                         starts[i] += 1
+                    if tally is not None:
+                        _count(tally, i, xflag[k])
                     continue
                 i = pi[e]
                 j = pj[e]
                 overlap = gov[q]
                 deepest = max(deepest, overlap)
-                e_n, e_s, f_n, f_s, fxp, fyp, tqp, impact = _contact(
+                e_n, e_s, f_n, f_s, fxp, fyp, tqp, impact, held = _contact(
                     overlap, gnx[q], gny[q], vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j],
                     en[e], es[e], act[e], apart[e], law, cap_n, friction, cap_s)
-                act[e], en[e], es[e] = 1, e_n, e_s  # the pair's history
+                now = 1
+                if tally is not None:
+                    now, flags = _cap_flags(act[e], held)
+                    _count(tally, i, flags)
+                act[e], en[e], es[e] = now, e_n, e_s  # the pair's history
                 if last:
                     fno[e], fso[e] = f_n, f_s
                 frc[i, 0] += fxp
@@ -437,8 +484,8 @@ def work_arrays(pairs, n, blocks):
                 np.zeros((ncross, 3)), np.zeros(ncross, np.uint8))
 
 
-def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, weight, fluid, turb,
-             collisions, bounds, blocks):
+def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, tally, weight, fluid,
+             turb, collisions, bounds, blocks):
     """Advance n_steps. Returns (status, steps done, culprit grain, value, pairs,
     rebuilds); the pair list is rebuilt between `_steps` calls once some grain has moved
     half the skin, and f_n, f_s of the pairs hold the forces of the last step. `blocks`:
@@ -450,7 +497,7 @@ def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, weight, fl
         status, ran, culprit, value, rebuild = _steps(
             n_steps - done, t0 + done * law.dt, grains, pairs,
             work_arrays(pairs, n, blocks), law, friction,
-            cap_n, cap_s, weight, fluid, turb, collisions, bounds)
+            cap_n, cap_s, tally, weight, fluid, turb, collisions, bounds)
         done += ran
         if not rebuild:
             return status, done, culprit, value, pairs, rebuilds

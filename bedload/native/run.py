@@ -64,6 +64,9 @@ class NativeModel:
         self.friction = Friction(c.ks, c.eta_s, c.mu) if scene.friction_on else None
         self.cap_n = scene.cap_n
         self.cap_s = scene.cap_s if scene.friction_on else None
+        self.tally = None  # the cap tally of the stage (structures.py), with caps only
+        if self.cap_n is not None or self.cap_s is not None:
+            self.tally = np.zeros((n, len(kernel.TALLY)), np.int64)
         self.weight = scene.weight if scene.run.gravity > 0 else None
         self.y_origin = scene.fluid.origin if scene.explicit else None
         self.turb = None
@@ -106,7 +109,8 @@ class NativeModel:
     def advance(self, n_steps, t0, fluid, turb):
         status, done, culprit, value, self.pairs, rebuilds = self._advance(
             n_steps, t0, self.grains, self.pairs, self.law, self.friction, self.cap_n,
-            self.cap_s, self.weight, fluid, turb, self.collisions, self.bounds, self.threads)
+            self.cap_s, self.tally, self.weight, fluid, turb, self.collisions, self.bounds,
+            self.threads)
         self.steps += done
         self.rebuilds += rebuilds
         return status, done, culprit, value
@@ -122,6 +126,8 @@ class NativeModel:
             out.update({f"turb_{k}": a for k, a in self.turb._asdict().items() if k != "key"})
         if self.collisions is not None:
             out["collisions"] = self.collisions.count
+        if self.tally is not None:
+            out["cap_tally"] = self.tally
         return out
 
     def restore(self, saved: dict) -> dict:
@@ -142,6 +148,8 @@ class NativeModel:
                     a[:] = saved.pop(f"turb_{k}")
         if self.collisions is not None:
             self.collisions.count[:] = saved.pop("collisions")
+        if self.tally is not None:
+            self.tally[:] = saved.pop("cap_tally")
         return saved
 
     def non_finite(self):
@@ -160,10 +168,23 @@ class NativeModel:
         return None
 
     # -- what a frame holds ------------------------------------------------------------
+    def caps_record(self) -> dict | None:
+        """The cap tally of the stage summed over the grains (kernel.TALLY), with the
+        fractions it gives; None where the scene has no caps."""
+        if self.tally is None:
+            return None
+        out = dict(zip(kernel.TALLY, (int(v) for v in self.tally.sum(axis=0))))
+        steps, contacts = out["contact_steps"], out["contacts"]
+        out.update(held_n_fraction=out["held_n_steps"] / steps if steps else None,
+                   held_s_fraction=out["held_s_steps"] / steps if steps else None,
+                   capped_contact_fraction=out["contacts_capped"] / contacts if contacts
+                   else None)
+        return out
+
     def live_contacts(self):
         """(i, j, f_n, f_s, e_n, e_s) of the pairs in contact."""
         p = self.pairs
-        live = (p.active == 1) & (p.e_n > 0)
+        live = (p.active > 0) & (p.e_n > 0)
         return (p.i[live].astype(np.int64), p.j[live].astype(np.int64), p.f_n[live],
                 p.f_s[live], p.e_n[live], p.e_s[live])
 
@@ -215,7 +236,7 @@ class NativeModel:
         kn * overlap from its first step on (the start of a new contact)."""
         p, c = self.pairs, self.scene.contact
         overlap = (self.d - self._normals(p.i, p.j)[2]).clip(0)
-        en = np.where(p.active == 1, p.e_n, c.kn * overlap)
+        en = np.where(p.active > 0, p.e_n, c.kn * overlap)
         energy = (en**2).sum() / (2.0 * c.kn)
         if self.scene.friction_on and c.ks > 0:
             energy += (p.e_s**2).sum() / (2.0 * c.ks)
@@ -273,8 +294,10 @@ def check_checkpoint(saved: dict, model: NativeModel, stages, path):
         b = entry(f"pair_{k}", (m,), kinds)
         if kinds == "f":
             finite(f"pair_{k}", b)
-        elif k in ("active", "apart") and ((b < 0) | (b > 1)).any():
-            bad(f"pair_{k}", "holds a flag other than 0 or 1")
+        elif k == "active" and ((b < 0) | (b > 2)).any():
+            bad("pair_active", "holds a flag other than 0, 1 or 2")
+        elif k == "apart" and ((b < 0) | (b > 1)).any():
+            bad("pair_apart", "holds a flag other than 0 or 1")
     j = entry("pair_j", (m,), "iu")
     if m and not ((i >= 0) & (i < j) & (j < n)).all():
         bad("pair_i, pair_j", f"name a grain outside 0..{n - 1} (or i >= j)")
@@ -306,6 +329,9 @@ def check_checkpoint(saved: dict, model: NativeModel, stages, path):
     if model.collisions is not None:
         if (entry("collisions", (n,), "iu") < 0).any():
             bad("collisions", "is negative")
+    if model.tally is not None:
+        if (entry("cap_tally", model.tally.shape, "iu") < 0).any():
+            bad("cap_tally", "is negative")
 
 
 class EnergyGuard:
@@ -489,6 +515,8 @@ class _Driver:
             turb = None if still else model.turb
             if index != first_stage or writer.resumed is None:
                 done = 0
+                if model.tally is not None:
+                    model.tally[:] = 0
                 self.guard = EnergyGuard(model, t_start) if still or not scene.flow_on else None
             stage_clock, stage_from = wallclock.perf_counter(), done
             while done < n_total:
@@ -530,6 +558,9 @@ class _Driver:
         stages = dict(self.writer.meta.get("stages", {}))
         stages[name] = dict(steps=steps, wall_s=wall, ns_per_particle_step=(
             1e9 * wall / (steps * self.model.n) if steps else None))
+        caps = self.model.caps_record()
+        if caps is not None:
+            stages[name]["caps"] = caps
         self.writer.write_meta(stages=stages)
 
     def _close(self, status, **extra):

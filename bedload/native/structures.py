@@ -22,17 +22,18 @@ from collections import namedtuple
 # fixed grain: its motion is data, not code); the flags and forces a frame records
 Grains = namedtuple("Grains", "x y vx vy omega image inv_mass inv_inertia touched fdx fdy "
                               "x_ref y_ref")
-# the pair list with each pair's history: springs, whether it is in contact, the forces
-# of the last step (the contact output), and whether the pair has been apart by the
-# collision gap since its last contact (its next contact is an impact)
+# the pair list with each pair's history: springs, whether it is in contact (`active`: 0
+# apart, 1 in contact, 2 in a contact that has reached a spring cap, where the caps are
+# counted), the forces of the last step (the contact output), and whether the pair has
+# been apart by the collision gap since its last contact (its next contact is an impact)
 Pairs = namedtuple("Pairs", "i j e_n e_s active f_n f_s apart")
 # where one pair list's step keeps its intermediate values: the unit normal, overlap and
 # pair index of each contact, listed by block from the block's first pair (`live`); the
 # contact forces (x, y, torque) summed per grain; the blocks (kernel.work_arrays) as
 # their first grain and first pair (one more entry: the ends); the pairs between two
 # blocks (`cross`, in pair order), the first of them each block holds as i, those each
-# holds as j (`into`, from `into_start`), and their forces and flags of the step (1: in
-# contact, 3: an impact begins)
+# holds as j (`into`, from `into_start`), and their forces and flags of the step
+# (kernel.IN_CONTACT and the other flags beside it)
 Work = namedtuple("Work", "nx ny overlap live forces grain_start pair_start cross "
                           "cross_first into_start into cross_forces cross_flags")
 # the contact law's constants and the geometry it works in; `clip`: the total normal
@@ -51,5 +52,8 @@ Turbulence = namedtuple("Turbulence", "xi zeta t_next counter key")
 # apart by more than a gap, as the square of the centre distance `reach2` that marks
 # it (output.collisions; None where a scene does not count)
 Collisions = namedtuple("Collisions", "count reach2")
+# the cap tally is no structure but an (n, 5) int64 array, None where the scene has no
+# caps: per grain i of its pairs, the contact steps, the steps a cap held e_n, those it
+# held e_s, the contacts begun and those that reached a cap (columns kernel.TALLY)
 # the blow-up bounds: deepest overlap (m), squared speed (m2/s2), lowest elevation (m)
 Bounds = namedtuple("Bounds", "overlap speed2 floor")

@@ -1,9 +1,9 @@
 """`bedload validate`: the validation campaign of validation/campaign.toml, stage by
 stage, then the report of everything it wrote.
 
-The stages are the campaign's own (stability, work-precision, sensitivity, and the
-analysis windows of the sweep's runs) and other `bedload` subcommands (sweep,
-crosscheck, bench), which run as child processes through the CLI as a user would type
+The stages are the campaign's own (stability, work-precision, and the analysis windows
+of the sweep's runs) and other `bedload` subcommands (sweep, the sensitivity stage's
+sweeps, crosscheck, bench), which run as child processes through the CLI as a user would type
 them. Every stage's wall time, status and command go into campaign.json beside the
 outputs, rewritten after each stage, so a campaign stopped half-way reports what it
 finished.
@@ -13,7 +13,8 @@ finished.
     OUT/extremes.csv       the extreme cases run past the check (their runs are not kept;
                            an engine's log that a reason names is, under OUT/logs/)
     OUT/work_precision/    work_precision.csv
-    OUT/sensitivity/NAME/  runs of the variants and their analysis
+    OUT/sensitivity/NAME/  each variant's `bedload sweep` of the paper's cases ("paper":
+                           the cases themselves)
     OUT/sweep/NAME/        each `bedload sweep` of the campaign; the first seed's runs
                            analysed again over shorter windows (RUN/window-Ts/)
     OUT/crosscheck/, OUT/bench.json   what those commands wrote
@@ -245,9 +246,15 @@ def stage_sweep(config, out: Path, progress):
     """Each [[sweep]] of the campaign, `bedload sweep` into OUT/sweep/NAME; then the
     first seed's runs analysed again over the last `windows` seconds of each (the
     standard error against the averaged duration, section 4)."""
+    return _sweeps(config["sweep"], out, "sweep", config, progress, windows=True)
+
+
+def _sweeps(tables, out: Path, folder: str, config, progress, windows=False):
+    """Each table a `bedload sweep` into OUT/folder/NAME (with, where `windows`, the
+    table's analysis windows); the stage's (status, note, commands)."""
     statuses, notes, commands = [], [], []
-    for t in config["sweep"]:
-        target = out / "sweep" / t["name"]
+    for t in tables:
+        target = out / folder / t["name"]
         args = ["sweep", "--cases", ",".join(t["cases"]), "--seeds", t["seeds"],
                 "--engines", ",".join(t.get("engines", config["campaign"]["codes"])),
                 "--duration", t["duration"], "--jobs", t.get("jobs", 2), "--out", target] + \
@@ -256,14 +263,14 @@ def stage_sweep(config, out: Path, progress):
             args += ["--packing", t["packing"]]
         progress(_command_line(args))
         commands.append(_command_line(args))
-        log = out / "logs" / f"sweep-{t['name']}.log"
+        log = out / "logs" / f"{folder}-{t['name']}.log"
         code = bedload_command(args, log)
         # 1: some runs did not finish (runs.csv says which); the others are analysed
         status = {0: "done", 1: "partial"}.get(code, "failed")
         statuses.append(status)
         if status != "done":
             notes.append(f"{t['name']}: {_failed(code, log)}")
-        if status != "failed":
+        if status != "failed" and windows:
             _windows(target, t.get("windows", []), progress)
     status = "done" if all(s == "done" for s in statuses) else \
         "failed" if all(s == "failed" for s in statuses) else "partial"
@@ -329,24 +336,14 @@ def _judging_stage(args, out: Path, name: str, written: str, judged: str, progre
 
 
 def stage_sensitivity(config, out: Path, progress):
-    """The paper's case and its variants (scene keys changed), run natively and analysed
-    (bedload.analysis, as `bedload analyze` does, into RUN/analysis)."""
+    """The paper's cases and their variants (scene keys changed), each a native `bedload
+    sweep` of the same cases, seeds and duration into OUT/sensitivity/NAME: the report
+    sets each variant's q* against the paper's case run alike (section 8)."""
     t = config["sensitivity"]
-    base = load_scene(data.scene_path(t["case"])).replace(**t.get("set", {}))
-    notes, ran = [], 0
-    for variant in [{"name": "paper", "set": {}}] + t.get("variant", []):
-        try:
-            scene = base.replace(**variant["set"])
-        except BedloadError as exc:
-            notes.append(f"{variant['name']}: missing ({exc})")
-            continue
-        target = out / "sensitivity" / _slug(variant["name"])
-        progress(f"sensitivity: {variant['name']}")
-        result = run(scene, out=target, overwrite=True)
-        write(analyze(result), target / DEFAULT_ANALYSIS, figures=False)
-        ran += 1
-    status = "done" if not notes else "partial"
-    return status, "; ".join(notes), f"{ran} runs of {t['case']}"
+    common = {k: t[k] for k in ("cases", "seeds", "duration", "jobs", "packing") if k in t}
+    tables = [dict(common, name=_slug(v["name"]), engines=["native"], set=v["set"])
+              for v in [{"name": "paper", "set": {}}] + t.get("variant", [])]
+    return _sweeps(tables, out, "sensitivity", config, progress)
 
 
 RUNNERS = {"stability": stage_stability, "work-precision": stage_work_precision,

@@ -7,11 +7,13 @@ writes into DEST (validation/README.md, "The committed summary"):
     campaign.json, extremes.csv, bench.json        as the campaign wrote them
     work_precision/CASE.csv                        each known answer's work_precision.csv
     crosscheck/cells.csv, crosscheck/records.csv   the cross-check's tables
+    crosscheck/stiffness/boundary.csv              the observed stability boundaries
     crosscheck/suites.json                         its summary.json without the records,
                                                    cells and runs (the tables above)
     mutants/mutants.json, mutants/mutants.csv      the mutation score (stage mutants)
     sweep-NAME/transport.csv, sweep_claims.csv     each sweep's tables
-    sensitivity.csv                                q* of each sensitivity variant
+    sensitivity.csv                                q* of each sensitivity variant and case,
+                                                   its change from the paper's case
 
 Absolute paths in them are written relative: under CAMPAIGN_DIR as CAMPAIGN_DIR was
 given, under the package's folder as `bedload/...`, under the temporary folder as
@@ -32,11 +34,13 @@ from ..results import atomic_write
 
 PACKAGE = Path(__file__).resolve().parents[1]
 COPIED = ("campaign.json", "extremes.csv", "bench.json", "crosscheck/cells.csv",
-          "crosscheck/records.csv", "mutants/mutants.json", "mutants/mutants.csv")
+          "crosscheck/records.csv", "crosscheck/stiffness/boundary.csv",
+          "mutants/mutants.json", "mutants/mutants.csv")
 TABLES_OF_THE_SUMMARY = ("records", "cells", "runs")
 SWEEP_TABLES = ("transport.csv", "sweep_claims.csv")
-SENSITIVITY_COLUMNS = ("q_star", "q_star_err", "q_star_crossings", "q_star_crossings_err",
-                       "t_from", "t_to", "drift_z")
+SENSITIVITY_COLUMNS = ("engine", "case", "shields", "seeds", "q_star", "q_star_err",
+                       "q_star_crossings", "q_star_crossings_err")
+BASE = "paper"  # the sensitivity stage's sweep of the paper's cases themselves
 
 
 def relative(text: str, campaign: Path, given: str) -> str:
@@ -50,12 +54,27 @@ def relative(text: str, campaign: Path, given: str) -> str:
 
 
 def sensitivity_table(campaign: Path) -> pd.DataFrame:
-    rows = []
-    for path in sorted(campaign.glob("sensitivity/*/analysis/transport.json")):
-        record = json.loads(path.read_text())
-        rows.append({"variant": path.parents[1].name,
-                     **{k: record.get(k) for k in SENSITIVITY_COLUMNS}})
-    return pd.DataFrame(rows, columns=["variant", *SENSITIVITY_COLUMNS])
+    """q* of each variant's sweep (its seeds' mean, transport.csv) beside the paper's
+    sweep of the same case: the change and its error (the two errors combined), and
+    the change relative to the paper's q*."""
+    tables = []
+    for path in sorted(campaign.glob("sensitivity/*/transport.csv")):
+        table = pd.read_csv(path)
+        tables.append(table[[c for c in SENSITIVITY_COLUMNS if c in table]].assign(
+            variant=path.parent.name))
+    columns = ["variant", *SENSITIVITY_COLUMNS, "change", "change_err", "relative_change"]
+    if not tables:
+        return pd.DataFrame(columns=columns)
+    table = pd.concat(tables, ignore_index=True)
+    base = table[table["variant"] == BASE].set_index(["engine", "case"])
+    joined = table.join(base[["q_star", "q_star_err"]], on=["engine", "case"], rsuffix="_base")
+    table["change"] = joined["q_star"] - joined["q_star_base"]
+    table["change_err"] = (joined["q_star_err"] ** 2 + joined["q_star_err_base"] ** 2) ** 0.5
+    # relative to a q* that is not zero within two of its errors only (at tau* = 0.05
+    # nothing moves)
+    moving = joined["q_star_base"].abs() > 2 * joined["q_star_err_base"]
+    table["relative_change"] = (table["change"] / joined["q_star_base"]).where(moving)
+    return table[columns]
 
 
 def write_summary(campaign: Path, dest: Path, given: str | None = None) -> list[str]:

@@ -78,7 +78,7 @@ def _advance(model, advance, blocks, steps, still):
     """Step a NativeModel's state with one build of the kernel cut into `blocks`."""
     status, done, _, _, model.pairs, _ = advance(
         steps, 0.0, model.grains, model.pairs, model.law, model.friction, model.cap_n,
-        model.cap_s, model.weight, model.fluid_block(still), None if still else model.turb,
+        model.cap_s, model.tally, model.weight, model.fluid_block(still), None if still else model.turb,
         model.collisions, model.bounds, blocks)
     return status, done
 
@@ -110,3 +110,5 @@ def test_any_cut_into_blocks_gives_the_serial_state(blocks):
             assert np.array_equal(x, getattr(b, name)), name
     assert np.array_equal(serial.collisions.count, cut.collisions.count)
     assert serial.collisions.count.sum() > 0
+    assert np.array_equal(serial.tally, cut.tally)  # the caps counted once per step
+    assert serial.tally[:, 0].sum() > 0

@@ -138,6 +138,11 @@ def _record(suite, test, quantity, code, error, tolerance, status, law="own", ro
                 scene_hash="0", note="")
 
 
+def sensitivity_run(campaign, variant):
+    """The quick campaign's one run of a sensitivity variant (its sweep's seed 1)."""
+    return campaign / "sensitivity" / variant / "runs" / "native" / "paper_tau1.50" / "seed1"
+
+
 def _cell(case, code, kn, fraction, predicted, observed, agreement):
     dt_crit = 1e-5
     dt = (fraction or 2.0) * dt_crit
@@ -154,7 +159,7 @@ def _crosscheck(cc, campaign):
     _png(cc / "impacts" / "force_history.png")
     pd.DataFrame({"impact": [1, 2], "e": [0.97, 0.98]}).to_csv(cc / "impacts" / "impacts.csv",
                                                                index=False)
-    shutil.copytree(campaign / "sensitivity" / "paper", cc / "runs" / "impacts" / "x" / "yade",
+    shutil.copytree(sensitivity_run(campaign, "paper"), cc / "runs" / "impacts" / "x" / "yade",
                     ignore=shutil.ignore_patterns("analysis"))
     records = [_record("impacts", "normal", "restitution", "native", 1e-4, 2e-4, "pass"),
                _record("impacts", "normal", "restitution", "yade", 3e-4, 2e-4, "fail"),
@@ -197,7 +202,7 @@ def test_report_reads_the_contract_of_analysis_sweep_crosscheck_and_bench(campai
     # constructed analyses below stand in for them
     runs = tmp_path / "runs"
     for name in ("paper", "flow-origin-offset-+0.5-d"):
-        shutil.copytree(campaign / "sensitivity" / name, runs / name,
+        shutil.copytree(sensitivity_run(campaign, name), runs / name,
                         ignore=shutil.ignore_patterns("analysis"))
     base, variant = runs / "paper", runs / "flow-origin-offset-+0.5-d"
     _analysis(tmp_path / "a-base", base, 12.3456, 0.42, 12.9, 0.5, "holds")
@@ -394,4 +399,6 @@ def test_summary_holds_the_campaign_tables_without_this_machine_paths(campaign, 
     sensitivity = pd.read_csv(dest / "sensitivity.csv")
     assert set(sensitivity["variant"]) == {"paper", "flow-origin-offset-+0.5-d"}
     assert sensitivity["q_star"].notna().all()
+    paper = sensitivity[sensitivity["variant"] == "paper"]
+    assert (paper["change"] == 0).all() and sensitivity["change_err"].notna().all()
     assert summary_main([str(tmp_path / "nothing"), str(dest)]) == 1

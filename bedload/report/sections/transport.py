@@ -1,8 +1,10 @@
 """Section 8, the transport rate (the paper's Fig. 8): q* of every analysed paper case
 against tau*, from the flux and from the seam crossings (transport.json), beside the
-empirical formulas (bedload.analysis.formulas); and its sensitivity to the scene keys a
-variant changes (the turbulence renewal time, the flow origin offset, the exposure),
-each against the paper's case at the same tau*. A seed mean's error is the larger of the
+empirical formulas (bedload.analysis.formulas); and its sensitivity to the modelling
+choices the paper leaves open (the scene keys a variant changes: the spring caps, the
+inertia, the flow origin offset, the exposure, the turbulence renewal time), each
+against the paper's case at the same tau*, with its trend in tau* and the model-form band
+of q* the changes give. A seed mean's error is the larger of the
 runs' errors propagated and the seeds' spread over sqrt(n) (bedload.analysis.stats); beside
 q* stands each window's stationarity test (transport.json's `stationary`, `drift_z`)."""
 
@@ -59,7 +61,7 @@ def build(inputs) -> Section:
                             "bedload sweep --out DIR  (or bedload analyze RUN_DIR)"))
     else:
         section.add(*_rate_figure([r for r in runs if not variant_of(r.scene)]))
-    section.add(_sensitivity(runs))
+    section.add(*_sensitivity(runs))
     return section
 
 
@@ -122,10 +124,12 @@ def _agreement(a, b) -> Cell:
                 "pass" if z <= AGREE_SIGMAS else "fail")
 
 
-def _sensitivity(runs):
-    """Each variant against the paper's case of the same tau*, code and setting."""
+def _sensitivity(runs) -> list:
+    """Each variant against the paper's case of the same tau*, code and setting; the
+    relative change against tau* (its trend); and the model-form band of q* those
+    changes give."""
     by_case = groups(runs, lambda r: (case_of(r.scene), r.code, setting(r.scene)))
-    rows = []
+    rows, changes = [], []
     for (case, code, key), group in by_case.items():
         variants = groups(group, lambda r: variant_of(r.scene))
         if "" not in variants or len(variants) < 2:
@@ -135,15 +139,68 @@ def _sensitivity(runs):
             if variant:
                 q = _rate(vruns)
                 change = (q[0] - base[0], math.hypot(q[1], base[1]))
+                # relative to a q* that is not zero within two errors (tau* = 0.05)
+                relative = change[0] / base[0] if abs(base[0]) > 2 * base[1] else math.nan
                 rows.append([case, code, in_words(key), variant, pm(*q), pm(*base),
-                             pm(*change), num(change[0] / base[0] if base[0] else math.nan, 3)])
+                             pm(*change), num(relative, 3)])
+                changes.append(dict(tau=vruns[0].scene.fluid.shields, code=code, key=key,
+                                    variant=variant, choice=_choice(variant), base=base,
+                                    change=change))
     if not rows:
-        return Missing("q* of variants beside the paper's case at the same tau* (the "
-                       "turbulence renewal time halved and doubled, the flow origin offset, "
-                       "the exposure)", "bedload validate --only sensitivity")
-    return Table(["case", "code", "runs of", "variant", "q*", "q* of the paper's case",
-                  "change", "relative change"], rows,
-                 "Sensitivity of q*: each variant against the paper's case run alike")
+        return [Missing("q* of variants beside the paper's case at the same tau* (the spring "
+                        "caps, the inertia, the flow origin offset, the exposure, the "
+                        "turbulence renewal time)", "bedload validate --only sensitivity")]
+    return [Table(["case", "code", "runs of", "variant", "q*", "q* of the paper's case",
+                   "change", "relative change"], rows,
+                  "Sensitivity of q*: each variant against the paper's case run alike"),
+            *_trend(changes), _band(changes)]
+
+
+def _choice(variant: str) -> str:
+    """The keys a variant sets ('fluid.origin_offset = 0.5' -> 'fluid.origin_offset'):
+    variants of one key are alternatives of one modelling choice."""
+    return ", ".join(part.split(" = ")[0] for part in variant.split(", "))
+
+
+def _trend(changes) -> list:
+    drawn = [c for c in changes if abs(c["base"][0]) > 2 * c["base"][1]]
+    if len({c["tau"] for c in drawn}) < 2:
+        return []
+    fig, (ax,) = panels(1, width=6.0, height=4.0)
+    for variant, of_variant in groups(drawn, lambda c: c["variant"]).items():
+        of_variant.sort(key=lambda c: c["tau"])
+        ax.errorbar([c["tau"] for c in of_variant],
+                    [c["change"][0] / c["base"][0] for c in of_variant],
+                    yerr=[c["change"][1] / c["base"][0] for c in of_variant], capsize=3,
+                    marker="o", ms=4, label=variant)
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set(xscale="log", xlabel="tau*", ylabel="change of q*, relative to the paper's case",
+           title="Model form: each choice against tau*")
+    ax.legend(fontsize=6)
+    return [embed(fig, "The relative change of q* under each modelling choice against "
+                       "tau*, with its error (the seeds' errors of both sweeps combined)")]
+
+
+def _band(changes) -> Table:
+    """The model-form band of q* per case: of each choice the largest |change| among its
+    alternatives, the choices combined in quadrature as independent (a choice's own
+    statistical error is not in the band: it stands beside it)."""
+    rows = []
+    for (tau, code, key), of_case in groups(changes, lambda c: (c["tau"], c["code"],
+                                                                c["key"])).items():
+        widest = {}
+        for c in of_case:
+            widest[c["choice"]] = max(widest.get(c["choice"], 0.0), abs(c["change"][0]))
+        band = math.sqrt(sum(w * w for w in widest.values()))
+        base = of_case[0]["base"]
+        rows.append([f"{tau:g}", code, in_words(key), pm(*base), num(band, 3),
+                     num(band / base[0], 2) if abs(base[0]) > 2 * base[1] else "-",
+                     ", ".join(f"{k} {num(w, 2)}" for k, w in sorted(
+                         widest.items(), key=lambda kw: -kw[1]))])
+    return Table(["tau*", "code", "runs of", "q* (statistical error)", "model-form band (+-)",
+                  "band relative", "largest change of each choice"], rows,
+                 "The model-form uncertainty of q*: of each modelling choice the largest "
+                 "change among its alternatives, the choices combined in quadrature")
 
 
 def checks(inputs) -> list:
