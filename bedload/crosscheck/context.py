@@ -212,7 +212,7 @@ class Context:
         self.cells.append(dict(suite=self.suite, **fields))
 
     def gap(self, test: str, what: str, why: str):
-        """A comparison the issue asks for that cannot be made, and why."""
+        """A comparison the suite would make that cannot be made, and why."""
         self.gaps.append(dict(suite=self.suite, test=test, what=what, why=why))
 
     # -- files -----------------------------------------------------------------------

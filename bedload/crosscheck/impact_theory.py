@@ -11,7 +11,7 @@ The restitution e and the contact duration come from `bedload.stability` (the cl
 forms of the "paper" and "clip" normal rules).
 
 In gross sliding the friction impulse is mu J_n against the slip, J_n = m* (1 + e) v_n,
-which gives (the issue's forms, for a fixed target, K^2 = I / (m R^2)):
+which gives, for a fixed target (K^2 = I / (m R^2)):
     e_t = v_t' / v_t = 1 - mu (1 + e) v_n / v_t,   omega' R = mu (1 + e) v_n / K^2.
 """
 

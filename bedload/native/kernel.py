@@ -155,8 +155,8 @@ def _contact(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, was_apart, law,
     """The contact law of a pair in contact (_contact_law: e_n, e_s, f_n, f_s), then the
     force (fx, fy) on i (j gets the opposite), the torque -r f_s both grains get, and
     whether an impact begins (the pair had been apart by the collision gap). Scalars in
-    and out, the caller keeping the pair's history: with the pair arrays passed in, the
-    serial step cost more than twice as much (docs/model.md, "Speed")."""
+    and out, the caller keeping the pair's history: a helper given the pair arrays made
+    the serial step far slower (docs/model.md, "Speed")."""
     e_n, e_s, f_n, f_s = _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active,
                                       law, cap_n, friction, cap_s)
     # -f_n n - f_s t with t = (-n_y, n_x)

@@ -28,8 +28,9 @@ from . import kernel
 from .neighbours import build_pairs, empty_pairs
 from .structures import Bounds, Collisions, Fluid, Friction, Grains, Law, Pairs, Turbulence
 
-# OpenMP first: with the TBB build these machines carry, two threads on a 15,000-grain
-# bed gave 1.05x; with OpenMP 1.9x (see README, bedload bench)
+# OpenMP first: with the TBB build these machines carry, a second thread gained almost
+# nothing on a bed of thousands of grains; with OpenMP it nearly halves the time there
+# (README, "Speed")
 numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
 FLUSH_SECONDS = 2.0  # wall seconds between chunks (and checkpoints) at most

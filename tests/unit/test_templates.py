@@ -203,21 +203,68 @@ def test_generated_files_name_nothing_outside_the_repository(engine, tmp_path):
             assert found is None, (path.name, found and found.group())
 
 
-def test_package_and_docs_name_nothing_outside_the_repository():
-    """The package's sources and templates, and (in a checkout) docs/, README.md and
-    validation/README.md."""
+def shipped_texts():
+    """(name, text) of the package's sources and templates, and (in a checkout) docs/,
+    README.md and validation/README.md."""
     root = Path(str(importlib.resources.files("bedload")))
     sources = [*(root / "templates").rglob("*"), *root.rglob("*.py")]
     checkout = root.parent
     sources += [*(checkout / "docs").glob("*.md"), checkout / "README.md",
                 checkout / "validation" / "README.md"]
-    checked = 0
-    for path in sources:
-        if path.is_file():
-            found = OUTSIDE.search(path.read_text())
-            assert found is None, (str(path.relative_to(checkout)), found and found.group())
-            checked += 1
-    assert checked > 50
+    texts = [(str(p.relative_to(checkout)), p.read_text()) for p in sources if p.is_file()]
+    assert len(texts) > 50
+    return texts
+
+
+def test_package_and_docs_name_nothing_outside_the_repository():
+    for name, text in shipped_texts():
+        found = OUTSIDE.search(text)
+        assert found is None, (name, found and found.group())
+
+
+# History, which belongs in the git log, not in what a user reads: this project's issues
+# by number ("issue 14", "issues 14", "#14") and commits by hash (7 to 40 lower-case hex
+# digits with at least one letter and one digit). Not history: another project's issue
+# named with the project ("Numba issue 4807"); "#" and digits in a stylesheet (a colour);
+# a number in exponent form (1e1000000); a hex literal (0x...: no word boundary after
+# the x); a scene's hash, written after the word "hash" (scene_hash = "...").
+ISSUE = re.compile(r"(?<!numba )\bissues? #?\d+\b|(?<![\w&#])#\d+\b", re.IGNORECASE)
+COMMIT = re.compile(r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])(?!\d+e\d+\b)[0-9a-f]{7,40}\b")
+
+
+def history(name: str, text: str) -> str | None:
+    """The first issue number or commit hash in `text`, or None."""
+    issues = (m for m in ISSUE.finditer(text)
+              if not (m.group().startswith("#") and ".css" in name))
+    commits = (m for m in COMMIT.finditer(text)
+               if "hash" not in text[max(0, m.start() - 16):m.start()].lower())
+    found = next(issues, None) or next(commits, None)
+    return found and found.group()
+
+
+@pytest.mark.parametrize("text", [
+    "(`validation/summary/bench.json`, `bedload validate`, commit 52ba9dc); ns per",
+    "twice at e86a1c9 (the same kernel)", "the rows changed by issue 14", "see #23",
+    "Issues 18 and 22", "# measured at 015db1b0c8e2f4a6b8d0e2f4a6b8d0e2f4a6b8d0"])
+def test_history_is_recognised(text):
+    assert history("README.md", text) is not None
+
+
+@pytest.mark.parametrize("name, text", [
+    ("README.md", "(Numba issue 4807, open in 0.68)"), ("README.md", "the issue's forms"),
+    ("report/style.css.j2", "color: #222; border: 2px solid #456;"),
+    ("README.md", "kn = 9450000.0"), ("README.md", "1e1000000 grains"),
+    ("rng.py", "mix = 0x9e3779b97f4a7c15"), ("README.md", "deadbeef or 1234567"),
+    ("README.md", 'scene_hash = "3f2a9c0d1e4b5a67"'), ("README.md", "hash 3f2a9c0d1e4b5a67")])
+def test_history_pattern_spares(name, text):
+    assert history(name, text) is None
+
+
+def test_package_and_docs_cite_no_issue_or_commit():
+    """Code and docs say what is, and which command measures a number; which commit
+    made it, or which issue asked for it, is the git log's."""
+    for name, text in shipped_texts():
+        assert history(name, text) is None, (name, history(name, text))
 
 
 def test_liggghts_writes_both_routes(tmp_path):
