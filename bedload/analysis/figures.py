@@ -11,19 +11,17 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+from matplotlib.collections import LineCollection, PatchCollection
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 
-matplotlib.use("Agg")
-matplotlib.rcParams["svg.fonttype"] = "none"  # text as text: small, quick SVG files
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import LineCollection, PatchCollection  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
-
-from ..results import Result  # noqa: E402
-from . import formulas  # noqa: E402
-from .modes import MODES, NAMES  # noqa: E402
+from ..results import Result
+from . import formulas
+from .modes import MODES, NAMES
 
 FORMATS = ("png", "svg")
+SVG = {"svg.fonttype": "none"}  # text as text: small, quick SVG files
 MARGINS = dict(left=0.1, right=0.97, bottom=0.13, top=0.88)  # fixed: tight_layout is slow
 DPI = 110
 MODE_COLOURS = dict(suspension="tab:blue", transition="tab:purple", saltation="tab:orange",
@@ -47,19 +45,25 @@ COLLISIONS = (("collision_frequency", "collisions per grain per second"),
               ("free_path_over_d", "mean free path between collisions (d)"))
 
 
+def subplots(nrows: int = 1, ncols: int = 1, figsize=None, **kwargs):
+    """(figure, axes) as pyplot.subplots gives them, on a figure pyplot does not hold: it
+    needs no backend chosen (drawn by savefig's own canvas) and no closing."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, **kwargs)
+
+
 def save(fig, target) -> list:
-    """Write fig and close it. target: a path without suffix (written as .png and .svg),
-    a path with one (that format), or a file object (PNG). Returns what was written."""
+    """Write fig. target: a path without suffix (written as .png and .svg), a path with
+    one (that format), or a file object (PNG). Returns what was written."""
     if hasattr(target, "write"):
         fig.savefig(target, format="png", dpi=DPI)
-        plt.close(fig)
         return [target]
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     paths = [target] if target.suffix else [target.with_suffix(f".{f}") for f in FORMATS]
-    for path in paths:
-        fig.savefig(path, dpi=DPI)
-    plt.close(fig)
+    with matplotlib.rc_context(SVG):
+        for path in paths:
+            fig.savefig(path, dpi=DPI)
     return paths
 
 
@@ -72,7 +76,7 @@ def snapshots(result: Result, target, times=None, count: int = 4) -> list:
     if times is None:
         sheared = all_t[all_t >= 0.0]
         times = sheared[np.linspace(0, sheared.size - 1, count).astype(int)]
-    fig, axes = plt.subplots(1, len(times), figsize=(2.2 * len(times), 6), sharey=True)
+    fig, axes = subplots(1, len(times), figsize=(2.2 * len(times), 6), sharey=True)
     for ax, t in zip(np.atleast_1d(axes), times):
         fr = f[f["t"] == all_t[np.abs(all_t - t).argmin()]]
         patches = [Circle((x, y), 0.5) for x, y in zip(fr["x"] / d, fr["y"] / d)]
@@ -103,7 +107,7 @@ def trajectories(result: Result, target, count: int = 5) -> list:
 def _trajectories(sample, step_mode, count: int = 5):
     travel = sample.X[:, -1] - sample.X[:, 0]
     rows = np.argsort(travel)[::-1][:count]
-    fig, ax = plt.subplots(figsize=(9, 3.5))
+    fig, ax = subplots(figsize=(9, 3.5))
     for r in rows:
         points = np.stack([sample.X[r], sample.Y[r]], axis=1)
         segments = np.stack([points[:-1], points[1:]], axis=1)
@@ -126,7 +130,7 @@ def _trajectories(sample, step_mode, count: int = 5):
 
 def packing_energy(result: Result, target) -> list:
     e = result.energy
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+    fig, ax = subplots(figsize=(6, 3.5))
     ax.semilogy(e["t"], e["ke"].clip(lower=1e-20), label="kinetic energy (J)")
     ax.semilogy(e["t"], e["vmax"].clip(lower=1e-12), label="max speed (m/s)")
     ax.axvline(0.0, color="k", lw=0.5, ls="--")
@@ -142,8 +146,8 @@ def profile_figure(tables: dict, columns, xlabel: str, title: str, stem: Path,
     table has <column>_err. tables: {label: profiles DataFrame}. panels: several
     ((columns, xlabel), ...) side by side instead of one (columns, xlabel)."""
     panels = panels or ((columns, xlabel),)
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.8 * len(panels), 6), sharey=True,
-                             squeeze=False)
+    fig, axes = subplots(1, len(panels), figsize=(4.8 * len(panels), 6), sharey=True,
+                         squeeze=False)
     for ax, (cols, label_x) in zip(axes[0], panels):
         _profiles_on(ax, tables, cols)
         ax.set_xlabel(label_x)
@@ -173,7 +177,7 @@ def _profiles_on(ax, tables, columns):
 def layers_figure(layers: dict, stem: Path) -> list[Path]:
     """Fig. 7: thickness of each mode's layer, whole and pure, against tau*.
     layers: {tau*: modes.csv table (mode, definition, thickness_over_d and its _err)}."""
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), sharey=True)
+    fig, axes = subplots(1, 2, figsize=(9, 3.8), sharey=True)
     taus = sorted(layers)
     for ax, layer in zip(axes, ("whole", "pure")):
         for mode in MODES:
@@ -195,7 +199,7 @@ def layers_figure(layers: dict, stem: Path) -> list[Path]:
 def transport_figure(points: dict, stem: Path) -> list[Path]:
     """Fig. 8: q* against tau* beside the empirical formulas.
     points: {label: (tau* array, q* array, q* error array)}."""
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = subplots(figsize=(6, 4.5))
     taus = np.geomspace(0.03, 5.0, 200)
     curves = formulas.evaluate(taus)
     names = dict(zip(formulas.table()["id"], formulas.table()["name"]))

@@ -224,14 +224,16 @@ class Context:
 
     def figure(self, fig, name: str) -> list[Path]:
         """Save a matplotlib figure as PNG and SVG in the suite's folder."""
-        import matplotlib.pyplot as plt
+        import matplotlib
+
+        from ..analysis.figures import DPI, SVG
         paths = []
-        for ext in ("png", "svg"):
-            path = self.dir / f"{name}.{ext}"
-            fig.savefig(path, dpi=110)
-            paths.append(path)
-            self.files.setdefault(self.suite, []).append(str(path.relative_to(self.out)))
-        plt.close(fig)
+        with matplotlib.rc_context(SVG):
+            for ext in ("png", "svg"):
+                path = self.dir / f"{name}.{ext}"
+                fig.savefig(path, dpi=DPI)
+                paths.append(path)
+                self.files.setdefault(self.suite, []).append(str(path.relative_to(self.out)))
         return paths
 
 

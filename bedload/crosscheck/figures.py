@@ -5,14 +5,11 @@ from __future__ import annotations
 
 import math
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from ..stability import contact_duration, restitution  # noqa: E402
+from ..analysis.figures import subplots
+from ..stability import contact_duration, restitution
 
 MARKERS = {"native": "o", "yade": "s", "liggghts": "^"}
 COLOURS = {"native": "tab:blue", "yade": "tab:orange", "liggghts": "tab:green"}
@@ -31,7 +28,7 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
     if MAIN_BATCH in plan:
         scene, units, _ = plan[MAIN_BATCH]
         c = scene.contact
-        fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+        fig, axes = subplots(1, 2, figsize=(10, 3.8))
         for ax, target in zip(axes, ("fixed", "pair")):
             k = next(i for i, u in enumerate(units) if u.test == "normal" and u.target == target)
             unit = units[k]
@@ -66,7 +63,7 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
     sweep = [r for r in ctx.records if r["suite"] == "impacts" and r["test"] == "restitution"
              and r["quantity"] == "restitution" and r["law"] == "own"]
     if sweep:
-        fig, ax = plt.subplots(figsize=(6, 4))
+        fig, ax = subplots(figsize=(6, 4))
         z = np.linspace(0.0, 0.95, 200)
         for rule, ls in (("paper", "-"), ("clip", "--")):
             ax.plot(z, [restitution(v, rule) for v in z], "k", ls=ls, lw=1,
@@ -94,7 +91,7 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
         if rows.empty:
             continue
         c = scene.contact
-        fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+        fig, axes = subplots(1, 3, figsize=(13, 3.8))
         angles = np.linspace(1.0, 89.0, 300)
         k2_done = set()
         for code in ctx.codes:
@@ -142,8 +139,8 @@ def packing(ctx, plan, energies):
     """Kinetic energy and top speed of the loose grains against time, every code, one
     panel per law."""
     from ..constants import REST_SPEED
-    fig, axes = plt.subplots(2, len(plan), figsize=(6 * len(plan), 6), squeeze=False,
-                             sharex=True)
+    fig, axes = subplots(2, len(plan), figsize=(6 * len(plan), 6), squeeze=False,
+                         sharex=True)
     for col, name in enumerate(plan):
         for code in ctx.codes:
             e = energies.get((name, code))
@@ -167,7 +164,7 @@ def packing(ctx, plan, energies):
 def contact_forces(ctx, plan, forces, planes: pd.DataFrame):
     """The distribution of contact normal forces per code, and the force through each
     plane against the weight above it."""
-    fig, axes = plt.subplots(2, len(plan), figsize=(6 * len(plan), 7), squeeze=False)
+    fig, axes = subplots(2, len(plan), figsize=(6 * len(plan), 7), squeeze=False)
     for col, name in enumerate(plan):
         ax = axes[0, col]
         series = [(c, forces[name, c]) for c in ctx.codes if (name, c) in forces]
@@ -209,9 +206,9 @@ def stiffness(ctx, cells: pd.DataFrame, boundary: pd.DataFrame | None = None):
     names = list(dict.fromkeys(grid["column"]))
     where = {n: k for k, n in enumerate(names)}
     codes = [c for c in ctx.codes if c in set(grid["code"])]
-    fig, axes = plt.subplots(1, len(codes), figsize=(1.0 + 0.7 * len(names) * len(codes)
-                                                     + 1.5 * len(codes), 4.5),
-                             squeeze=False, sharey=True)
+    fig, axes = subplots(1, len(codes), figsize=(1.0 + 0.7 * len(names) * len(codes)
+                                                 + 1.5 * len(codes), 4.5),
+                         squeeze=False, sharey=True)
     for ax, code in zip(axes[0], codes):
         g = grid[grid["code"] == code]
         x = g["column"].map(where)
@@ -244,7 +241,7 @@ def sheared(ctx, analyses):
                    if name not in ("model-no-caps", "engine-equivalent-disk")})
     if not laws:
         return
-    fig, axes = plt.subplots(len(laws), 2, figsize=(10, 4 * len(laws)), squeeze=False)
+    fig, axes = subplots(len(laws), 2, figsize=(10, 4 * len(laws)), squeeze=False)
     for row, law in zip(axes, laws):
         for code in ctx.codes:
             a = analyses.get((law, code))
@@ -267,7 +264,7 @@ def forcing(ctx, plan, paths, closed_forms):
     form where there is one (`closed_forms`: {case: function of t})."""
     if not paths:
         return
-    fig, axes = plt.subplots(1, len(plan), figsize=(5 * len(plan), 3.6), squeeze=False)
+    fig, axes = subplots(1, len(plan), figsize=(5 * len(plan), 3.6), squeeze=False)
     for ax, name in zip(axes[0], plan):
         column = "vy" if name == "settling" else "vx"
         for code in ctx.codes:

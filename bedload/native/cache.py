@@ -9,14 +9,16 @@ compiled for other argument types and crashes (Numba issue 4807, open in 0.68).
 `bedload warmup`, `bedload sweep --jobs` and a campaign start exactly such processes on
 an empty cache.
 
-`lock_numba_cache` makes each save one step under an exclusive lock on a file beside
-the index (read the index, take a number, write the index and the data) and each load
-a read under a shared lock, so a load never sees an index entry whose data is not yet
-written. A cache folder that cannot hold the lock file is read-only (nothing writes
-it) and is read without one, as is a file system without locks. A cache written without the lock may already hold a crossed
-entry: a load checks that the compiled code's signature is the one asked for, and where
-it is not, drops the entries that share its data file, so that the kernel is compiled
-again and saved under a number of its own.
+`lock_numba_cache` (called by each module that defines kernels, before its first one, so
+that no process loads a kernel without it) makes each save one step under an exclusive
+lock on a file beside the index (read the index, take a number, write the index and the
+data) and each load a read under a shared lock, so a load never sees an index entry
+whose data is not yet written. A cache folder that cannot hold the lock file is
+read-only (nothing writes it) and is read without one, as is a file system without
+locks. A cache written without the lock may already hold a crossed entry: a load checks
+that the compiled code's signature is the one asked for, and where it is not, drops the
+entries that share its data file, so that the kernel is compiled again and saved under a
+number of its own.
 """
 
 from __future__ import annotations

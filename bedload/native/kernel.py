@@ -38,9 +38,12 @@ import types
 import numpy as np
 from numba import njit, prange
 
+from .cache import lock_numba_cache
 from .neighbours import build_pairs
 from .rng import normal_pair
 from .structures import Work
+
+lock_numba_cache()  # before any kernel of this module is compiled or loaded (cache.py)
 
 OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
 # Indices are unsigned in the stepping loops: a signed index costs a wrap-around test

@@ -13,6 +13,9 @@ import math
 from numba import njit, uint64
 
 from ..draws import GOLDEN, MIX_1, MIX_2, STREAM
+from .cache import lock_numba_cache
+
+lock_numba_cache()  # before any kernel of this module is compiled or loaded (cache.py)
 
 
 @njit(cache=True)

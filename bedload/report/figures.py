@@ -6,13 +6,10 @@ from __future__ import annotations
 import base64
 import io
 
-import matplotlib
+from matplotlib.ticker import LogFormatter, NullFormatter
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.ticker import LogFormatter, NullFormatter  # noqa: E402
-
-from .page import Figure  # noqa: E402
+from ..analysis.figures import subplots
+from .page import Figure
 
 DPI = 90
 CODES = ("native", "yade", "liggghts")
@@ -32,10 +29,9 @@ def style(code: str) -> dict:
 
 
 def embed(fig, caption: str) -> Figure:
-    """The figure as an embedded PNG block; closes it."""
+    """The figure as an embedded PNG block."""
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=DPI, bbox_inches="tight")
-    plt.close(fig)
     return from_png(buffer.getvalue(), caption)
 
 
@@ -57,8 +53,8 @@ def from_png(png: bytes, caption: str) -> Figure:
 
 def panels(count: int, width: float = 3.2, height: float = 4.0, **kwargs):
     """A row of `count` panels (at least one)."""
-    fig, axes = plt.subplots(1, max(count, 1), figsize=(width * max(count, 1), height),
-                             squeeze=False, **kwargs)
+    fig, axes = subplots(1, max(count, 1), figsize=(width * max(count, 1), height),
+                         squeeze=False, **kwargs)
     return fig, list(axes[0])
 
 

@@ -52,3 +52,24 @@ def test_errors_are_one_line(tmp_path):
     run = write_result(tmp_path / "run", scene(), t, tracks(1, t.size, y=2 * D)).dir
     line = one_line_error(bedload("analyze", str(run), "--from", "1.0", "--no-figures"))
     assert "choose --from below 0.05" in line
+
+
+# rcParams.copy() reads the settings as they are (the backend too) without resolving
+# them, which would import pyplot
+IMPORTS = """
+import importlib, sys
+import matplotlib
+settings = matplotlib.rcParams.copy()
+for module in ("bedload.analysis.figures", "bedload.report.figures",
+               "bedload.crosscheck.figures"):
+    importlib.import_module(module)
+print(matplotlib.rcParams.copy() == settings, "matplotlib.pyplot" in sys.modules)
+"""
+
+
+def test_figure_modules_leave_matplotlib_as_they_found_it():
+    """They draw on figures pyplot does not hold: no backend chosen, no setting changed,
+    so a user's own pyplot session goes on as it was."""
+    proc = subprocess.run([sys.executable, "-c", IMPORTS], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["True", "False"]

@@ -1,8 +1,9 @@
 """Numba's on-disk cache under processes that save at the same time (bedload.native.cache).
 
 Unlocked (Numba 0.68), two processes saving entries to one kernel's cache at once can
-lose or cross them: each numbers its data file from the index it read. With
-bedload.native imported, every entry reads back as what was saved."""
+lose or cross them: each numbers its data file from the index it read. With the lock
+(`lock_numba_cache`, which the modules that define kernels call), every entry reads back
+as what was saved."""
 
 from __future__ import annotations
 
@@ -14,15 +15,18 @@ import time
 
 from numba.core.caching import IndexDataCacheFile
 
-import bedload.native  # noqa: F401  (the lock, in this process too)
+from bedload.native.cache import lock_numba_cache
+
+lock_numba_cache()  # in this process too
 
 ENTRIES = 200
 # One saver: signals it is ready, waits for the start, then saves its entries.
 SAVER = """
 import sys, time
 from pathlib import Path
-import bedload.native
+from bedload.native.cache import lock_numba_cache
 from numba.core.caching import IndexDataCacheFile
+lock_numba_cache()
 folder, who = sys.argv[1], sys.argv[2]
 cache = IndexDataCacheFile(folder, "kernel", "stamp")
 (Path(folder) / f"ready-{who}").touch()
@@ -49,7 +53,6 @@ def test_concurrent_saves_keep_every_entry(tmp_path):
 
 
 def test_the_lock_is_installed_once():
-    from bedload.native.cache import lock_numba_cache
     save = IndexDataCacheFile.save
     lock_numba_cache()
     assert IndexDataCacheFile.save is save and save.bedload_lock
@@ -66,7 +69,8 @@ def plus_one(x):
 CALL = """
 import sys
 sys.path.insert(0, sys.argv[1])
-import bedload.native
+from bedload.native.cache import lock_numba_cache
+lock_numba_cache()
 from kernel import plus_one
 print(repr(plus_one(1)), repr(plus_one(1.5)))
 """
@@ -105,3 +109,27 @@ def test_a_crossed_entry_is_compiled_again(tmp_path):
     names = list(_entries(index)[2].values())  # saved anew, a data file each
     assert len(names) == 2 and len(set(names)) == 2
     assert call() == ["2", "2.5"]
+
+
+# Whether Numba's cache is locked in a new process, after an import
+LOCKED_AFTER = """
+import sys, importlib
+from numba.core.caching import IndexDataCacheFile
+importlib.import_module(sys.argv[1])
+print(getattr(IndexDataCacheFile.save, "bedload_lock", False))
+"""
+
+
+def _locked_after(module: str) -> str:
+    return subprocess.run([sys.executable, "-c", LOCKED_AFTER, module], capture_output=True,
+                          text=True, check=True).stdout.strip()
+
+
+def test_the_package_patches_nothing_until_a_kernel_module_loads():
+    """Importing bedload or bedload.native leaves Numba as it is; each module that
+    defines kernels locks the cache before any of them can be compiled or loaded."""
+    assert _locked_after("bedload.native") == "False"
+    assert _locked_after("bedload") == "False"
+    for module in ("bedload.native.kernel", "bedload.native.neighbours",
+                   "bedload.native.rng"):
+        assert _locked_after(module) == "True", module
