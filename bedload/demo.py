@@ -28,7 +28,8 @@ def demo(out: Path, duration: float = 1.0, overwrite: bool = True):
     summary = dict(scene=DEMO_SCENE, duration_s=duration, q_star=t["q_star"],
                    q_star_err=t["q_star_err"], t_from=t["t_from"], t_to=t["t_to"],
                    packing=result.meta.get("packing"),
-                   ns_per_particle_step=result.meta.get("ns_per_particle_step"))
+                   ns_per_particle_step=result.meta.get("ns_per_particle_step"),
+                   compile_s=result.meta.get("compile_s"))
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     report = build_report([out], out / "report.html")
     return [result.dir, *[p for p in written if p.suffix == ".png"], *energy,

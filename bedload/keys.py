@@ -24,6 +24,13 @@ Keys that have no effect in some scenes are listed under each section: those mar
 *refused* stop a scene that sets them to anything but their default, with one line
 naming the key; the others are *inert* there (a block switched off keeps its keys, so
 switching it on again restores them).
+
+In Python, `scene.replace(**{"fluid.shields": 1.5})` is a new validated scene with the
+keys given; a value of `None` unsets a key, which takes its default as if the scene had
+never given it. That is how a scene swaps one of two keys that exclude each other: a
+paper scene (`fluid.shields`) driven by a given u* instead is
+`scene.replace(**{"fluid.shields": None, "fluid.shear_velocity": 0.05})`, where setting
+`fluid.shear_velocity` alone is refused. `"body": None` removes the explicit bodies.
 """
 
 

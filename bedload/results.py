@@ -3,7 +3,9 @@
 A run directory holds
 
     scene.toml        the resolved scene (all defaults filled)
-    meta.json         engine, version, steps, dt, wall time, scene hash, status, y_origin
+    meta.json         engine, version, steps, dt, wall time (natively with the kernels'
+                      compile time and the speed of the steps apart), scene hash, status,
+                      y_origin
     frames/NNNNNN.npz columns of the saved frames, written in chunks as the run goes
     contacts/...      the contacts at saved frames (when output.contacts)
     energy/...        kinetic energy and maximum speed of the loose grains per frame

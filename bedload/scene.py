@@ -320,13 +320,16 @@ class Scene:
         return out
 
     def replace(self, **changes) -> "Scene":
-        """A new validated scene: ``scene.replace(**{"time.dt": 1e-6})``."""
+        """A new validated scene: ``scene.replace(**{"time.dt": 1e-6})``. A value of None
+        unsets the key, which then takes its default as if the scene had never given it:
+        the way to swap one of two keys that exclude each other (fluid.shields for
+        fluid.shear_velocity), which setting the other alone would refuse."""
         data = self.to_dict()
         for dotted, value in changes.items():
             section, _, key = dotted.partition(".")
             if section == "body" and not key:
                 data["body"] = [dataclasses.asdict(b) if isinstance(b, Body) else b
-                                for b in value]
+                                for b in value or ()]
                 continue
             if section in SECTIONS and not key:
                 names = ", ".join(f"{section}.{f.name}" for f in fields(SECTIONS[section]))
@@ -334,6 +337,12 @@ class Scene:
             if section not in SECTIONS:
                 raise SceneError(f"unknown scene key {dotted!r}"
                                  f"{_suggest(section, list(SECTIONS) + ['body'])}")
+            if value is None:
+                valid = [f.name for f in fields(SECTIONS[section])]
+                if key not in valid:
+                    raise SceneError(f"unknown scene key {dotted!r}{_suggest(key, valid)}")
+                data[section].pop(key, None)
+                continue
             data[section][key] = value
         return Scene.from_dict(data)
 

@@ -294,6 +294,8 @@ def check_checkpoint(saved: dict, model: NativeModel, stages, path):
     finite("energy_guard", entry("energy_guard", (len(EnergyGuard.FIELDS),)), allow=("nan",))
     wall = entry("wall", ())
     finite("wall", wall)
+    if "compile" in saved:  # a checkpoint of an earlier version has none: resumed as 0
+        finite("compile", entry("compile", ()))
     if model.turb is not None:
         for k, a in model.turb._asdict().items():
             if k == "key":
@@ -435,6 +437,7 @@ class _Driver:
         self.position = (0, 0)  # (stage index, steps done in it)
         self.guard = None
         self.wall_before = 0.0
+        self.compile_s = 0.0  # of wall: the kernels compiled or loaded from the cache
         if writer.resumed is not None:
             self._restore(writer.resumed)
         self.bar = _progress_bar(sum(s[2] for s in self.stages), progress)
@@ -449,6 +452,7 @@ class _Driver:
         guard = extra["energy_guard"]
         self.guard = None if np.isnan(guard[0]) else EnergyGuard(self.model, 0.0, guard)
         self.wall_before = float(extra["wall"])
+        self.compile_s = float(extra.get("compile", 0.0))
 
     def record(self, t):
         m, w = self.model, self.writer
@@ -467,7 +471,8 @@ class _Driver:
         guard = self.guard.state() if self.guard is not None else \
             np.full(len(EnergyGuard.FIELDS), np.nan)
         self.writer.checkpoint(self.model.state(), stage=self.position[0],
-                               done=self.position[1], energy_guard=guard, wall=self.wall())
+                               done=self.position[1], energy_guard=guard, wall=self.wall(),
+                               compile=self.compile_s)
         self.frames_buffered, self.last_flush = 0, wallclock.perf_counter()
 
     def wall(self):
@@ -491,6 +496,12 @@ class _Driver:
             if index != first_stage or writer.resumed is None:
                 done = 0
                 self.guard = EnergyGuard(model, t_start) if still or not scene.flow_on else None
+            # no steps: the stage's kernel compiled or loaded from the cache, timed apart,
+            # so that a first run's speed is the stepping's
+            clock = wallclock.perf_counter()
+            model.advance(0, t_start + done * dt, fluid, turb)
+            compiled = wallclock.perf_counter() - clock
+            self.compile_s += compiled
             stage_clock, stage_from = wallclock.perf_counter(), done
             while done < n_total:
                 status, ran, culprit, value = model.advance(
@@ -518,25 +529,28 @@ class _Driver:
                     self._close("interrupted")
                     raise InterruptedRun(f"interrupted at t = {t:.6g} s; continue with "
                                          f"bedload run --resume {writer.dir}")
-            self._time_stage(name, done - stage_from, wallclock.perf_counter() - stage_clock)
+            self._time_stage(name, done - stage_from, wallclock.perf_counter() - stage_clock,
+                             compiled)
             if still:
                 writer.write_meta(packing=packing_record(scene.time.packing,
                                                          model.energy_columns(0.0)))
-        wall = self.wall()
+        stepping = self.wall() - self.compile_s
         self._close("finished", rebuilds=model.rebuilds,
-                    ns_per_particle_step=1e9 * wall / max(1, model.steps * model.n))
+                    ns_per_particle_step=1e9 * stepping / max(1, model.steps * model.n))
 
-    def _time_stage(self, name, steps, wall):
-        """Wall time of a stage in this process, frames and chunks included."""
+    def _time_stage(self, name, steps, wall, compiled):
+        """Wall time of a stage's steps in this process, frames and chunks included, and
+        apart from it the time its kernel took to compile or load."""
         stages = dict(self.writer.meta.get("stages", {}))
-        stages[name] = dict(steps=steps, wall_s=wall, ns_per_particle_step=(
+        stages[name] = dict(steps=steps, wall_s=wall, compile_s=compiled, ns_per_particle_step=(
             1e9 * wall / (steps * self.model.n) if steps else None))
         self.writer.write_meta(stages=stages)
 
     def _close(self, status, **extra):
         if self.bar is not None:
             self.bar.close()
-        self.writer.close(status, steps=self.model.steps, wall_time_s=self.wall(), **extra)
+        self.writer.close(status, steps=self.model.steps, wall_time_s=self.wall(),
+                          compile_s=self.compile_s, **extra)
 
 
 class _Interrupts:

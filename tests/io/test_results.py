@@ -1,10 +1,13 @@
 """The result format: columns, chunking, partial files, locks."""
 
+import time
+
 import numpy as np
 import pytest
 
 import bedload
 from bedload.errors import RunDirError
+from bedload.native.run import NativeModel
 from bedload.results import CONTACT_COLUMNS, FRAME_COLUMNS, SPRING_COLUMNS, ResultWriter
 from helpers import shipped
 
@@ -25,6 +28,27 @@ def test_columns_and_meta(collision):
     assert meta["status"] == "finished" and meta["steps"] == 10000
     assert meta["scene_hash"] == collision.scene.hash
     assert (collision.dir / "scene.toml").is_file()
+
+
+def test_speed_leaves_out_the_kernels_compile_time(tmp_path, monkeypatch):
+    """A first run on an empty cache spends seconds compiling its kernels: meta.json holds
+    that apart (compile_s, the run's and each stage's), and ns_per_particle_step is of
+    the stepping alone. A compile made slow by 0.5 s shows there and not in the speed."""
+    advance = NativeModel.advance
+
+    def slow_to_compile(self, n_steps, *args):
+        if n_steps == 0:  # the dispatch that compiles or loads a stage's kernel
+            time.sleep(0.5)
+        return advance(self, n_steps, *args)
+
+    monkeypatch.setattr(NativeModel, "advance", slow_to_compile)
+    meta = bedload.run(shipped("collision_pair"), out=tmp_path / "c").meta
+    assert meta["compile_s"] >= 0.5
+    stepping = meta["wall_time_s"] - meta["compile_s"]
+    assert meta["ns_per_particle_step"] == pytest.approx(
+        1e9 * stepping / (meta["steps"] * meta["n_particles"]), rel=1e-2)
+    sheared = meta["stages"]["sheared"]
+    assert sheared["compile_s"] >= 0.5 and sheared["wall_s"] <= stepping
 
 
 def test_touched_and_ncontact_and_force_pairing(collision):

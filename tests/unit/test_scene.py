@@ -146,6 +146,25 @@ def test_shear_velocity_scene_saves_without_shields(tmp_path):
         scene.replace(**{"fluid.shields": 1.0})
 
 
+def test_replace_with_none_restores_the_default():
+    """A shipped paper scene (fluid.shields) turned into one of fluid.shear_velocity: None
+    unsets shields, where setting shear_velocity alone is refused (both set the flow)."""
+    paper = shipped("paper_tau1.50")
+    with pytest.raises(SceneError, match="both set the flow"):
+        paper.replace(**{"fluid.shear_velocity": 0.05})
+    given = paper.replace(**{"fluid.shields": None, "fluid.shear_velocity": 0.05})
+    assert given.shear_velocity == 0.05 and "shields" not in given.to_toml()
+    assert given.replace(**{"fluid.shear_velocity": None, "fluid.shields": 1.5}) == paper
+    assert paper.replace(**{"fluid.shields": None}).fluid.shields == Scene().fluid.shields
+    with pytest.raises(SceneError, match=r"unknown scene key 'fluid.shield' \(did you mean"):
+        paper.replace(**{"fluid.shield": None})
+
+
+def test_replace_with_none_removes_the_bodies():
+    scene = Scene().with_bodies([Body(x=0.01, y=0.01)])
+    assert scene.replace(**{"body": None}).body == ()
+
+
 @pytest.mark.parametrize("fluid, gravity, flow", [
     ({"shields": 0.0}, 9.81, False),  # still water
     ({"shields": 0.5}, 9.81, True),

@@ -30,10 +30,10 @@ def build(inputs) -> Section:
                            "run by"], scene_rows, "Scenes"))
     if inputs.runs:
         section.add(Table(["run directory", "code", "version", "status", "steps", "wall (s)",
-                           "ns per particle-step"],
+                           "of it compiling (s)", "ns per particle-step"],
                           [[shown(r.dir, inputs.roots), r.code, r.meta.get("engine_version") or "",
                             _status(r.meta), r.meta.get("steps", ""),
-                            num(r.meta.get("wall_time_s"), 3),
+                            num(r.meta.get("wall_time_s"), 3), num(r.meta.get("compile_s"), 3),
                             num(r.meta.get("ns_per_particle_step"), 3)] for r in inputs.runs],
                           "Runs"))
     else:
