@@ -212,7 +212,7 @@ class Context:
         self.cells.append(dict(suite=self.suite, **fields))
 
     def gap(self, test: str, what: str, why: str):
-        """A comparison the issue asks for that cannot be made, and why."""
+        """A comparison the suite would make that cannot be made, and why."""
         self.gaps.append(dict(suite=self.suite, test=test, what=what, why=why))
 
     # -- files -----------------------------------------------------------------------
@@ -224,14 +224,16 @@ class Context:
 
     def figure(self, fig, name: str) -> list[Path]:
         """Save a matplotlib figure as PNG and SVG in the suite's folder."""
-        import matplotlib.pyplot as plt
+        import matplotlib
+
+        from ..analysis.figures import DPI, SVG
         paths = []
-        for ext in ("png", "svg"):
-            path = self.dir / f"{name}.{ext}"
-            fig.savefig(path, dpi=110)
-            paths.append(path)
-            self.files.setdefault(self.suite, []).append(str(path.relative_to(self.out)))
-        plt.close(fig)
+        with matplotlib.rc_context(SVG):
+            for ext in ("png", "svg"):
+                path = self.dir / f"{name}.{ext}"
+                fig.savefig(path, dpi=DPI)
+                paths.append(path)
+                self.files.setdefault(self.suite, []).append(str(path.relative_to(self.out)))
         return paths
 
 

@@ -42,9 +42,12 @@ import types
 import numpy as np
 from numba import njit, prange
 
+from .cache import lock_numba_cache
 from .neighbours import build_pairs
 from .rng import normal_pair
 from .structures import Work
+
+lock_numba_cache()  # before any kernel of this module is compiled or loaded (cache.py)
 
 OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
 # a contact step's flags (Work.cross_flags): in contact, an impact begins; and where the
@@ -169,9 +172,8 @@ def _contact(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, was_apart, law,
     """The contact law of a pair in contact (_contact_law: e_n, e_s, f_n, f_s), then the
     force (fx, fy) on i (j gets the opposite), the torque -r f_s both grains get,
     whether an impact begins (the pair had been apart by the collision gap), and the
-    caps' flags. Scalars in and out, the caller keeping the pair's history: with the pair
-    arrays passed in, the serial step cost more than twice as much (docs/model.md,
-    "Speed")."""
+    caps' flags. Scalars in and out, the caller keeping the pair's history: a helper
+    given the pair arrays made the serial step far slower (docs/model.md, "Speed")."""
     e_n, e_s, f_n, f_s, held = _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s,
                                             active, law, cap_n, friction, cap_s)
     # -f_n n - f_s t with t = (-n_y, n_x)
