@@ -145,6 +145,11 @@ def cmd_analyze(args):
                        figures=not args.no_figures)
 
 
+def cmd_compare(args):
+    from .crosscheck.compare_runs import main
+    return main(args)
+
+
 def cmd_sweep(args):
     from .sweep import main
     return main(args)
@@ -251,6 +256,23 @@ def parser():
                    help="start of the averaging window, s (default: after the spin-up)")
     a.add_argument("--no-figures", action="store_true", help="tables only")
     a.set_defaults(func=cmd_analyze)
+
+    cp = sub.add_parser("compare", help="runs already made (any codes, seeds) of one scene, "
+                        "compared by the shared analysis; exit 1 where they differ")
+    cp.add_argument("runs", nargs="+", metavar="RUN",
+                    help="run directories; the first is the reference")
+    cp.add_argument("--out", default="comparison", help="directory for comparison.csv, "
+                    "bins.csv, comparison.json and figures/ (default comparison)")
+    cp.add_argument("--allow-different", nargs="+", metavar="KEY",
+                    help="compare runs whose scenes differ in these keys (every one)")
+    cp.add_argument("--row-bound", action="append", metavar="ROW=FRACTION",
+                    help="the fraction of q* a row of the engines' law may change, where "
+                    "no bound follows from the scene (repeatable)")
+    cp.add_argument("--from", dest="t_from", type=float,
+                    help="start of every run's averaging window, s (default: after the "
+                    "spin-up)")
+    cp.add_argument("--no-figures", action="store_true", help="tables only")
+    cp.set_defaults(func=cmd_compare)
 
     s = sub.add_parser("sweep", help="the paper's five cases, seeds and engines, analysed")
     s.add_argument("--cases", nargs="+", help="shipped scenes (default: the five paper cases)")

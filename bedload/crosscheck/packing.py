@@ -145,8 +145,7 @@ def measures(result, scene: Scene) -> dict:
     """The suite's quantities of one run."""
     e = result.energy
     f = result.frames
-    above = e.loc[e["vmax"] >= REST_SPEED, "t"]
-    t_rest = float(above.max()) + EVERY if len(above) else float(e["t"].min())
+    t_rest = time_to_rest(e, EVERY)
     quiet = f[(f["t"] >= 0.0) & ~f["fixed"]]
     speed = np.hypot(quiet["vx"], quiet["vy"])
     by_id = quiet.sort_values("t").groupby("id")
@@ -162,6 +161,13 @@ def measures(result, scene: Scene) -> dict:
                 coordination=float(loose["ncontact"].mean()),
                 between_rows=between_rows(contacts[contacts["t"] == 0.0], packed, scene),
                 coordination_quiet=float(quiet["ncontact"].mean()))
+
+
+def time_to_rest(energy: pd.DataFrame, every: float) -> float:
+    """The frame after the last one with a loose grain faster than REST_SPEED (the
+    sheared stage's clock: the packing ends at t = 0), or the first frame if none is."""
+    above = energy.loc[energy["vmax"] >= REST_SPEED, "t"]
+    return float(above.max()) + every if len(above) else float(energy["t"].min())
 
 
 def decay_time(energy: pd.DataFrame) -> float:

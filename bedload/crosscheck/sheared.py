@@ -134,6 +134,19 @@ def cap_binding(result, scene) -> dict:
     return out
 
 
+def scene_bounds(scene) -> dict:
+    """{row: the fraction of q* the row may change} for the rows whose bound follows from
+    the scene alone (the reasons are those of sheared.q_star.bounds in the tolerances);
+    the bounds of spring_caps, no_tension and inertia are measured (row_bounds)."""
+    omega, zeta, _ = oscillator(scene.contact.kn, scene.contact.eta_n, 0.5 * scene.mass)
+    return {"slip_rule": FRICTION_ELASTICITY * 2.0 * zeta,
+            "tangential_spring": FRICTION_ELASTICITY * omega * scene.time.dt / math.pi,
+            "log_law_flow": 2.0 * liggghts.RTOL}
+
+
+MEASURED_ROWS = ("spring_caps", "no_tension", "inertia")
+
+
 def row_bounds(ctx, code: str, scene, name: str, analyses: dict) -> dict | None:
     """{row: the fraction of q* (and of each profile bin) the row may change} for the rows
     of the engine's table that are not exact for the scene (the reasons are those of
@@ -141,11 +154,7 @@ def row_bounds(ctx, code: str, scene, name: str, analyses: dict) -> dict | None:
     measured from native runs of the other laws and they did not run."""
     table = ctx.equivalence(code, scene)
     open_ = {r for r, row in table.items() if row["treatment"] not in ("exact", "unused")}
-    m_pair = 0.5 * scene.mass
-    omega, zeta, _ = oscillator(scene.contact.kn, scene.contact.eta_n, m_pair)
-    out = {"slip_rule": FRICTION_ELASTICITY * 2.0 * zeta,
-           "tangential_spring": FRICTION_ELASTICITY * omega * scene.time.dt / math.pi,
-           "log_law_flow": 2.0 * liggghts.RTOL}
+    out = scene_bounds(scene)
     # measured: the change of q* between native runs of two laws. The model's law differs
     # from the engines' in the no-tension rule and the inertia together; LIGGGHTS' spin
     # inertia with the engine-equivalent law ((sigma + C_M rho) pi d^5 / 60) lies between
