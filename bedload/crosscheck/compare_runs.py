@@ -51,11 +51,10 @@ from ..errors import AnalysisError, BedloadError, RunDirError
 from ..results import META, SCENE, Result, atomic_write, atomic_write_json, open_result
 from ..scene import Scene
 from . import packing
-from .output import _clean
-from .sheared import MEASURED_ROWS, PROFILES, TRANSPORT, chi2_bound, scene_bounds
+from .output import COMPARE_SCHEMA as SCHEMA, _clean
+from .sheared import PROFILES, TRANSPORT, chi2_bound, scene_bounds
 from .tolerances import NATIVE, judge, load, not_exact
 
-SCHEMA = "bedload-compare/1"
 Q_TOLERANCE = "sheared.q_star"
 PROFILE_TOLERANCE = "sheared.profile"
 PACKING_TOLERANCE = "packing.solid_fraction"

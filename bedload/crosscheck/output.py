@@ -19,6 +19,9 @@ import pandas as pd
 from ..results import atomic_write_json
 
 SCHEMA = "bedload-crosscheck/1"
+# comparison.json of `bedload compare` (compare_runs.py), named beside the cross-check's
+# schema: the report reads both from here
+COMPARE_SCHEMA = "bedload-compare/1"
 STATUSES = ("pass", "fail", "info")  # info: a measured value, no verdict
 
 

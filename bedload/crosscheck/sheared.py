@@ -144,9 +144,6 @@ def scene_bounds(scene) -> dict:
             "log_law_flow": 2.0 * liggghts.RTOL}
 
 
-MEASURED_ROWS = ("spring_caps", "no_tension", "inertia")
-
-
 def row_bounds(ctx, code: str, scene, name: str, analyses: dict) -> dict | None:
     """{row: the fraction of q* (and of each profile bin) the row may change} for the rows
     of the engine's table that are not exact for the scene (the reasons are those of

@@ -32,8 +32,9 @@ def build_report(paths, out) -> Path:
     inputs = collect(paths)
     if inputs.empty:
         raise ReportError("nothing to report in " + ", ".join(str(p) for p in paths)
-                          + ": no run directory, analysis, cross-check, bench record or "
-                            "campaign output (docs/report.md lists what the report reads)")
+                          + ": no run directory, analysis, cross-check, comparison, bench "
+                            "record or campaign output (docs/report.md lists what the report "
+                            "reads)")
     html = render(sections(inputs), inputs).encode()
     try:
         out.parent.mkdir(parents=True, exist_ok=True)

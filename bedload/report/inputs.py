@@ -1,6 +1,6 @@
 """What the report reads: the directories given to `bedload report`, searched for the
-outputs of `bedload run`, `analyze`, `sweep`, `crosscheck`, `bench --json` and of the
-campaign's own stages. The file names, keys and columns are the input contract of
+outputs of `bedload run`, `analyze`, `sweep`, `crosscheck`, `compare`, `bench --json` and
+of the campaign's own stages. The file names, keys and columns are the input contract of
 docs/report.md; a file that breaks it is named in the report, not fatal.
 
 A cross-check's own run directories (its runs/) are its business: the report shows them
@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..bench import COLUMNS as BENCH_COLUMNS
+from ..crosscheck.output import COMPARE_SCHEMA
 from ..crosscheck.output import SCHEMA as CROSSCHECK_SCHEMA
 from ..errors import BedloadError, ReportError
 from ..results import STREAMS, open_result
@@ -44,6 +45,10 @@ RECORD_KEYS = ("suite", "test", "case", "quantity", "code", "value", "reference"
                "tolerance", "status", "explained_by")
 CELL_KEYS = ("case", "code", "kn", "dt", "dt_crit", "dt_over_crit", "fraction", "predicted",
              "observed", "agreement", "reason")
+COMPARISON = "comparison.json"  # `bedload compare --out DIR`
+COMPARISON_KEYS = ("reference", "agree", "counts", "runs", "records")
+COMPARISON_RECORD_KEYS = ("run", "code", "reference", "reference_code", "group", "quantity",
+                          "verdict")
 BENCH = "bench.json"
 WORK_PRECISION = "work_precision.csv"
 WORK_PRECISION_COLUMNS = ("case", "quantity", "code", "dt", "wall_s", "error", "tolerance",
@@ -108,10 +113,23 @@ class Crosscheck:
 
 
 @dataclass
+class Comparison:
+    """What `bedload compare` wrote in one directory: comparison.json."""
+
+    dir: Path
+    summary: dict
+
+    @property
+    def records(self) -> list:
+        return self.summary["records"]
+
+
+@dataclass
 class Inputs:
     roots: list
     runs: list = field(default_factory=list)
     crosschecks: list = field(default_factory=list)  # Crosscheck
+    comparisons: list = field(default_factory=list)  # Comparison
     mutants: list = field(default_factory=list)  # (dir, mutants.json dict)
     sweeps: list = field(default_factory=list)  # (dir, sweep.json dict)
     sweep_claims: pd.DataFrame | None = None
@@ -124,7 +142,8 @@ class Inputs:
 
     @property
     def empty(self) -> bool:
-        return not (self.runs or self.crosschecks or self.mutants or self.bench
+        return not (self.runs or self.crosschecks or self.comparisons or self.mutants
+                    or self.bench
                     or self.campaigns
                     or self.sweeps or self.work_precision is not None
                     or self.extremes is not None)
@@ -185,6 +204,8 @@ def _read_dir(here: Path, files: set, found: Inputs, analyses: list) -> bool:
     if TRANSPORT in files or any(name in files for name, _ in ANALYSIS_TABLES.values()):
         analyses.append(_read_analysis(here, files, found))
     crosscheck = CROSSCHECK in files and _read_crosscheck(here, found)
+    if COMPARISON in files:
+        _read_comparison(here, found)
     if SWEEP in files:
         record = _json(here / SWEEP, found)
         if isinstance(record, dict):
@@ -237,6 +258,31 @@ def _read_crosscheck(here: Path, found: Inputs) -> bool:
     records, cells = tables
     found.crosschecks.append(Crosscheck(here, summary, records, cells.assign(source=str(path))))
     return True
+
+
+def _read_comparison(here: Path, found: Inputs):
+    """comparison.json of `bedload compare` (schema COMPARE_SCHEMA). It is written last,
+    so its presence says the directory's tables and figures are whole."""
+    path = here / COMPARISON
+    summary = _json(path, found)
+    if not isinstance(summary, dict):
+        return
+    if summary.get("schema") != COMPARE_SCHEMA:
+        found.problems.append(f"{path}: schema {summary.get('schema')}; this report reads "
+                              f"{COMPARE_SCHEMA}")
+        return
+    if not _has(summary, COMPARISON_KEYS, path, found):
+        return
+    if not all(isinstance(summary[k], list) for k in ("runs", "records")):
+        found.problems.append(f"{path}: its runs and records are not lists")
+        return
+    bad = sum(not isinstance(r, dict) or any(c not in r for c in COMPARISON_RECORD_KEYS)
+              for r in summary["records"])
+    if bad:
+        found.problems.append(f"{path}: {bad} of its records lack one of "
+                              f"{', '.join(COMPARISON_RECORD_KEYS)}")
+        return
+    found.comparisons.append(Comparison(here, summary))
 
 
 def _read_analysis(here: Path, files: set, found: Inputs) -> Analysis:

@@ -2,7 +2,8 @@
 bedload-crosscheck/1): for each suite its counts, the worst error over its tolerance of
 each test, quantity, code and law (bedload.crosscheck.output.worst, the table the
 command prints), every record folded away beneath, its figures and CSV tables, and the
-comparisons it could not make (its gaps)."""
+comparisons it could not make (its gaps); then the mutation table, and the comparisons of
+runs by `bedload compare` (comparison.json, the block of compared.py)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from ...crosscheck.output import STATUSES, worst
 from ..cases import shown
 from ..figures import from_png, ordered
 from ..page import Cell, Check, Details, Heading, Missing, Section, Table, Text, num
+from . import compared
 
 ANCHOR = "crosscode"
 TABLE_ROWS = 200  # rows of a cross-check CSV shown (folded) on the page
@@ -35,7 +37,9 @@ def build(inputs) -> Section:
                       "comparison passes or fails, 'info' is a measured value with no "
                       "verdict), "
                       "every record folded beneath, the suite's figures and tables, and "
-                      "the comparisons it could not make.")
+                      "the comparisons it could not make; then the mutation table, and "
+                      "the comparisons of runs made by `bedload compare` "
+                      "(comparison.json), where one is given.")
     if not inputs.crosschecks:
         section.add(Missing("cross-check results (summary.json)",
                             "bedload crosscheck --out DIR"))
@@ -44,6 +48,7 @@ def build(inputs) -> Section:
         for name, suite in _suites(xc.summary):
             section.add(*_suite(xc, name, suite, inputs.roots))
     section.add(*_mutants(inputs))
+    section.add(*compared.blocks(inputs))
     return section
 
 
@@ -236,7 +241,7 @@ def checks(inputs) -> list:
                          {"all": f"{record.get('killed', 0)} killed, "
                                  f"{record.get('survived', 0)} survived"},
                          not record.get("survived", 1), ANCHOR, f"#{ANCHOR}-mutants"))
-    return out
+    return out + compared.checks(inputs)
 
 
 def _words(rows: pd.DataFrame, column: str) -> str:
