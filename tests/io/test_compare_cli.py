@@ -15,11 +15,11 @@ import shutil
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 import bedload
 from bedload import Scene
+from helpers import doubled_velocities
 
 BED = {"fluid.shields": 1.5, "bed.layers": 3, "time.dt": 2e-6, "time.packing": 0.3,
        "time.duration": 2.0, "output.collisions": True}
@@ -108,13 +108,7 @@ def test_different_scenes_are_refused(runs, tmp_path):
 def test_doubled_velocities_differ(runs, tmp_path):
     """A result whose frames carry twice the grains' velocities: q* by the flux doubles,
     q* by the seam crossings (positions only) does not."""
-    wrong = tmp_path / "wrong"
-    shutil.copytree(runs("seed2"), wrong)
-    for chunk in sorted((wrong / "frames").glob("*.npz")):
-        with np.load(chunk) as z:
-            data = {k: z[k] for k in z.files}
-        data["vx"] = 2.0 * data["vx"]
-        np.savez(chunk, **data)
+    wrong = doubled_velocities(runs("seed2"), tmp_path / "wrong")
     proc = bedload_cli("compare", runs("seed1"), wrong, "--out", tmp_path / "c",
                        "--no-figures")
     assert proc.returncode == 1, proc.stdout + proc.stderr

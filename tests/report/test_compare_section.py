@@ -12,28 +12,17 @@ from __future__ import annotations
 import json
 import shutil
 
-import numpy as np
 import pytest
 
 import bedload
 from bedload import Scene
 from bedload.crosscheck import compare_runs
 from bedload.report.build import build_report
+from helpers import doubled_velocities
 from report_helpers import sections_of
 
 BED = {"fluid.shields": 1.5, "bed.layers": 3, "time.dt": 2e-6, "time.packing": 0.3,
        "time.duration": 1.0, "output.collisions": True}
-
-
-def _doubled(run, out):
-    """A copy of the run whose frames carry twice the grains' velocities."""
-    shutil.copytree(run, out)
-    for chunk in sorted((out / "frames").glob("*.npz")):
-        with np.load(chunk) as z:
-            data = {k: z[k] for k in z.files}
-        data["vx"] = 2.0 * data["vx"]
-        np.savez(chunk, **data)
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +30,7 @@ def comparison(tmp_path_factory):
     root = tmp_path_factory.mktemp("compared")
     a = bedload.run(Scene().replace(**BED), out=root / "seed1").dir
     b = bedload.run(Scene().replace(**dict(BED, **{"run.seed": 2})), out=root / "seed2").dir
-    wrong = _doubled(b, root / "doubled")
+    wrong = doubled_velocities(b, root / "doubled")
     out = root / "comparison"
     compare_runs.write(compare_runs.compare([a, b, wrong]), out)
     return out
