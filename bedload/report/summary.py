@@ -66,8 +66,8 @@ def sensitivity_table(campaign: Path) -> pd.DataFrame:
     if not tables:
         return pd.DataFrame(columns=columns)
     table = pd.concat(tables, ignore_index=True)
-    base = table[table["variant"] == BASE].set_index(["engine", "case"])
-    joined = table.join(base[["q_star", "q_star_err"]], on=["engine", "case"], rsuffix="_base")
+    base = table.loc[table["variant"] == BASE, ["engine", "case", "q_star", "q_star_err"]]
+    joined = table.merge(base, on=["engine", "case"], how="left", suffixes=("", "_base"))
     table["change"] = joined["q_star"] - joined["q_star_base"]
     table["change_err"] = (joined["q_star_err"] ** 2 + joined["q_star_err_base"] ** 2) ** 0.5
     # relative to a q* that is not zero within two of its errors only (at tau* = 0.05
