@@ -124,7 +124,7 @@ def cmd_report(args):
 
 
 def cmd_validate(args):
-    from .report.campaign import validate
+    from .campaign.stages import validate
     out = args.out or ("runs/validation-quick" if args.quick else "runs/validation")
     print(validate(out, campaign=args.campaign, quick=args.quick, only=args.only,
                    progress=lambda line: print(line, file=sys.stderr)))

@@ -1,4 +1,5 @@
-"""Helpers of the report's tests: what a report page holds, section by section, and a
+"""Helpers of the report's tests: what a report page holds, section by section (the
+parser of bedload.campaign.check, which reads a campaign's page the same way), and a
 real headless browser (Debian's chromium driven by chromium-driver through selenium)
 that opens a page and says what it saw.
 
@@ -12,10 +13,11 @@ import os
 import shutil
 import tempfile
 from contextlib import contextmanager
-from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
+
+from bedload.campaign.check import sections_of  # noqa: F401  (the tests read pages with it)
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMEDRIVER = "/usr/bin/chromedriver"
@@ -91,55 +93,3 @@ def open_page(driver, page: Path, screenshot: Path) -> dict:
         "return Array.from(document.querySelectorAll('main > section')).map(s => s.id);")
     return dict(title=driver.title, images=images, log=driver.get_log("browser"),
                 sections=sections, height=height)
-
-
-class _Sections(HTMLParser):
-    """What each <section> of the report holds: tables, images, missing-input messages
-    (what, command) and its text."""
-
-    def __init__(self):
-        super().__init__()
-        self.sections, self._current, self._stack = {}, None, []
-        self._field = None  # "what" or "command" of a missing block being read
-        self.links = []  # every src and href of the page
-
-    def handle_starttag(self, tag, attrs):
-        attrs = dict(attrs)
-        for key in ("src", "href"):
-            if key in attrs:
-                self.links.append(attrs[key])
-        if tag == "section":
-            self._current = dict(id=attrs.get("id"), tables=0, images=0, missing=[], text="")
-            self.sections[attrs.get("id")] = self._current
-        elif self._current is not None:
-            if tag in ("td", "th", "p", "li", "caption", "figcaption"):
-                self._current["text"] += " "  # cells read apart
-            if tag == "table":
-                self._current["tables"] += 1
-            elif tag == "img":
-                self._current["images"] += 1
-            elif tag == "div" and attrs.get("class") == "missing":
-                self._current["missing"].append(dict(what="", command=""))
-                self._field = "what"
-            elif tag == "code" and self._field:
-                self._field = "command"
-
-    def handle_endtag(self, tag):
-        if tag == "section":
-            self._current = None
-        elif tag == "div":
-            self._field = None
-
-    def handle_data(self, data):
-        if self._current is None:
-            return
-        self._current["text"] += data
-        if self._field:
-            self._current["missing"][-1][self._field] += data
-
-
-def sections_of(html: str):
-    """({section id: its contents}, [every src and href]) of a report page."""
-    parser = _Sections()
-    parser.feed(html)
-    return parser.sections, parser.links

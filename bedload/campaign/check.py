@@ -1,7 +1,8 @@
 """A campaign's report against its own tables:
 
-    python tests/check_campaign.py runs/validation
+    python -m bedload.campaign.check runs/validation
 
+the page's sections are the report's, in its order (bedload.report.sections.ANCHORS);
 every section holds tables or figures and names no missing input; the dashboard's
 work-precision rows are the CSVs' errors at the finest step, falling with dt; the
 transport section's q* are the sweeps' transport.csv values; and the cross-check's
@@ -12,18 +13,73 @@ from __future__ import annotations
 
 import json
 import sys
+from html.parser import HTMLParser
 from pathlib import Path
 
 import pandas as pd
 
-sys.path.insert(0, str(Path(__file__).parent))
-from report_helpers import sections_of  # noqa: E402
+from ..report.page import pm
+from ..report.sections import ANCHORS as SECTIONS
+from ..report.sections.work_precision import observed_order
 
-from bedload.report.page import pm  # noqa: E402
-from bedload.report.work_precision import observed_order  # noqa: E402
 
-SECTIONS = ("runs", "dashboard", "stability", "work-precision", "equivalence", "crosscode",
-            "paper-figures", "transport", "claims", "performance")
+class _Sections(HTMLParser):
+    """What each <section> of the report holds: its heading, tables, images,
+    missing-input messages (what, command) and its text."""
+
+    def __init__(self):
+        super().__init__()
+        self.sections, self._current = {}, None
+        self._field = None  # "what" or "command" of a missing block being read
+        self._heading = False  # inside a section's <h2>
+        self.links = []  # every src and href of the page
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        for key in ("src", "href"):
+            if key in attrs:
+                self.links.append(attrs[key])
+        if tag == "section":
+            self._current = dict(id=attrs.get("id"), heading="", tables=0, images=0,
+                                 missing=[], text="")
+            self.sections[attrs.get("id")] = self._current
+        elif self._current is not None:
+            self._heading = self._heading or tag == "h2"
+            if tag in ("td", "th", "p", "li", "caption", "figcaption"):
+                self._current["text"] += " "  # cells read apart
+            if tag == "table":
+                self._current["tables"] += 1
+            elif tag == "img":
+                self._current["images"] += 1
+            elif tag == "div" and attrs.get("class") == "missing":
+                self._current["missing"].append(dict(what="", command=""))
+                self._field = "what"
+            elif tag == "code" and self._field:
+                self._field = "command"
+
+    def handle_endtag(self, tag):
+        if tag == "section":
+            self._current = None
+        elif tag == "div":
+            self._field = None
+        elif tag == "h2":
+            self._heading = False
+
+    def handle_data(self, data):
+        if self._current is None:
+            return
+        self._current["text"] += data
+        if self._heading:
+            self._current["heading"] += data
+        if self._field:
+            self._current["missing"][-1][self._field] += data
+
+
+def sections_of(html: str):
+    """({section id: its contents}, [every src and href]) of a report page."""
+    parser = _Sections()
+    parser.feed(html)
+    return parser.sections, parser.links
 
 
 def check(campaign: Path) -> list[str]:

@@ -42,15 +42,15 @@ from .. import data
 from ..analysis import analyze, write
 from ..crosscheck.context import Job, execute
 from ..crosscheck.stiffness import agreement, observe, time_limit
-from ..engines import run
 from ..errors import BedloadError, ReportError, SceneError
+from ..report.build import build_report
+from ..report.inputs import CAMPAIGN, EXTREMES, EXTREMES_COLUMNS, SCENES
+from ..report.provenance import machine, source
+from ..report.sections import crosscode, number
 from ..results import atomic_write, atomic_write_json, open_result
 from ..scene import Scene, load_scene
 from ..stability import verdict
 from . import work_precision as wp
-from .build import build_report
-from .inputs import CAMPAIGN, DEFAULT_ANALYSIS, EXTREMES, EXTREMES_COLUMNS, SCENES
-from .provenance import machine, source
 
 CAMPAIGN_FILE = files("bedload") / "validation" / "campaign.toml"
 STAGES = ("stability", "work-precision", "bench", "sweep", "sensitivity", "crosscheck",
@@ -245,7 +245,8 @@ def stage_bench(config, out: Path, progress):
 def stage_sweep(config, out: Path, progress):
     """Each [[sweep]] of the campaign, `bedload sweep` into OUT/sweep/NAME; then the
     first seed's runs analysed again over the last `windows` seconds of each (the
-    standard error against the averaged duration, section 4)."""
+    standard error against the averaged duration, in the report's work-precision
+    section)."""
     return _sweeps(config["sweep"], out, "sweep", config, progress, windows=True)
 
 
@@ -309,7 +310,7 @@ def stage_crosscheck(config, out: Path, progress):
             ",".join(t.get("engines", config["campaign"]["codes"]))] + \
         (["--quick"] if t.get("quick") else []) + ["--out", out / "crosscheck"]
     return _judging_stage(args, out, "crosscheck", "summary.json",
-                          "some comparisons fail (section 6)", progress)
+                          f"some comparisons fail (section {number(crosscode.ANCHOR)})", progress)
 
 
 def stage_mutants(config, out: Path, progress):
@@ -320,7 +321,7 @@ def stage_mutants(config, out: Path, progress):
             ",".join(t.get("engines", [c for c in config["campaign"]["codes"]
                                        if c != "native"])), "--out", out / "mutants"]
     return _judging_stage(args, out, "mutants", "mutants.json",
-                          "a mutant survived (section 6)", progress)
+                          f"a mutant survived (section {number(crosscode.ANCHOR)})", progress)
 
 
 def _judging_stage(args, out: Path, name: str, written: str, judged: str, progress):
@@ -338,7 +339,7 @@ def _judging_stage(args, out: Path, name: str, written: str, judged: str, progre
 def stage_sensitivity(config, out: Path, progress):
     """The paper's cases and their variants (scene keys changed), each a native `bedload
     sweep` of the same cases, seeds and duration into OUT/sensitivity/NAME: the report
-    sets each variant's q* against the paper's case run alike (section 8)."""
+    sets each variant's q* against the paper's case run alike (the transport section)."""
     t = config["sensitivity"]
     common = {k: t[k] for k in ("cases", "seeds", "duration", "jobs", "packing") if k in t}
     tables = [dict(common, name=_slug(v["name"]), engines=["native"], set=v["set"])

@@ -1,6 +1,6 @@
 """The small tables of a campaign's output, copied where they can be committed.
 
-    python -m bedload.report.summary CAMPAIGN_DIR DEST
+    python -m bedload.campaign.summary CAMPAIGN_DIR DEST
 
 writes into DEST (validation/README.md, "The committed summary"):
 
@@ -116,7 +116,7 @@ def write_summary(campaign: Path, dest: Path, given: str | None = None) -> list[
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 2:
-        print("usage: python -m bedload.report.summary CAMPAIGN_DIR DEST", file=sys.stderr)
+        print("usage: python -m bedload.campaign.summary CAMPAIGN_DIR DEST", file=sys.stderr)
         return 2
     campaign, dest = Path(argv[0]), Path(argv[1])
     if not (campaign / "campaign.json").exists():

@@ -1,6 +1,7 @@
-"""The work-precision stage: each known-answer case (bedload.report.known_answers) at a set
-of time steps in each code, its error against the closed form and the wall time of the
-run, written to one CSV that the report's section 4 reads (docs/report.md).
+"""The work-precision stage: each known-answer case (bedload.campaign.known_answers) at a
+set of time steps in each code, its error against the closed form and the wall time of
+the run, written to one CSV that the report's work-precision section reads
+(docs/report.md).
 
 The wall time is the run's own (meta.json `wall_time_s`): for an engine the whole
 subprocess, start-up included, which is what a user of that engine pays, and for the
@@ -19,7 +20,6 @@ import math
 import tempfile
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from ..engines import run
@@ -121,7 +121,7 @@ def step_cost(scene, code: str, out: Path) -> dict:
 
 def work_precision(out_dir, cases: dict, codes, copies: int = COPIES, progress=None) -> Path:
     """Run `cases` ({case name: [dt, ...]}) in every code of `codes`, `copies` grains or
-    pairs per scene (bedload.report.known_answers); write and return
+    pairs per scene (bedload.campaign.known_answers); write and return
     out_dir/work_precision.csv. The CSV is rewritten after each case, so a stopped stage
     leaves the cases it finished."""
     out_dir = Path(out_dir)
@@ -144,12 +144,3 @@ def write(rows: list[dict], path: Path):
     text = table.to_csv(index=False).encode()
     atomic_write(path, lambda fh: fh.write(text))
 
-
-def observed_order(dts, errors) -> float:
-    """Least-squares slope of log(error) against log(dt) over the finite, positive
-    errors; nan with fewer than two."""
-    dts, errors = np.asarray(dts, dtype=float), np.asarray(errors, dtype=float)
-    keep = np.isfinite(errors) & (errors > 0)
-    if np.unique(dts[keep]).size < 2:
-        return math.nan
-    return float(np.polyfit(np.log(dts[keep]), np.log(errors[keep]), 1)[0])

@@ -5,7 +5,7 @@ is kept."""
 from __future__ import annotations
 
 from bedload.data import scene_path
-from bedload.report.campaign import _forced, bedload_command
+from bedload.campaign.stages import _forced, bedload_command
 from bedload.scene import load_scene
 from helpers import need
 

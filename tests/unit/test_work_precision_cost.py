@@ -10,8 +10,8 @@ import pandas as pd
 import pytest
 
 from bedload import Scene
+from bedload.campaign.work_precision import COLUMNS, shortened
 from bedload.report.sections import work_precision as section
-from bedload.report.work_precision import COLUMNS, shortened
 
 
 def test_the_plot_uses_the_marginal_time_only_where_every_point_has_one():

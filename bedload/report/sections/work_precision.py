@@ -1,4 +1,4 @@
-"""Section 4, error against run time. For each quantity with a known answer the error
+"""Error against run time. For each quantity with a known answer the error
 against the closed form as dt changes, against the marginal time of the run (its wall
 time less that of the same scene cut short, so that an engine's start-up cancels; the
 whole wall time where a table has no marginal time), every code on one log-log plot with
@@ -16,14 +16,14 @@ import numpy as np
 from ..cases import case_of, groups, shown
 from ..figures import at_least_a_decade, embed, ordered, panels, style
 from ..page import Cell, Check, Missing, Section, Table, num
-from ..work_precision import observed_order
 
 ANCHOR = "work-precision"
+TITLE = "Error against run time"
 GUIDES = (1, 2)  # orders of the guide lines: error ~ (wall time)^-p when wall ~ 1/dt
 
 
 def build(inputs) -> Section:
-    section = Section(ANCHOR, "Error against run time",
+    section = Section(ANCHOR, TITLE,
                       "Known answers: the relative error against the closed form at each dt, "
                       "down to the production steps (1e-6 s native, 2e-6 s engines), against "
                       "the marginal time of the run (its wall time less that of the same "
@@ -92,6 +92,16 @@ def _dt_study(inputs) -> list:
                        "enough leaves q* within its error"),
             Table(["case", "code", "dt (s)", "seeds", "q*", "error of q*"], rows,
                   "The dt study of q* (sweeps that set time.dt)")]
+
+
+def observed_order(dts, errors) -> float:
+    """Least-squares slope of log(error) against log(dt) over the finite, positive
+    errors; nan with fewer than two."""
+    dts, errors = np.asarray(dts, dtype=float), np.asarray(errors, dtype=float)
+    keep = np.isfinite(errors) & (errors > 0)
+    if np.unique(dts[keep]).size < 2:
+        return math.nan
+    return float(np.polyfit(np.log(dts[keep]), np.log(errors[keep]), 1)[0])
 
 
 def _ok(wp):
