@@ -8,20 +8,14 @@ from ..errors import ReportError, RunDirError
 from ..results import atomic_write
 from .inputs import collect
 from .render import render
-from .sections import (claims, crosscode, dashboard, equivalence, paper_figures,
-                       performance, runs, stability, transport, work_precision)
-
-# page order; the dashboard (second) is built last, as it gathers the others' checks
-BEFORE = (runs,)
-AFTER = (stability, work_precision, equivalence, crosscode, paper_figures, transport,
-         claims, performance)
+from .sections import ORDER, TITLES, checks, dashboard
 
 
 def sections(inputs) -> list:
-    first = [m.build(inputs) for m in BEFORE]
-    rest = [m.build(inputs) for m in AFTER]
-    titles = {s.anchor: s.title for s in first + rest}
-    return first + [dashboard.build(inputs, titles)] + rest
+    """The sections of ORDER, in its order; the dashboard is given every other section's
+    checks and titles."""
+    return [dashboard.build(inputs, checks(inputs), TITLES) if m is dashboard
+            else m.build(inputs) for m in ORDER]
 
 
 def build_report(paths, out) -> Path:

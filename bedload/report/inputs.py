@@ -16,10 +16,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..bench import COLUMNS as BENCH_COLUMNS
-from ..crosscheck.output import COMPARE_SCHEMA
-from ..crosscheck.output import SCHEMA as CROSSCHECK_SCHEMA
 from ..errors import BedloadError, ReportError
+from ..formats import BENCH_COLUMNS, COMPARE_SCHEMA, CROSSCHECK_SCHEMA
 from ..results import STREAMS, open_result
 from ..scene import Scene, load_scene
 
@@ -302,7 +300,8 @@ def _link(analyses: list, found: Inputs):
     the run named by transport.json's `run` (relative to the analysis directory). A run
     analysed more than once (over other windows) has as its analysis the one in its own
     directory or in RUN/analysis (where `bedload analyze` and the sweep write), else the
-    one that averages longest; the others are its windows (section 4)."""
+    one that averages longest; the others are its windows (which the work-precision
+    section shows)."""
     by_dir = {r.dir.resolve(): r for r in found.runs}
     of_run = {}
     for a in analyses:

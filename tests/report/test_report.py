@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import re
 import shutil
+from pathlib import Path
 
 import matplotlib
 
@@ -20,11 +21,12 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
+from bedload.campaign.check import check  # noqa: E402
+from bedload.campaign.stages import load_campaign  # noqa: E402
 from bedload.cli import main  # noqa: E402
-from bedload.crosscheck.output import SCHEMA  # noqa: E402
+from bedload.formats import CROSSCHECK_SCHEMA as SCHEMA  # noqa: E402
 from bedload.report.build import build_report  # noqa: E402
-from bedload.report.campaign import load_campaign  # noqa: E402
-from check_campaign import SECTIONS, check  # noqa: E402
+from bedload.report.sections import ANCHORS, ORDER  # noqa: E402
 from report_helpers import chromium, need_browser, open_page, sections_of  # noqa: E402
 
 
@@ -54,7 +56,7 @@ def test_quick_campaign_records_every_stage(campaign):
 def test_every_section_holds_data(campaign):
     """Every producer exists: no section of the quick campaign's page says an input is
     missing, each shows tables or figures, the dashboard and the transport section show
-    the campaign's own tables (tests/check_campaign.py), and the cross-check's runs are
+    the campaign's own tables (bedload.campaign.check), and the cross-check's runs are
     its own."""
     check(campaign)
     html = (campaign / "report.html").read_text()
@@ -62,7 +64,7 @@ def test_every_section_holds_data(campaign):
     assert "inputs missing" not in html
     assert "{{" not in html and "{%" not in html
     text = {k: " ".join(s["text"].split()) for k, s in sections.items()}
-    # section 6: the three suites of the quick cross-check, their figures, a row whose
+    # cross-code: the three suites of the quick cross-check, their figures, a row whose
     # bound was added (the engines' shear spring), and the mutation table
     for suite in ("Suite 1: Impacts", "Suite 3: Contact forces", "Suite 5: Stiffness"):
         assert suite in text["crosscode"], suite
@@ -70,19 +72,47 @@ def test_every_section_holds_data(campaign):
     assert "width-short the periodic width one grain short yade forcing killed" in \
         text["crosscode"]
     assert "mutants: every wrong engine input fails a test" in text["dashboard"]
-    # section 3: the map of every code and the campaign's extreme cases, judged
+    # stability: the map of every code and the campaign's extreme cases, judged
     assert "The map (crosscheck suite 5)" in text["stability"]
     assert "check's verdict against the runs: the map" in text["dashboard"]
     assert "The stability boundary located (crosscheck suite 5)" in text["stability"]
     assert "observed / predicted critical step" in text["dashboard"]
     assert re.search(r"the paper's dt = 2e-5 s native \S+ 2e-05 \S+ \S+ unstable blew-up agree",
                      text["stability"])
-    # sections 4 and 9: the sweep's windows and its trend claims
+    # work-precision and claims: the sweep's windows and its trend claims
     assert "window-0.025s" in text["work-precision"] and "slope: error of q*" in \
         text["work-precision"]
     assert "fig2_moving_layer_trend" in text["claims"] and "sweep/native" in text["claims"]
-    # section 1: the cross-check's runs counted by suite and code, not listed as runs
+    # what was run: the cross-check's runs counted by suite and code, not listed as runs
     assert "Runs of the cross-check" in text["runs"] and "crosscheck/runs" not in text["runs"]
+
+
+def test_sections_are_numbered_in_the_order_of_the_one_list(campaign, tmp_path):
+    """The page shows the sections of bedload.report.sections.ORDER in its order, each
+    heading numbered by its place there; the campaign's check reads the same order, so
+    a page in another order fails it."""
+    html = (campaign / "report.html").read_text()
+    sections, _ = sections_of(html)
+    assert [(anchor, s["heading"]) for anchor, s in sections.items()] == \
+        [(m.ANCHOR, f"{i}. {m.TITLE}") for i, m in enumerate(ORDER, 1)]
+    first, second = (re.search(f'<section id="{a}">.*?</section>', html, re.S)
+                     for a in ANCHORS[:2])
+    swapped = tmp_path / "swapped"
+    swapped.mkdir()
+    (swapped / "report.html").write_text(html[:first.start()] + second.group()
+                                         + html[first.end():second.start()] + first.group()
+                                         + html[second.end():])
+    with pytest.raises(AssertionError):
+        check(swapped)
+
+
+def test_docs_list_the_sections_in_the_order_of_the_one_list():
+    """docs/report.md's table of the sections: one row per section of ORDER, numbered and
+    titled as the page shows it."""
+    text = (Path(__file__).parents[2] / "docs" / "report.md").read_text()
+    rows = re.findall(r"^\| (\d+) \| ([^|]+) \|", text, re.M)
+    assert [(int(n), title.strip()) for n, title in rows] == \
+        [(i, m.TITLE) for i, m in enumerate(ORDER, 1)]
 
 
 def _png(path):
@@ -314,7 +344,7 @@ def test_inputs_that_break_the_contract_are_named_not_fatal(tmp_path):
 def test_demo_writes_its_report(tmp_path):
     assert main(["demo", "--out", str(tmp_path), "--duration", "0.02"]) == 0
     sections, _ = sections_of((tmp_path / "report.html").read_text())
-    assert tuple(sections) == SECTIONS
+    assert tuple(sections) == ANCHORS
     # its run and scene, the check's table of it, and Figs. 2 and 3 drawn from its frames
     assert sections["runs"]["tables"] >= 2 and sections["stability"]["tables"] >= 1
     assert sections["paper-figures"]["images"] >= 2
@@ -358,7 +388,7 @@ def test_browser_renders_the_report(campaign, tmp_path):
         seen = open_page(driver, page, tmp_path / "report.png")
     sections, _ = sections_of(page.read_text())
     assert seen["title"] == "bedload validation report"
-    assert tuple(seen["sections"]) == SECTIONS
+    assert tuple(seen["sections"]) == ANCHORS
     expected = sum(s["images"] for s in sections.values())
     assert expected > 0 and len(seen["images"]) == expected
     broken = [i for i in seen["images"] if not i["complete"] or i["width"] <= 0]
@@ -375,9 +405,9 @@ def test_browser_renders_the_report(campaign, tmp_path):
 
 def test_summary_holds_the_campaign_tables_without_this_machine_paths(campaign, tmp_path,
                                                                      monkeypatch):
-    """`python -m bedload.report.summary` (validation/README.md): the campaign's small
+    """`python -m bedload.campaign.summary` (validation/README.md): the campaign's small
     tables, with its paths written as given."""
-    from bedload.report.summary import main as summary_main
+    from bedload.campaign.summary import main as summary_main
     dest = tmp_path / "summary"
     (dest / "stale").mkdir(parents=True)  # of an earlier campaign: it goes
     monkeypatch.chdir(campaign.parent)

@@ -1,4 +1,4 @@
-"""Section 9, the paper's claims: every checkable sentence of the paper as the analysis
+"""The paper's claims: every checkable sentence of the paper as the analysis
 judged it (bedload.analysis.claims), with its verdict: holds, does not hold (each by two
 errors or more), undecided (between, or where the measurement cannot decide: a sweep's
 single seed, a result without contact starts between frames, its note says which), not
@@ -19,6 +19,7 @@ from ..inputs import VERDICTS
 from ..page import Cell, Details, Missing, Section, Table, Text, num, pm
 
 ANCHOR = "claims"
+TITLE = "The paper's claims"
 VERDICT_CSS = {"holds": "pass", "does not hold": "fail", "undecided": "warn",
                "not measured": "", BUILT_IN: ""}
 OPTIONAL = ("paper_value", "comparison", "tolerance", "measured_err", "margin",
@@ -26,7 +27,7 @@ OPTIONAL = ("paper_value", "comparison", "tolerance", "measured_err", "margin",
 
 
 def build(inputs) -> Section:
-    section = Section(ANCHOR, "The paper's claims",
+    section = Section(ANCHOR, TITLE,
                       "Each claim of the paper as the analysis judged it: the case (tau*, or "
                       "the range of a trend), the quantity, the paper's value and comparison, "
                       "the measured value with its error, the margin in errors from the edge "

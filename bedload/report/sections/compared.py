@@ -1,5 +1,5 @@
 """The comparisons of `bedload compare` (comparison.json, schema bedload-compare/1): a
-block of section 6 (crosscode), not a section of its own, since it judges runs of
+block of the cross-code section (crosscode.py), not a section of its own, since it judges runs of
 several codes as the cross-check's sheared suite does. For each output directory: the
 verdict and counts, the runs with their q*, every quantity compared with its statistic
 and limit, the equivalence rows whose bounds were added and those without a bound, the

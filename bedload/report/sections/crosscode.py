@@ -1,6 +1,6 @@
-"""Section 6, the cross-code comparisons of `bedload crosscheck` (summary.json, schema
+"""The cross-code comparisons of `bedload crosscheck` (summary.json, schema
 bedload-crosscheck/1): for each suite its counts, the worst error over its tolerance of
-each test, quantity, code and law (bedload.crosscheck.output.worst, the table the
+each test, quantity, code and law (bedload.formats.worst, the table the
 command prints), every record folded away beneath, its figures and CSV tables, and the
 comparisons it could not make (its gaps); then the mutation table, and the comparisons of
 runs by `bedload compare` (comparison.json, the block of compared.py)."""
@@ -11,13 +11,14 @@ import math
 
 import pandas as pd
 
-from ...crosscheck.output import STATUSES, worst
+from ...formats import STATUSES, worst
 from ..cases import shown
 from ..figures import from_png, ordered
 from ..page import Cell, Check, Details, Heading, Missing, Section, Table, Text, num
-from . import compared
+from . import compared, stability
 
 ANCHOR = "crosscode"
+TITLE = "Cross-code comparisons"
 TABLE_ROWS = 200  # rows of a cross-check CSV shown (folded) on the page
 STATUS_CSS = {"pass": "pass", "fail": "fail", "info": ""}
 RECORD_COLUMNS = (("test", "test"), ("case", "case"), ("quantity", "quantity"),
@@ -27,7 +28,7 @@ RECORD_COLUMNS = (("test", "test"), ("case", "case"), ("quantity", "quantity"),
 
 
 def build(inputs) -> Section:
-    section = Section(ANCHOR, "Cross-code comparisons",
+    section = Section(ANCHOR, TITLE,
                       "The same setups in the native model, YADE and LIGGGHTS, judged by "
                       "`bedload crosscheck` against exact results and against the native "
                       "model (summary.json): per suite the worst error over its tolerance "
@@ -113,7 +114,7 @@ def _suite(xc, name: str, suite: dict, roots) -> list:
                       suite_anchor(xc, name, roots))]
     counts = suite.get("counts", {})
     blocks.append(Text(", ".join(f"{counts.get(k, 0)} {k}" for k in STATUSES) + " records"
-                       + (f", {suite['cells']} stiffness cells (the map: section 3)"
+                       + (f", {suite['cells']} stiffness cells (the map: {stability.TITLE} section)"
                           if suite.get("cells") else "")
                        + f"; {num(suite.get('wall_s'), 3)} s."))
     if len(records):

@@ -1,24 +1,24 @@
-"""Section 2, the dashboard: one row per verification test of the sections below (the
-known answers, check's verdicts, the cross-code comparisons, the two measures of q*),
-with its reference, tolerance, the error of each code and pass or fail, linked to the
-section that shows it."""
+"""The dashboard: one row per verification test of the other sections (the known answers,
+check's verdicts, the cross-code comparisons, the two measures of q*: each section's
+`checks`, gathered by bedload.report.sections.checks), with its reference, tolerance,
+the error of each code and pass or fail, linked to the section that shows it."""
 
 from __future__ import annotations
 
 from ..figures import ordered
 from ..page import Cell, Missing, Section, Table, verdict
-from . import crosscode, stability, transport, work_precision
 
 ANCHOR = "dashboard"
-SOURCES = (work_precision, stability, crosscode, transport)
+TITLE = "Dashboard"
 
 
-def build(inputs, titles: dict) -> Section:
-    section = Section(ANCHOR, "Dashboard",
+def build(inputs, checks: list, titles: dict) -> Section:
+    """The table of `checks` (Check rows), each linked to its section by `titles`
+    ({anchor: title})."""
+    section = Section(ANCHOR, TITLE,
                       "Every verification test of this report on one line: what is tested, "
                       "against what, the tolerance, each code's error, and pass or fail. "
                       "The first column links to the section with the details.")
-    checks = [c for module in SOURCES for c in module.checks(inputs)]
     if not checks:
         return section.add(Missing("verification results (work-precision, extreme cases, "
                                    "cross-checks, analysed transport)",

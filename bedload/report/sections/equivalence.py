@@ -1,4 +1,4 @@
-"""Section 5, the equivalence table of each engine (bedload.engines.equivalence),
+"""The equivalence table of each engine (bedload.engines.equivalence),
 resolved for the campaign's scenes: how YADE and LIGGGHTS treat each element of the
 model, scene by scene where the scene decides."""
 
@@ -9,11 +9,12 @@ from ..page import Cell, Missing, Section, Table
 from .stability import scenes as known_scenes
 
 ANCHOR = "equivalence"
+TITLE = "Equivalence of the engines"
 CSS = {"exact": "pass", "approximated": "warn", "absent": "fail", "unused": ""}
 
 
 def build(inputs) -> Section:
-    section = Section(ANCHOR, "Equivalence of the engines",
+    section = Section(ANCHOR, TITLE,
                       "How each engine treats each element of the model "
                       "(bedload.engines.equivalence, also `bedload generate --explain`): "
                       "exact, approximated, absent, or unused where the scene has no such "

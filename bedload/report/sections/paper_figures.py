@@ -1,4 +1,4 @@
-"""Section 7, the paper's figures 2-11 (Fig. 8 is section 8) for every case that ran,
+"""The paper's figures 2-11 (Fig. 8 is the transport section's) for every case that ran,
 every code side by side, with the statistical errors of the analysis as error bars.
 Figs. 2 and 3 are drawn from the runs' frames by bedload.analysis.figures; the others
 read `bedload analyze`'s profiles.csv, collisions.csv and modes.csv."""
@@ -12,8 +12,10 @@ from ...analysis import figures as run_figures
 from ..cases import case_of, groups, label, longest, variant_of
 from ..figures import draw, embed, ordered, panels, style
 from ..page import Missing, Section, Text
+from . import transport
 
 ANCHOR = "paper-figures"
+TITLE = "The paper's figures 2-11"
 # (figure, what it shows, table, [(column, label)], axis label)
 PROFILES = (
     ("Fig. 4", "existence probability of each moving mode", "profiles",
@@ -47,12 +49,12 @@ def paper_runs(inputs) -> dict:
 
 
 def build(inputs) -> Section:
-    section = Section(ANCHOR, "The paper's figures 2-11",
+    section = Section(ANCHOR, TITLE,
                       "Figs. 2 and 3 from the frames of one run per case and code; Figs. 4-7 "
                       "and 9-11 from the analysis, in y/d from the flow origin, seeds "
                       "averaged, with the block-averaged standard errors as error bars. Of "
                       "each case and code, the runs of the setting (dt, packing, duration) "
-                      "that averaged longest. Fig. 8 is the next section.")
+                      f"that averaged longest. Fig. 8 is in {transport.TITLE}.")
     cases = paper_runs(inputs)
     if not cases:
         return section.add(Missing("runs of the paper's cases (bed scenes)",

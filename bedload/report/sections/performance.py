@@ -1,4 +1,4 @@
-"""Section 10, performance: the nanoseconds per particle-step of each code on the same
+"""Performance: the nanoseconds per particle-step of each code on the same
 scenes, measured in one `bedload bench --json` run, and where the campaign's time went
 (its stages, and the runs by code)."""
 
@@ -9,10 +9,11 @@ from ..figures import CODES, embed, panels, style
 from ..page import Missing, Section, Table, num
 
 ANCHOR = "performance"
+TITLE = "Performance"
 
 
 def build(inputs) -> Section:
-    section = Section(ANCHOR, "Performance",
+    section = Section(ANCHOR, TITLE,
                       "Speed of each code on the same scenes from one bench run (bench.json "
                       "of `bedload bench --json`, each case run in alternation, the fastest "
                       "of its rounds kept), and the wall time of the campaign's stages and of "

@@ -1,4 +1,4 @@
-"""Section 1, what was run: the scenes with their hash and key parameters, the runs with
+"""What was run: the scenes with their hash and key parameters, the runs with
 their code, version and wall time, the sweeps (sweep.json) and the cross-checks' runs
 (summary.json), the campaign's stages, the machine and the commit."""
 
@@ -9,6 +9,7 @@ from ..page import Cell, Missing, Section, Table, Text, num
 from ..provenance import machine, source
 
 ANCHOR = "runs"
+TITLE = "What was run"
 KEY_PARAMETERS = (("tau*", lambda s: s.fluid.shields if s.fluid_on else "-"),
                   ("dt (s)", lambda s: s.time.dt), ("kn (N/m)", lambda s: s.contact.kn),
                   ("normal rule", lambda s: s.contact.normal_rule),
@@ -19,7 +20,7 @@ KEY_PARAMETERS = (("tau*", lambda s: s.fluid.shields if s.fluid_on else "-"),
 
 
 def build(inputs) -> Section:
-    section = Section(ANCHOR, "What was run",
+    section = Section(ANCHOR, TITLE,
                       "The scenes (scene.toml of every run directory and the campaign's "
                       "scenes/), the runs (meta.json), the sweeps (sweep.json), the runs of "
                       "each cross-check by suite and code (its summary.json), the campaign's "

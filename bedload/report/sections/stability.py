@@ -1,4 +1,4 @@
-"""Section 3, stability: `bedload check`'s table (bedload.stability.stability) for every
+"""Stability: `bedload check`'s table (bedload.stability.stability) for every
 scene; the map of each code against the check's prediction (columns: mode, damping
 ratio, inertia; rows: dt / dt_crit) and the paper's extreme cases in every code (the
 cells of crosscheck suite 5, in its summary.json); the observed stability boundary of
@@ -20,6 +20,7 @@ from ..figures import at_least_a_decade, embed, ordered, panels
 from ..page import Cell, Check, Missing, Section, Table, num
 
 ANCHOR = "stability"
+TITLE = "Stability"
 OBSERVED = {"stable": "tab:green", "inaccurate": "tab:orange", "blew-up": "tab:red",
             "timed-out": "0.6", "failed": "k"}
 PREDICTED = {"stable": "o", "unstable": "X"}
@@ -42,7 +43,7 @@ def scenes(inputs) -> dict:
 
 
 def build(inputs) -> Section:
-    section = Section(ANCHOR, "Stability",
+    section = Section(ANCHOR, TITLE,
                       "The critical time steps of every scene (what `bedload check` prints), "
                       "the stiffness and time-step map of each code against that prediction, "
                       "and what the extreme cases do when run past the limit.")

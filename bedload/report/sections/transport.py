@@ -1,4 +1,4 @@
-"""Section 8, the transport rate (the paper's Fig. 8): q* of every analysed paper case
+"""The transport rate (the paper's Fig. 8): q* of every analysed paper case
 against tau*, from the flux and from the seam crossings (transport.json), beside the
 empirical formulas (bedload.analysis.formulas); and its sensitivity to the modelling
 choices the paper leaves open (the scene keys a variant changes: the spring caps, the
@@ -21,6 +21,7 @@ from ..figures import embed, panels, style
 from ..page import Cell, Check, Missing, Section, Table, num, pm
 
 ANCHOR = "transport"
+TITLE = "Transport rate"
 AGREE_SIGMAS = 2.0  # flux and crossings agree within this many combined errors
 
 
@@ -50,7 +51,7 @@ def analysed(inputs):
 
 
 def build(inputs) -> Section:
-    section = Section(ANCHOR, "Transport rate",
+    section = Section(ANCHOR, TITLE,
                       "q* = q / sqrt((s-1) g d^3) against tau*, from the flux and from the "
                       "grains crossing the periodic seam, seeds averaged, beside the empirical "
                       "formulas; then how q* moves with the keys a variant changes, against "
