@@ -19,7 +19,8 @@ folder: the first compiles the kernels, the second finds them cached.
 `--engines` adds YADE and LIGGGHTS: the marginal cost of their fluid forcing (fluid on
 against fluid off on the packed paper bed, 74 and 9990 grains, each LIGGGHTS route), and a
 contacts-only bed of 3996 grains on one and two ranks, each group run in alternation.
-`--json` prints a list of records with the keys of COLUMNS (documented in README).
+`--json` prints a list of records with the keys of COLUMNS (bedload.formats.BENCH_COLUMNS,
+which the report reads; documented in README).
 """
 
 from __future__ import annotations
@@ -38,10 +39,8 @@ from pathlib import Path
 from . import data
 from .build import tiled
 from .engines import run
+from .formats import BENCH_COLUMNS as COLUMNS
 from .scene import Scene, load_scene
-
-COLUMNS = ("case", "code", "n", "steps", "wall_s", "ns_per_particle_step",
-           "state_bytes_per_particle", "peak_rss_mb", "threads")
 
 
 @dataclass

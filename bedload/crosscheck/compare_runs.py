@@ -48,10 +48,11 @@ from ..analysis.compare import compare_profiles, compare_scalars, summarize
 from ..analysis.pipeline import Analysis, analyze
 from ..engines import ENGINES, equivalence
 from ..errors import AnalysisError, BedloadError, RunDirError
+from ..formats import COMPARE_SCHEMA as SCHEMA
 from ..results import META, SCENE, Result, atomic_write, atomic_write_json, open_result
 from ..scene import Scene
 from . import packing
-from .output import COMPARE_SCHEMA as SCHEMA, _clean
+from .output import _clean
 from .sheared import PROFILES, TRANSPORT, chi2_bound, scene_bounds
 from .tolerances import NATIVE, judge, load, not_exact
 

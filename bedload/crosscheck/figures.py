@@ -1,138 +1,22 @@
 """The cross-check's figures, one function per suite, drawn from its measured tables and
-records with the exact curves beside them (PNG and SVG through Context.figure)."""
+records with the exact curves beside them (PNG and SVG through Context.figure). The
+impacts suite draws its own (impacts.py) from its units and its measurement, which this
+module would otherwise import from the module that imports it."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pandas as pd
 
 from ..analysis.figures import subplots
-from ..stability import contact_duration, restitution
 
 MARKERS = {"native": "o", "yade": "s", "liggghts": "^"}
 COLOURS = {"native": "tab:blue", "yade": "tab:orange", "liggghts": "tab:green"}
 
 
-def _style(code):
+def code_style(code):
+    """The marker, colour and label of `code` in every cross-check figure."""
     return dict(marker=MARKERS.get(code, "x"), color=COLOURS.get(code, "k"), label=code)
-
-
-def impacts(ctx, plan, outcomes, table: pd.DataFrame):
-    """Force-time history of the normal impacts, restitution against zeta, and the
-    oblique sweeps (e_t, rebound spin, rebound angle) against the exact sliding curves."""
-    from . import impact_theory as th
-    from .impacts import (D, LOW_BATCH, MAIN_BATCH, laws, measure, normal_force,
-                          oscillator, t_touch, target_pair)
-    if MAIN_BATCH in plan:
-        scene, units, _ = plan[MAIN_BATCH]
-        c = scene.contact
-        fig, axes = subplots(1, 2, figsize=(10, 3.8))
-        for ax, target in zip(axes, ("fixed", "pair")):
-            k = next(i for i, u in enumerate(units) if u.test == "normal" and u.target == target)
-            unit = units[k]
-            m_star = target_pair(target, scene, scene.inertia).m_star
-            omega, zeta, _ = oscillator(c.kn, c.eta_n, m_star)
-            f_peak = th.peak_force(c.kn, c.eta_n, m_star, unit.vn)
-            t_c = contact_duration(omega, zeta, "paper")
-            tt = np.linspace(-0.05, 1.1, 600) * t_c
-            for rule, ls in (("paper", "-"), ("clip", "--")):
-                ax.plot(tt / t_c, normal_force(tt, c.kn, c.eta_n, m_star, unit.vn, rule,
-                                               contact_duration(omega, zeta, rule)) / f_peak,
-                        "k", ls=ls, lw=1, label=f"exact, {rule} rule")
-            for code in ctx.codes:
-                o = outcomes.get((MAIN_BATCH, code))
-                if o is None or not o.finished:
-                    continue
-                m = measure(o.result, units)[k]
-                if m is None:
-                    continue
-                t = m["times"] - t_touch(unit, scene)
-                sel = slice(None, None, max(1, int(t_c / scene.time.dt / 40)))
-                ax.plot(t[sel] / t_c, m["force"][sel] / f_peak, ls="none", ms=4, mfc="none",
-                        **_style(code))
-            ax.set_xlim(-0.05, 1.1)
-            ax.set_xlabel("t / t_c")
-            ax.set_ylabel("F_n / F_peak")
-            ax.set_title(f"normal impact, {target} target (zeta = {zeta:.4f})", fontsize=9)
-            ax.legend(fontsize=7)
-        fig.tight_layout()
-        ctx.figure(fig, "force_history")
-
-    sweep = [r for r in ctx.records if r["suite"] == "impacts" and r["test"] == "restitution"
-             and r["quantity"] == "restitution" and r["law"] == "own"]
-    if sweep:
-        fig, ax = subplots(figsize=(6, 4))
-        z = np.linspace(0.0, 0.95, 200)
-        for rule, ls in (("paper", "-"), ("clip", "--")):
-            ax.plot(z, [restitution(v, rule) for v in z], "k", ls=ls, lw=1,
-                    label=f"exact, {rule} rule")
-        for code in ctx.codes:
-            own = [r for r in sweep if r["code"] == code]
-            for rule, fill in (("paper", "full"), ("clip", "none")):
-                pts = [r for r in own if r["rule"] == rule]
-                if pts:
-                    style = _style(code)
-                    style["label"] = f"{code}, {rule}"
-                    ax.plot([r["zeta"] for r in pts], [r["value"] for r in pts], ls="none",
-                            fillstyle=fill, **style)
-        ax.set_xlabel("damping ratio zeta")
-        ax.set_ylabel("restitution e")
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        ctx.figure(fig, "restitution")
-
-    for name in (LOW_BATCH, MAIN_BATCH):
-        if name not in plan or table.empty:
-            continue
-        scene, units, _ = plan[name]
-        rows = table[(table["scene"] == name) & (table["test"] == "oblique")]
-        if rows.empty:
-            continue
-        c = scene.contact
-        fig, axes = subplots(1, 3, figsize=(13, 3.8))
-        angles = np.linspace(1.0, 89.0, 300)
-        k2_done = set()
-        for code in ctx.codes:
-            for law, rule, inertia in laws(code, scene)[:1]:
-                pair = target_pair("fixed", scene, inertia)
-                if round(pair.k2, 6) in k2_done:
-                    continue
-                k2_done.add(round(pair.k2, 6))
-                e = restitution(oscillator(c.kn, c.eta_n, pair.m_star)[1], rule)
-                threshold = th.sliding_threshold(pair, c.mu, e, c.kn, c.ks)
-                ok = np.tan(np.radians(angles)) >= threshold
-                ex = [th.rebound(pair, math.cos(math.radians(a)), math.sin(math.radians(a)),
-                                 0.0, 0.0, c.mu, e) for a in angles]
-                et = np.array([x["vt"] / math.sin(math.radians(a)) for x, a in zip(ex, angles)])
-                spin = np.array([0.5 * D * x["w_g"] / math.cos(math.radians(a))
-                                 for x, a in zip(ex, angles)])
-                ang = np.array([th.rebound_angle(x["slip"], x["vn"]) for x in ex])
-                for ax, y in zip(axes, (et, spin, ang)):
-                    ax.plot(angles[ok], y[ok], "k", lw=1,
-                            ls="-" if pair.k2 > 0.5 else "--",
-                            label=f"gross sliding, K^2 = {pair.k2:.2f}")
-        for code in ctx.codes:
-            r = rows[rows["code"] == code]
-            if r.empty:
-                continue
-            angle = r["case"].str.removesuffix("deg").astype(float)
-            axes[0].plot(angle, r["vt1"] / r["vt0"], ls="none", mfc="none", **_style(code))
-            axes[1].plot(angle, 0.5 * D * r["w_g1"] / r["vn0"], ls="none", mfc="none",
-                         **_style(code))
-            axes[2].plot(angle, np.degrees(np.arctan2(r["slip1"], r["vn1"])), ls="none",
-                         mfc="none", **_style(code))
-        for ax, label in zip(axes, ("tangential restitution e_t = v_t'/v_t",
-                                    "rebound spin R w' / v_n",
-                                    "rebound angle of the contact point (deg)")):
-            ax.set_xlabel("incident angle (deg)")
-            ax.set_ylabel(label)
-            ax.legend(fontsize=7)
-        fig.suptitle(f"oblique impacts onto a fixed grain, |v| = const, mu = {c.mu:g}",
-                     fontsize=10)
-        fig.tight_layout()
-        ctx.figure(fig, f"oblique_mu{c.mu:g}")
 
 
 def packing(ctx, plan, energies):
@@ -184,7 +68,7 @@ def contact_forces(ctx, plan, forces, planes: pd.DataFrame):
                 if len(planes) else planes
             if len(p):
                 ax.plot(p["plane"], p["force"] / p["weight_above"], ls="none", mfc="none",
-                        **_style(code))
+                        **code_style(code))
         ax.axhline(1.0, color="k", lw=0.8)
         ax.set_xlabel("plane above row k (0: the fixed row)")
         ax.set_ylabel("force through the plane / weight above")
@@ -251,7 +135,7 @@ def sheared(ctx, analyses):
             for ax, column, label in ((row[0], "number_density", "n d^2"),
                                       (row[1], "up_over_ustar", "u_p / u*")):
                 ax.errorbar(p[column], p["y_over_d"], xerr=p[f"{column}_err"], ms=3,
-                            lw=0.8, capsize=2, **_style(code))
+                            lw=0.8, capsize=2, **code_style(code))
                 ax.set_xlabel(label)
         row[0].set_ylabel(f"y/d ({law})")
         row[0].legend(fontsize=8)
@@ -272,7 +156,7 @@ def forcing(ctx, plan, paths, closed_forms):
             if p is None:
                 continue
             sign = -1.0 if name == "settling" else 1.0
-            ax.plot(p["t"], sign * p[column], lw=0, ms=2, **_style(code))
+            ax.plot(p["t"], sign * p[column], lw=0, ms=2, **code_style(code))
         if name in closed_forms:
             t = np.linspace(0.0, max(p["t"].max() for (n, _), p in paths.items()
                                      if n == name), 200)

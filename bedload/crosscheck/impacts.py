@@ -31,11 +31,12 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ..analysis.figures import subplots
 from ..engines import liggghts, yade
 from ..engines.common import plan
 from ..scene import Scene
 from ..stability import contact_duration, restitution
-from . import figures
+from .figures import code_style
 from .impact_theory import (Pair, normal_force, oscillator, peak_force, rebound,
                             rebound_angle, sliding_threshold)
 from .tolerances import NATIVE
@@ -532,8 +533,121 @@ def run(ctx, cases=None):
         _heavy_gap(ctx, plan_[MAIN_BATCH][0])
     table = pd.DataFrame(rows)
     ctx.table("impacts", table)
-    figures.impacts(ctx, plan_, outcomes, table)
+    _figures(ctx, plan_, outcomes, table)
 
+
+def _figures(ctx, plan_, outcomes, table: pd.DataFrame):
+    """Force-time history of the normal impacts, restitution against zeta, and the
+    oblique sweeps (e_t, rebound spin, rebound angle) against the exact sliding curves."""
+    if MAIN_BATCH in plan_:
+        scene, units, _ = plan_[MAIN_BATCH]
+        c = scene.contact
+        fig, axes = subplots(1, 2, figsize=(10, 3.8))
+        for ax, target in zip(axes, ("fixed", "pair")):
+            k = next(i for i, u in enumerate(units) if u.test == "normal" and u.target == target)
+            unit = units[k]
+            m_star = target_pair(target, scene, scene.inertia).m_star
+            omega, zeta, _ = oscillator(c.kn, c.eta_n, m_star)
+            f_peak = peak_force(c.kn, c.eta_n, m_star, unit.vn)
+            t_c = contact_duration(omega, zeta, "paper")
+            tt = np.linspace(-0.05, 1.1, 600) * t_c
+            for rule, ls in (("paper", "-"), ("clip", "--")):
+                ax.plot(tt / t_c, normal_force(tt, c.kn, c.eta_n, m_star, unit.vn, rule,
+                                               contact_duration(omega, zeta, rule)) / f_peak,
+                        "k", ls=ls, lw=1, label=f"exact, {rule} rule")
+            for code in ctx.codes:
+                o = outcomes.get((MAIN_BATCH, code))
+                if o is None or not o.finished:
+                    continue
+                m = measure(o.result, units)[k]
+                if m is None:
+                    continue
+                t = m["times"] - t_touch(unit, scene)
+                sel = slice(None, None, max(1, int(t_c / scene.time.dt / 40)))
+                ax.plot(t[sel] / t_c, m["force"][sel] / f_peak, ls="none", ms=4, mfc="none",
+                        **code_style(code))
+            ax.set_xlim(-0.05, 1.1)
+            ax.set_xlabel("t / t_c")
+            ax.set_ylabel("F_n / F_peak")
+            ax.set_title(f"normal impact, {target} target (zeta = {zeta:.4f})", fontsize=9)
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        ctx.figure(fig, "force_history")
+
+    sweep = [r for r in ctx.records if r["suite"] == "impacts" and r["test"] == "restitution"
+             and r["quantity"] == "restitution" and r["law"] == "own"]
+    if sweep:
+        fig, ax = subplots(figsize=(6, 4))
+        z = np.linspace(0.0, 0.95, 200)
+        for rule, ls in (("paper", "-"), ("clip", "--")):
+            ax.plot(z, [restitution(v, rule) for v in z], "k", ls=ls, lw=1,
+                    label=f"exact, {rule} rule")
+        for code in ctx.codes:
+            own = [r for r in sweep if r["code"] == code]
+            for rule, fill in (("paper", "full"), ("clip", "none")):
+                pts = [r for r in own if r["rule"] == rule]
+                if pts:
+                    style = code_style(code)
+                    style["label"] = f"{code}, {rule}"
+                    ax.plot([r["zeta"] for r in pts], [r["value"] for r in pts], ls="none",
+                            fillstyle=fill, **style)
+        ax.set_xlabel("damping ratio zeta")
+        ax.set_ylabel("restitution e")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        ctx.figure(fig, "restitution")
+
+    for name in (LOW_BATCH, MAIN_BATCH):
+        if name not in plan_ or table.empty:
+            continue
+        scene, units, _ = plan_[name]
+        rows = table[(table["scene"] == name) & (table["test"] == "oblique")]
+        if rows.empty:
+            continue
+        c = scene.contact
+        fig, axes = subplots(1, 3, figsize=(13, 3.8))
+        angles = np.linspace(1.0, 89.0, 300)
+        k2_done = set()
+        for code in ctx.codes:
+            for law, rule, inertia in laws(code, scene)[:1]:
+                pair = target_pair("fixed", scene, inertia)
+                if round(pair.k2, 6) in k2_done:
+                    continue
+                k2_done.add(round(pair.k2, 6))
+                e = restitution(oscillator(c.kn, c.eta_n, pair.m_star)[1], rule)
+                threshold = sliding_threshold(pair, c.mu, e, c.kn, c.ks)
+                ok = np.tan(np.radians(angles)) >= threshold
+                ex = [rebound(pair, math.cos(math.radians(a)), math.sin(math.radians(a)),
+                                 0.0, 0.0, c.mu, e) for a in angles]
+                et = np.array([x["vt"] / math.sin(math.radians(a)) for x, a in zip(ex, angles)])
+                spin = np.array([0.5 * D * x["w_g"] / math.cos(math.radians(a))
+                                 for x, a in zip(ex, angles)])
+                ang = np.array([rebound_angle(x["slip"], x["vn"]) for x in ex])
+                for ax, y in zip(axes, (et, spin, ang)):
+                    ax.plot(angles[ok], y[ok], "k", lw=1,
+                            ls="-" if pair.k2 > 0.5 else "--",
+                            label=f"gross sliding, K^2 = {pair.k2:.2f}")
+        for code in ctx.codes:
+            r = rows[rows["code"] == code]
+            if r.empty:
+                continue
+            angle = r["case"].str.removesuffix("deg").astype(float)
+            axes[0].plot(angle, r["vt1"] / r["vt0"], ls="none", mfc="none",
+                         **code_style(code))
+            axes[1].plot(angle, 0.5 * D * r["w_g1"] / r["vn0"], ls="none", mfc="none",
+                         **code_style(code))
+            axes[2].plot(angle, np.degrees(np.arctan2(r["slip1"], r["vn1"])), ls="none",
+                         mfc="none", **code_style(code))
+        for ax, label in zip(axes, ("tangential restitution e_t = v_t'/v_t",
+                                    "rebound spin R w' / v_n",
+                                    "rebound angle of the contact point (deg)")):
+            ax.set_xlabel("incident angle (deg)")
+            ax.set_ylabel(label)
+            ax.legend(fontsize=7)
+        fig.suptitle(f"oblique impacts onto a fixed grain, |v| = const, mu = {c.mu:g}",
+                     fontsize=10)
+        fig.tight_layout()
+        ctx.figure(fig, f"oblique_mu{c.mu:g}")
 
 def _compare_scene(ctx, name, plan_, outcomes, rows):
     scene, units, _ = plan_[name]

@@ -1,6 +1,7 @@
 """What a cross-check leaves in its --out DIR, and the table it prints.
 
-    summary.json   SCHEMA below; the validation report reads it
+    summary.json   of schema bedload.formats.CROSSCHECK_SCHEMA; the validation report
+                   reads it
     records.csv    every comparison (one row per record)
     runs.csv       every run: suite, scene, code, status, wall time, run directory
     cells.csv      the stiffness and time-step map (suite 5)
@@ -16,13 +17,8 @@ from datetime import datetime, timezone
 
 import pandas as pd
 
+from ..formats import CROSSCHECK_SCHEMA, STATUSES, worst
 from ..results import atomic_write_json
-
-SCHEMA = "bedload-crosscheck/1"
-# comparison.json of `bedload compare` (compare_runs.py), named beside the cross-check's
-# schema: the report reads both from here
-COMPARE_SCHEMA = "bedload-compare/1"
-STATUSES = ("pass", "fail", "info")  # info: a measured value, no verdict
 
 
 def _clean(value):
@@ -59,7 +55,7 @@ def summary(ctx, registry, timings: dict, wall_s: float, version: str) -> dict:
         if r["engine_version"]:
             versions.setdefault(r["code"], r["engine_version"])
     return dict(
-        schema=SCHEMA, bedload_version=version,
+        schema=CROSSCHECK_SCHEMA, bedload_version=version,
         created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
         machine=dict(node=platform.node(), processor=platform.machine(),
                      python=platform.python_version()),
@@ -85,33 +81,6 @@ def write(ctx, summary: dict):
     pd.DataFrame(summary["runs"]).to_csv(ctx.out / "runs.csv", index=False)
     if summary["cells"]:
         pd.DataFrame(summary["cells"]).to_csv(ctx.out / "cells.csv", index=False)
-
-
-RANK = {"info": 0, "pass": 1, "fail": 2}  # a group's status is its worst record's
-WORST_KEYS = ("suite", "test", "quantity", "code", "law")
-
-
-def worst(records: pd.DataFrame, keys=WORST_KEYS) -> pd.DataFrame:
-    """One row per group of `keys` (the records of summary.json as a table): `n`, the
-    worst error over its tolerance (`ratio`: NaN where no record of the group has a
-    tolerance; a zero tolerance, a bound or an exact count, gives 0 where met and inf
-    where not), `status` (fail, then pass, then info), the counts of each status and
-    the equivalence rows named (`rows`)."""
-    keys = list(keys)
-    if records.empty:
-        return pd.DataFrame(columns=keys + ["n", "ratio", "status", *STATUSES, "rows"])
-    error, tol = records["error"].astype(float), records["tolerance"].astype(float)
-    ratio = (error / tol.where(tol > 0)).fillna(
-        error.where(tol.notna() & (error > 0)) * float("inf")).fillna(0.0)
-    ratio[tol.isna()] = float("nan")
-    rows = []
-    for key, group in records.assign(ratio=ratio).groupby(keys, sort=False):
-        status = max(group["status"], key=RANK.get)
-        rows.append(dict(zip(keys, key), n=len(group), ratio=group["ratio"].max(),
-                         status=status, **{s: int((group["status"] == s).sum())
-                                           for s in STATUSES},
-                         rows=sorted({r for rs in group["explained_by"] for r in rs})))
-    return pd.DataFrame(rows)
 
 
 def table(summary: dict) -> str:

@@ -1,5 +1,5 @@
 """`bedload crosscheck --quick`: every suite in every code, within its tolerances, and the
-summary.json the validation report reads (bedload.crosscheck.output.SCHEMA). One run
+summary.json the validation report reads (bedload.formats.CROSSCHECK_SCHEMA). One run
 (module-scoped, a few minutes on 2 cores), many checks of what it wrote."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from bedload.crosscheck.output import SCHEMA, STATUSES
 from bedload.crosscheck.runner import SUITE_MODULES
 from bedload.crosscheck.tolerances import ROWS
+from bedload.formats import CROSSCHECK_SCHEMA, STATUSES
 from helpers import need
 
 pytestmark = pytest.mark.engine
@@ -48,7 +48,7 @@ def test_quick_crosscheck_passes_its_tolerances(quick):
 
 def test_every_suite_ran_every_code(quick):
     _, summary, _ = quick
-    assert summary["schema"] == SCHEMA and summary["quick"] is True
+    assert summary["schema"] == CROSSCHECK_SCHEMA and summary["quick"] is True
     assert tuple(summary["codes"]) == CODES
     assert set(summary["suites"]) == set(SUITE_MODULES)
     for name, suite in summary["suites"].items():
