@@ -1,12 +1,15 @@
 """Initial particle placement, shared by every engine so that all start from the same bodies.
 
 Bed scenes: a fixed row of `columns` grains resting on y = 0 (centres at d/2), then
-`layers` loose rows, staggered by d/2, the top one holding columns - 1 grains
-(docs/model.md, "Bed and packing"). Rows are spaced d (1 + 2 jitter) + a small gap apart so that the
+columns x layers - 1 loose grains placed as `bed.preparation` says (docs/model.md, "Bed
+and packing"). "lattice": `layers` loose rows, staggered by d/2, the top one holding
+columns - 1 grains. Rows are spaced d (1 + 2 jitter) + a small gap apart so that the
 random displacement of up to `jitter` d never creates an overlap (an incremental
 spring would forgive it). Grains of a full row touch their neighbours, so they are
 displaced vertically only; a row with room to spare is displaced in x as well.
 Ids are the array index: the fixed row first, then the loose rows bottom-up.
+"deposition": the loose grains at random non-overlapping positions above the fixed row,
+to be rained onto it by the packing stage; ids in the order they were drawn.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .constants import ROW_GAP
+from .constants import DEPOSITION_COLUMN, ROW_GAP
 from .scene import Body, Scene
 
 
@@ -49,6 +52,10 @@ def _bed(scene: Scene) -> Bodies:
         xs += list((np.arange(bed.columns) + 0.5) * width / bed.columns)
         ys += [0.5 * d] * bed.columns
         fixed += [True] * bed.columns
+    if bed.preparation == "deposition":
+        x, y = _rained(scene, rng)
+        return _bodies(np.concatenate([xs, x]), np.concatenate([ys, y]),
+                       np.concatenate([fixed, np.zeros(x.size, bool)]))
     dy = d * (1.0 + 2.0 * bed.jitter + ROW_GAP)
     y_first = 0.5 * d + (dy if bed.fixed_row else 0.0)
     for layer in range(bed.layers):
@@ -62,10 +69,60 @@ def _bed(scene: Scene) -> Bodies:
         xs += list(np.mod(x, width))
         ys += list(y)
         fixed += [False] * n
-    n = len(xs)
-    zeros = np.zeros(n)
-    return Bodies(np.array(xs), np.array(ys), zeros.copy(), zeros.copy(), zeros.copy(),
-                  np.array(fixed, dtype=bool))
+    return _bodies(np.array(xs), np.array(ys), np.array(fixed, dtype=bool))
+
+
+def _bodies(x, y, fixed) -> Bodies:
+    """Grains at rest at (x, y)."""
+    zeros = np.zeros(len(x))
+    return Bodies(np.asarray(x, float), np.asarray(y, float), zeros.copy(), zeros.copy(),
+                  zeros.copy(), np.asarray(fixed, dtype=bool))
+
+
+DRAWS = 256  # candidate positions drawn from the generator at a time
+TRIES = 10_000  # draws per grain at most: the column is sparse enough to need a few
+
+
+def deposition_column(scene: Scene) -> tuple[float, float]:
+    """(lowest, highest) centre elevation a rained grain may start at: clear of the
+    fixed row (or from the floor y = d/2 without one), DEPOSITION_COLUMN x layers d up."""
+    d, bed = scene.particles.diameter, scene.bed
+    low = 0.5 * d + (d * (1.0 + ROW_GAP) if bed.fixed_row else 0.0)
+    return low, low + DEPOSITION_COLUMN * bed.layers * d
+
+
+def _rained(scene: Scene, rng) -> tuple[np.ndarray, np.ndarray]:
+    """The loose grains of a deposition: random sequential placement, x uniform over the
+    periodic width and y uniform over `deposition_column`; a draw that comes closer than
+    d to a grain already placed (minimum image in x) is drawn again. Grains are binned
+    in cells at least d wide, so a draw is compared with the 3 x 3 cells around it."""
+    d, width, n = scene.particles.diameter, scene.width, scene.n_loose
+    low, high = deposition_column(scene)
+    ncx = int(width // d)
+    cell_w = width / ncx
+    cells: dict = {}
+    x, y = np.empty(n), np.empty(n)
+    placed = tries = 0
+    while placed < n:
+        for u, v in rng.random((DRAWS, 2)):
+            xc, yc = u * width, low + v * (high - low)
+            cx, cy = min(int(xc / cell_w), ncx - 1), int((yc - low) / d)
+            near = [k for ox in {-1, 0, 1} for oy in (-1, 0, 1)
+                    for k in cells.get(((cx + ox) % ncx, cy + oy), ())]
+            dx = x[near] - xc
+            dx -= width * np.round(dx / width)
+            if np.all(dx * dx + (y[near] - yc) ** 2 >= d * d):
+                x[placed], y[placed] = xc, yc
+                cells.setdefault((cx, cy), []).append(placed)
+                placed, tries = placed + 1, 0
+                if placed == n:
+                    break
+            else:
+                tries += 1
+                if tries > TRIES:  # not reached below the jamming fraction (constants.py)
+                    raise RuntimeError(f"no room for grain {placed} of a deposition after "
+                                       f"{TRIES} draws")
+    return x, y
 
 
 def tiled(scene: Scene, bed, copies: int, **changes) -> Scene:

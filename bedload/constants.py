@@ -52,3 +52,13 @@ MAX_JITTER = 0.25  # d: largest initial displacement; keeps the lattice rows apa
 # new contact takes up exactly (e_n = kn overlap); a larger start overlap is a mistake
 OVERLAP_TOLERANCE = 1e-4
 ROW_GAP = 0.01  # d between the rows of the initial lattice, on top of the jitter margin
+
+# -- bed preparation by deposition (docs/model.md, "Bed and packing") --------------------
+# 1: height of the column the grains are rained from, over the lattice bed's layers d:
+# their area fraction there is pi / (4 x this), 0.26, far below the 0.547 at which random
+# sequential placement jams, so that every grain finds room in a few draws and falls alone
+DEPOSITION_COLUMN = 3.0
+# sqrt(d/g): the least packing of a deposition is the fall through its column (at the
+# settling velocity, or freely without drag), then this many sqrt(d/g) to come to rest:
+# the paper's grains, wet or dry, took up to 21 after the fall (0.47 s; docs/model.md)
+DEPOSITION_SETTLE = 25.0

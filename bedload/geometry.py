@@ -14,9 +14,11 @@ import numpy as np
 CROWD = 8  # more centres than this in one cell (at most 2 cutoff x 1 cutoff) must be close
 
 
-def close_pairs(x, y, width: float, cutoff: float) -> np.ndarray:
+def close_pairs(x, y, width: float, cutoff: float, every: bool = False) -> np.ndarray:
     """Pairs (i < j) closer than `cutoff` (minimum image in x), sorted, as an (n, 2)
-    array. Where a cell is crowded, the close pairs of its first CROWD + 1 centres."""
+    array. Where a cell is crowded, the close pairs of its first CROWD + 1 centres,
+    unless `every` asks for all of them (points that may crowd, such as neighbours
+    within a cutoff wider than d)."""
     x = np.mod(np.asarray(x, dtype=float), width)
     y = np.asarray(y, dtype=float)
     if x.size < 2:
@@ -26,7 +28,7 @@ def close_pairs(x, y, width: float, cutoff: float) -> np.ndarray:
     cell = np.floor((y - y.min()) / cutoff).astype(np.int64) * ncx + cx
     order = np.argsort(cell, kind="stable")
     cells, start, count = np.unique(cell[order], return_index=True, return_counts=True)
-    if count.max() > CROWD:
+    if count.max() > CROWD and not every:
         k = int(np.argmax(count > CROWD))
         members = np.sort(order[start[k]:start[k] + CROWD + 1])
         a, b = np.triu_indices(members.size, 1)

@@ -21,7 +21,7 @@ from typing import Union
 
 import tomli_w
 
-from .constants import A3, MAX_JITTER, OVERLAP_TOLERANCE
+from .constants import A2, A3, DEPOSITION_COLUMN, DEPOSITION_SETTLE, MAX_JITTER, OVERLAP_TOLERANCE
 from .errors import SceneError
 from .geometry import close_pairs
 
@@ -72,11 +72,16 @@ class Particles:
 
 @dataclass(frozen=True)
 class Bed:
-    """The bed of a bed scene: a fixed row, then loose layers on a jittered lattice."""
+    """The bed of a bed scene: a fixed row, then columns x layers - 1 loose grains."""
+    preparation: str = key("lattice", "", "where the loose grains start: \"lattice\" rows "
+                           "staggered by d/2 and jittered (packs hexagonally); \"deposition\" "
+                           f"rained from random non-overlapping positions in a column "
+                           f"{DEPOSITION_COLUMN:g} x layers d tall",
+                           choices=("lattice", "deposition"))
     columns: int = key(5, "", "grains per layer; the domain is columns d wide (periodic in x)",
                        low=2, high=10**7)
-    layers: int = key(14, "", "loose layers; the top one holds columns - 1 grains", low=1,
-                      high=10**7)
+    layers: int = key(14, "", "loose layers; the top one holds columns - 1 grains (a "
+                      "deposition rains as many grains)", low=1, high=10**7)
     fixed_row: bool = key(True, "", "a fixed row of grains at the bottom (the rough bed)")
     jitter: float = key(0.05, "d", "initial random displacement of the loose grains",
                         low=0.0, high=MAX_JITTER)
@@ -154,7 +159,8 @@ class Time:
     dt: float = key(1.0e-6, "s", "time step (Table 1 prints 2e-5 s, past the stability limit)",
                     low=1.0e-12, high=1.0)
     packing: float = key(0.3, "s", "settling in still water before the flow starts "
-                         "(bed scenes; the paper: 0.1 s)", **NON_NEGATIVE, high=SECONDS)
+                         "(bed scenes; the paper: 0.1 s; a deposition is refused less than "
+                         "its fall and settling need)", **NON_NEGATIVE, high=SECONDS)
     duration: float = key(10.0, "s", "sheared run after the packing", **NON_NEGATIVE,
                           high=SECONDS)
 
@@ -172,8 +178,8 @@ class Output:
 
 @dataclass(frozen=True)
 class Run:
-    seed: int = key(1, "", "seed of the lattice jitter and the turbulence (every code takes "
-                    "the same seed as itself in this range)", **NON_NEGATIVE, high=MAX_SEED)
+    seed: int = key(1, "", "seed of the bed's start (lattice jitter, deposition draws) and "
+                    "the turbulence (every code takes the same seed as itself in this range)", **NON_NEGATIVE, high=MAX_SEED)
     gravity: float = key(9.81, "m/s2", "gravitational acceleration g; 0: none", **NON_NEGATIVE,
                          high=1.0e3)
 
@@ -311,10 +317,14 @@ class Scene:
 
     def to_dict(self) -> dict:
         """The resolved scene as TOML tables; fluid.shields is left out where
-        fluid.shear_velocity sets the flow (a scene may give only one of them)."""
+        fluid.shear_velocity sets the flow (a scene may give only one of them), and
+        bed.preparation where it is "lattice": the scenes made before it was a key keep
+        their text and hash (a sweep's finished runs, a run to resume, are found by it)."""
         out = {name: dataclasses.asdict(getattr(self, name)) for name in SECTIONS}
         if self.fluid.shear_velocity > 0:
             del out["fluid"]["shields"]
+        if self.bed.preparation == "lattice":
+            del out["bed"]["preparation"]
         if self.body:
             out["body"] = [dataclasses.asdict(b) for b in self.body]
         return out
@@ -455,6 +465,32 @@ class Scene:
     def friction_on(self) -> bool:
         return self.contact.mu > 0.0
 
+    @property
+    def settling_velocity(self) -> float:
+        """The speed at which a grain falls through still fluid, where the drag (eq. 4)
+        balances the submerged weight (eq. 2); inf where nothing drags it (no fluid, or
+        neither drag coefficient)."""
+        d, fl = self.particles.diameter, self.fluid
+        area = 0.5 * fl.density * A2 * d * d
+        quad, lin = area * fl.cd_inf, area * 24.0 * fl.viscosity / d
+        w = self.weight
+        if not self.fluid_on or quad + lin == 0.0 or w == 0.0:
+            return math.inf
+        return 2.0 * w / (lin + math.sqrt(lin * lin + 4.0 * quad * w))  # no cancellation
+
+    @property
+    def deposition_packing(self) -> float:
+        """The shortest packing of a deposition (docs/model.md, "Bed and packing"): the
+        fall through its column's height H = DEPOSITION_COLUMN layers d (at the settling
+        velocity, or freely where nothing drags), then DEPOSITION_SETTLE sqrt(d/g) to come
+        to rest; inf without gravity."""
+        d, g, v = self.particles.diameter, self.run.gravity, self.settling_velocity
+        if g == 0:
+            return math.inf
+        height = DEPOSITION_COLUMN * self.bed.layers * d
+        fall = height / v if math.isfinite(v) else math.sqrt(2.0 * height / g)
+        return fall + DEPOSITION_SETTLE * math.sqrt(d / g)
+
     # -- validation across keys ---------------------------------------------------------
     def _check_size(self):
         """Steps, frames and memory of the run, before anything is allocated."""
@@ -524,6 +560,22 @@ class Scene:
                     if value != _default(section, name):
                         raise SceneError(f"scene key '{dotted}' = {value!r} has no effect "
                                          f"{rule.why}")
+        if not self.explicit and self.bed.preparation == "deposition":
+            self._check_deposition()
+
+    def _check_deposition(self):
+        if self.run.gravity == 0:
+            raise SceneError("scene key 'bed.preparation': \"deposition\" rains the grains "
+                             "onto the bed under gravity; run.gravity = 0 would leave them "
+                             "where they were drawn")
+        need, v = self.deposition_packing, self.settling_velocity
+        if self.time.packing < need:
+            how = f"at {v:.3g} m/s" if math.isfinite(v) else "freely"
+            raise SceneError(
+                f"scene key 'time.packing': {self.time.packing:g} s is too short for a "
+                f"deposition, whose grains fall {DEPOSITION_COLUMN * self.bed.layers:g} d "
+                f"{how} and come to rest within {need:.4g} s (docs/model.md, \"Bed and "
+                f"packing\"); give time.packing >= {math.ceil(need * 1e3) / 1e3:g}")
 
 
 def machine_memory() -> int:
@@ -566,11 +618,14 @@ class Inert:
 
 
 _FLUID_KEYS = tuple(f"fluid.{f.name}" for f in fields(Fluid) if f.name != "enabled")
-BED_ONLY_KEYS = ("bed.layers", "bed.fixed_row", "bed.jitter", "time.packing",
-                 "fluid.origin_offset")
+BED_ONLY_KEYS = ("bed.preparation", "bed.layers", "bed.fixed_row", "bed.jitter",
+                 "time.packing", "fluid.origin_offset")
 INERT = (
     Inert(BED_ONLY_KEYS, lambda s: s.explicit, "in an explicit-body scene, which builds no "
           "bed and has no packing stage (its flow origin is fluid.origin)", refused=True),
+    Inert(("bed.jitter",), lambda s: not s.explicit and s.bed.preparation != "lattice",
+          "with bed.preparation = \"deposition\", whose grains start at random positions, "
+          "not on a lattice to displace", refused=True),
     Inert(("bed.columns",), lambda s: s.explicit and s.domain.width > 0,
           "in an explicit-body scene with domain.width > 0 (that sets the width)", refused=True),
     Inert(("fluid.origin",), lambda s: not s.explicit,

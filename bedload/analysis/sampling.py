@@ -138,16 +138,23 @@ class Sample:
         of diameter 1 is cut exactly by the bin edges, so a bin's solid area fraction
         needs no assumption about where in the bin a centre sits."""
         grid = grid or self.grid
-        r = 0.5
-        first = grid.of(self.Y - r)
         out = 0.0
-        for m in range(int(math.ceil(2 * r / grid.step)) + 1):  # the bins a disk can span
-            k = first + m
-            lo = np.clip(grid.lo + k * grid.step - self.Y, -r, r)
-            hi = np.clip(grid.lo + (k + 1) * grid.step - self.Y, -r, r)
-            part = np.where(k < grid.n, _below(hi, r) - _below(lo, r), 0.0)
-            out = out + self.sums(part, np.minimum(k, grid.n - 1), grid, blocks)
+        for part, k in disk_parts(self.Y, grid):
+            out = out + self.sums(part, k, grid, blocks)
         return out
+
+
+def disk_parts(y, grid: Grid):
+    """The exact areas (d^2) of disks of diameter 1 centred at elevations y (d) that fall
+    in the bins of `grid`: pairs (area, bin) for each of the bins a disk can span, the
+    areas 0 where a disk does not reach that far."""
+    r = 0.5
+    first = grid.of(y - r)
+    for m in range(int(math.ceil(2 * r / grid.step)) + 1):  # the bins a disk can span
+        k = first + m
+        lo = np.clip(grid.lo + k * grid.step - y, -r, r)
+        hi = np.clip(grid.lo + (k + 1) * grid.step - y, -r, r)
+        yield np.where(k < grid.n, _below(hi, r) - _below(lo, r), 0.0), np.minimum(k, grid.n - 1)
 
 
 def _below(z, r):

@@ -66,6 +66,16 @@ def test_replace_returns_validated_new_scene():
     ({"body": [{"x": 0.0, "y": 0.0, "fixed": True, "vx": 1.0}]}, r"fixed body cannot"),
     ({"body": [{"x": 0.0}]}, r"'body\[0\].y': is required"),
     ({"body": [{"x": 0.0, "y": 0.0, "spin": 1.0}]}, r"unknown scene key 'body\[0\].spin'"),
+    ({"bed": {"preparation": "poured"}}, r"'bed.preparation': must be one of lattice, "
+     r"deposition"),
+    ({"bed": {"preparation": "deposition"}},
+     r"^scene key 'time.packing': 0.3 s is too short for a deposition, whose grains fall "
+     r"42 d at 0.513 m/s .* give time.packing >= 0.974$"),
+    ({"bed": {"preparation": "deposition"}, "fluid": {"enabled": False},
+      "turbulence": {"enabled": False}, "time": {"packing": 0.5}},
+     r"'time.packing': 0.5 s .* fall 42 d freely"),
+    ({"bed": {"preparation": "deposition"}, "time": {"packing": 1.0}, "run": {"gravity": 0.0},
+      "fluid": {"shear_velocity": 0.03}}, r"'bed.preparation': \"deposition\" rains"),
 ])
 def test_bad_input_names_the_key(data, message):
     with pytest.raises(SceneError, match=message):
@@ -114,6 +124,11 @@ NO_FLUID = {"fluid": {"enabled": False}, "turbulence": {"enabled": False}}
     ({"body": BODY, **NO_FLUID, "domain": {"width": 0.05}, "bed": {"columns": 7}},
      "bed.columns", ()),
     ({"fluid": {"origin": 0.01}}, "fluid.origin", ()),
+    ({"body": BODY, **NO_FLUID, "bed": {"preparation": "deposition"}}, "bed.preparation", ()),
+    ({"bed": {"preparation": "deposition", "jitter": 0.1}, "time": {"packing": 1.0}},
+     "'bed.jitter' = 0.1 has no effect with bed.preparation = \"deposition\"", ()),
+    ({"bed": {"preparation": "deposition", "jitter": 0.05}, "time": {"packing": 1.0}}, None,
+     ()),  # its default: a scene that names every key still loads
     ({"run": {"gravity": 0.0}}, "fluid.shear_velocity", ()),
     ({"fluid": {"shields": 1.0, "shear_velocity": 0.03}},
      "'fluid.shields' and 'fluid.shear_velocity'", ()),
@@ -144,6 +159,18 @@ def test_shear_velocity_scene_saves_without_shields(tmp_path):
     assert bedload.load_scene(scene.save(tmp_path / "s.toml")) == scene
     with pytest.raises(SceneError, match="both set the flow"):
         scene.replace(**{"fluid.shields": 1.0})
+
+
+def test_a_lattice_bed_is_written_as_before_preparation_was_a_key(tmp_path):
+    """bed.preparation = "lattice" (the default) is left out of the resolved scene, so a
+    scene keeps the text and hash it had before the key existed; a deposition names it."""
+    lattice = shipped("paper_tau1.50")
+    assert "preparation" not in lattice.to_toml()
+    assert lattice.replace(**{"bed.preparation": "lattice"}).hash == lattice.hash
+    rained = lattice.replace(**{"bed.preparation": "deposition", "time.packing": 1.0})
+    assert 'preparation = "deposition"' in rained.to_toml() and rained.hash != lattice.hash
+    assert bedload.load_scene(rained.save(tmp_path / "s.toml")) == rained
+    assert rained.replace(**{"bed.preparation": None}).bed.preparation == "lattice"
 
 
 def test_replace_with_none_restores_the_default():
