@@ -101,6 +101,26 @@ def test_ctrl_c_checkpoints_and_resumes(short_scene, tmp_path, sig):
     _same(bedload.open_result(out), full)
 
 
+def test_a_deposition_interrupted_in_its_packing_resumes_bit_identically(tmp_path):
+    """A deposition is a packing like any other: stopped before its grains have come to
+    rest, it checkpoints, and the resumed run ends as the one never stopped."""
+    scene = shipped("paper_tau1.50").replace(**{
+        "bed.preparation": "deposition", "time.packing": 0.974, "time.duration": 0.01,
+        "time.dt": 2e-6})
+    path = scene.save(tmp_path / "s.toml")
+    full = bedload.run(scene, out=tmp_path / "full")
+    out = tmp_path / "interrupted"
+    proc = _start(path, out)
+    assert _wait_for_chunks(out, proc, count=1)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    stopped = bedload.open_result(out)
+    assert stopped.meta["status"] == "interrupted" and stopped.frames["t"].max() < 0
+    assert _resume(out).returncode == 0
+    _same(bedload.open_result(out), full)
+
+
 def test_finished_run_is_protected(short_scene):
     scene, path, full = short_scene
     with pytest.raises(RunDirError, match="already holds results"):

@@ -130,8 +130,14 @@ def test_added_mass_and_buoyancy_in_density_and_gravity(tmp_path):
     assert f" {density!r} " in data
 
 
-@pytest.mark.parametrize("scene", [sheared_scene(), collision_scene()], ids=["bed", "bodies"])
+def deposition_scene():
+    return bedload.Scene().replace(**{"bed.preparation": "deposition", "time.packing": 1.0})
+
+
+@pytest.mark.parametrize("scene", [sheared_scene(), deposition_scene(), collision_scene()],
+                         ids=["bed", "deposition", "bodies"])
 def test_initial_bodies_are_written(scene, tmp_path):
+    """Every code starts from bedload.build's bodies: a deposition's random start too."""
     b = initial_bodies(scene)
     y = engines.generate(scene, "yade", tmp_path / "y")[0].read_text()
     ys = ast.literal_eval(re.search(r"^Y = (\[.*\])$", y, re.M).group(1))
