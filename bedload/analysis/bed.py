@@ -24,13 +24,12 @@ Lengths are in d, elevations from the flow origin (as every analysis reads frame
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
-from ..constants import A2, KS_OVER_Z0
+from ..constants import A2, KS_OVER_Z0, REST_SPEED
 from ..errors import AnalysisError
 from ..flow import exposed_fraction
 from ..geometry import close_pairs
@@ -116,7 +115,10 @@ def measure(frame: pd.DataFrame, width_d: float, d: float, ks_over_d: float,
     loose = ~fixed
     if not loose.any():
         raise AnalysisError("the frame holds no loose grain")
-    psi, neighbours = psi6(x, y, width_d)
+    if CUTOFF < 0.5 * width_d:
+        psi, neighbours = psi6(x, y, width_d)
+    else:  # a strip too narrow for the cutoff: a grain would neighbour two images of one
+        psi, neighbours = np.full(x.size, np.nan), np.full(x.size, -1)
     ncontact = frame["ncontact"].to_numpy()
     top = np.zeros(x.size, bool)
     top[np.flatnonzero(loose)[surface_grains(x[loose], y[loose], width_d)]] = True
@@ -130,13 +132,15 @@ def measure(frame: pd.DataFrame, width_d: float, d: float, ks_over_d: float,
     lo = float(y[fixed].max()) + BULK_MARGIN if fixed.any() else float(y.min()) + BULK_MARGIN
     hi = float(y[top].mean()) - BULK_MARGIN
     bulk = (float(solid_fraction(y, width_d, Grid(lo, hi - lo, 1))[0]) if hi - lo >= 1.0
-            else math.nan)
+            else None)  # a bed too thin to have a bulk
     counts, _ = np.histogram(phi[top], EXPOSURE_BINS)
     a = np.abs(psi[loose])
+    ordered = bool(np.isfinite(a).all())
     record = dict(
         preparation=preparation, t=float(frame["t"].iloc[0]), n_loose=int(loose.sum()),
-        width_d=width_d, cutoff_d=CUTOFF, psi6_mean=float(a.mean()),
-        psi6_std=float(a.std()), crystalline_fraction=float((a >= CRYSTALLINE).mean()),
+        width_d=width_d, cutoff_d=CUTOFF, psi6_mean=float(a.mean()) if ordered else None,
+        psi6_std=float(a.std()) if ordered else None,
+        crystalline_fraction=float((a >= CRYSTALLINE).mean()) if ordered else None,
         crystalline_threshold=CRYSTALLINE, coordination=float(ncontact[loose].mean()),
         solid_fraction_bulk=bulk, bulk_from_d=lo, bulk_to_d=hi, solid_bin_d=SOLID_BIN,
         surface_grains=int(top.sum()), surface_mean_d=float(y[top].mean()),
@@ -162,13 +166,32 @@ def packed_frame(result: Result) -> pd.DataFrame | None:
     return f[times == before.max()].reset_index(drop=True)
 
 
+def rest_time(result: Result) -> float | None:
+    """Seconds from the start of the packing to its last frame at which a loose grain
+    moved at REST_SPEED or faster (0.0: none did); None without a packing stage or an
+    energy stream (meta.json's `packing` says whether it ended at rest)."""
+    scene = result.scene
+    if scene.explicit or scene.time.packing <= 0:
+        return None
+    e = result.energy
+    if not len(e):  # a result written without its energy stream
+        return None
+    t = e["t"].to_numpy()
+    moving = t[(e["vmax"].to_numpy() >= REST_SPEED) & (t <= 1e-12)]
+    return float(moving.max() + scene.time.packing) if moving.size else 0.0
+
+
 def measure_result(result: Result) -> Bed | None:
-    """The bed of `result` at the end of its packing; None where it has no such frame."""
+    """The bed of `result` at the end of its packing, with when it came to rest; None
+    where it has no such frame."""
     frame = packed_frame(result)
     if frame is None:
         return None
     scene = result.scene
     d = scene.particles.diameter
     preparation = "explicit" if scene.explicit else scene.bed.preparation
-    return measure(frame, scene.width / d, d, scene.fluid.ks_over_d, preparation)
+    bed = measure(frame, scene.width / d, d, scene.fluid.ks_over_d, preparation)
+    bed.record.update(packing_s=None if scene.explicit else scene.time.packing,
+                      rest_time_s=rest_time(result), rest_speed=REST_SPEED)
+    return bed
 

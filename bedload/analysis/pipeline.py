@@ -9,8 +9,9 @@ frames.
 
 Files (`write`): profiles.csv, modes.csv (the layers of Fig. 7), segments.csv (the
 classified trajectories), collisions.csv, transport.json, measurements.csv, claims.csv,
-analysis.json (window, blocks, parameters) and figures/ (PNG and SVG); docs/analysis.md
-describes every column.
+the packed bed (bed.json, bed.csv, bed_grains.csv: bedload.analysis.bed), analysis.json
+(window, blocks, parameters) and figures/ (PNG and SVG); docs/analysis.md describes
+every column.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import pandas as pd
 
 from ..constants import HEX_LAYER, KS_OVER_Z0
 from ..results import Result, atomic_write, atomic_write_json
+from . import bed as bed_module
 from . import claims as claims_module
 from . import collisions, modes, profiles
 from .claims import LAYER_WINDOW
@@ -35,7 +37,8 @@ class Analysis:
     """Everything the paper's figures show for one result. Tables (DataFrames in y/d):
     `profiles`, `layers` (Fig. 7; modes.csv), `collisions`, `segments` (the classified
     trajectories), `measurements` (the claims' quantities) and `claims`; `transport` is
-    a dict."""
+    a dict; `bed` the packed bed at t = 0 (bedload.analysis.bed; None without a frame
+    there)."""
 
     def __init__(self, result: Result, t_from: float | None = None, t_to: float | None = None,
                  bin_width: float = BIN_WIDTH, rules: modes.ModeRules = modes.ModeRules()):
@@ -66,6 +69,7 @@ class Analysis:
         self.collisions = self._collisions()
         self.measurements = claims_module.measure(self)
         self.claims = claims_module.evaluate(self.measurements)
+        self.bed = bed_module.measure_result(result)
 
     @property
     def segments(self) -> pd.DataFrame:
@@ -166,6 +170,12 @@ def write(analysis: Analysis, out, figures: bool = True, extra: dict | None = No
     atomic_write_json(out / "transport.json",
                       dict(analysis.transport, run=str(analysis.result.dir.resolve())))
     paths.append(out / "transport.json")
+    if analysis.bed is not None:
+        for name, table in (("bed", analysis.bed.profile), ("bed_grains", analysis.bed.grains)):
+            _csv(out / f"{name}.csv", table)
+            paths.append(out / f"{name}.csv")
+        atomic_write_json(out / "bed.json", analysis.bed.record)
+        paths.append(out / "bed.json")
     if figures:
         from . import figures as figure_module
         paths += figure_module.analysis_figures(analysis, out / "figures")
@@ -189,6 +199,11 @@ def analyze_dir(run_dir, out=None, t_from: float | None = None, figures: bool = 
           f"q* = {t['q_star']:.4g} +- {t['q_star_err']:.2g} (flux), "
           f"{t['q_star_crossings']:.4g} +- {t['q_star_crossings_err']:.2g} (seam crossings); "
           f"{steady}")
+    if analysis.bed is not None:
+        b = {k: "-" if v is None else v for k, v in analysis.bed.record.items()}
+        print(f"packed bed ({b['preparation']}): mean |psi_6| = {b['psi6_mean']:.4}, "
+              f"{b['coordination']:.3} contacts a grain, solid fraction "
+              f"{b['solid_fraction_bulk']:.4}, roughness {b['roughness_d']:.3} d")
     print("claims: " + (", ".join(f"{n} {v}" for v, n in verdicts.items()) or "none for "
                         f"tau* = {analysis.sample.scene.fluid.shields:g}") + f" -> {out}")
     return 0

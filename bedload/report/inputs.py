@@ -36,6 +36,9 @@ ANALYSIS_TABLES = {
     "claims": ("claims.csv", ("id", "case", "quantity", "measured", "verdict")),
 }
 VERDICTS = ("holds", "does not hold", "undecided", "not measured")  # of a claim
+BED = "bed.json"  # the packed bed (bedload.analysis.bed), beside transport.json
+BED_KEYS = ("preparation", "n_loose", "psi6_mean", "crystalline_fraction", "coordination",
+            "solid_fraction_bulk", "roughness_d", "exposure_mean", "exposure_std")
 SWEEP = "sweep.json"
 SWEEP_CLAIMS = "sweep_claims.csv"  # beside sweep.json: claims.csv's columns and `engine`
 SWEEP_CLAIMS_COLUMNS = ANALYSIS_TABLES["claims"][1] + ("engine",)
@@ -73,6 +76,7 @@ class Analysis:
     modes: pd.DataFrame | None = None
     collisions: pd.DataFrame | None = None
     claims: pd.DataFrame | None = None
+    bed: dict | None = None  # bed.json
 
     @property
     def span(self) -> float:
@@ -294,6 +298,10 @@ def _read_analysis(here: Path, files: set, found: Inputs) -> Analysis:
     for attr, (name, columns) in ANALYSIS_TABLES.items():
         if name in files:
             setattr(a, attr, _csv(here / name, columns, found))
+    if BED in files:
+        record = _json(here / BED, found)
+        if isinstance(record, dict) and _has(record, BED_KEYS, here / BED, found):
+            a.bed = record
     return a
 
 

@@ -38,9 +38,10 @@ def test_analyze_writes_its_files_and_leaves_the_run_alone(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "t = 0.1 .. 0.3 s" in proc.stdout and "q* = " in proc.stdout
     for name in ("profiles.csv", "modes.csv", "segments.csv", "collisions.csv", "claims.csv",
-                 "measurements.csv", "transport.json", "analysis.json",
-                 "figures/fig4_modes.png", "figures/fig11_collisions.svg"):
+                 "measurements.csv", "transport.json", "analysis.json", "bed.json", "bed.csv",
+                 "bed_grains.csv", "figures/fig4_modes.png", "figures/fig11_collisions.svg"):
         assert (tmp_path / "a" / name).is_file(), name
+    assert "packed bed (lattice): mean |psi_6| = " in proc.stdout
     assert digest(run) == before
     assert np.isclose(float(proc.stdout.split("q* = ")[1].split()[0]),
                       float(proc.stdout.split("(flux), ")[1].split()[0]), rtol=1e-3)

@@ -23,7 +23,6 @@ import pytest
 import bedload
 from bedload.analysis import bed
 from bedload.build import deposition_column, initial_bodies
-from bedload.constants import REST_SPEED
 from bedload.geometry import close_pairs
 from helpers import D, paper_scene
 
@@ -41,14 +40,6 @@ def still_bed(preparation: str, **keys) -> bedload.Scene:
     rained.pop("bed.jitter", None)
     least = paper_scene(**STILL, **rained, **{"time.packing": 1e3}).deposition_packing
     return paper_scene(**STILL, **rained, **{"time.packing": math.ceil(least * 1e3) / 1e3})
-
-
-def rest_time(result) -> float:
-    """Seconds from the start of the packing to the last frame at which a loose grain
-    moved at REST_SPEED or faster (0: none did)."""
-    e = result.energy
-    moving = e["t"].to_numpy()[e["vmax"].to_numpy() >= REST_SPEED]
-    return float(moving.max() + result.scene.time.packing) if moving.size else 0.0
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +70,7 @@ def test_a_deposition_comes_to_rest_within_its_least_packing(paper_beds):
     scene check allows (0.974 s): at rest by 0.57 s."""
     result = paper_beds["deposition"]
     assert result.meta["packing"]["at_rest"]
-    assert rest_time(result) < result.scene.time.packing
+    assert bed.rest_time(result) < result.scene.time.packing
 
 
 def test_the_same_seed_gives_the_same_deposition():
@@ -121,7 +112,7 @@ def survey(out: Path):
             result = bedload.run(scene, out=out / f"{preparation}-{len(list(out.iterdir()))}")
             record = bed.measure_result(result).record
             shown = ",".join(f"{k}={v:g}" for k, v in keys.items()) or "paper"
-            print(f"{preparation} {shown} {seed} | {rest_time(result):.3f} "
+            print(f"{preparation} {shown} {seed} | {record['rest_time_s']:.3f} "
                   f"{scene.time.packing:.3f} | "
                   + " ".join(f"{record[m]:.3f}" for m in MEASURES), flush=True)
 

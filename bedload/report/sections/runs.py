@@ -1,11 +1,12 @@
 """Section 1, what was run: the scenes with their hash and key parameters, the runs with
-their code, version and wall time, the sweeps (sweep.json) and the cross-checks' runs
-(summary.json), the campaign's stages, the machine and the commit."""
+their code, version and wall time, the beds they packed (bed.json of their analyses),
+the sweeps (sweep.json) and the cross-checks' runs (summary.json), the campaign's stages,
+the machine and the commit."""
 
 from __future__ import annotations
 
 from ..cases import case_of, groups, label, shown, variant_of
-from ..page import Cell, Missing, Section, Table, Text, num
+from ..page import Cell, Missing, Section, Table, Text, num, pm
 from ..provenance import machine, source
 
 ANCHOR = "runs"
@@ -13,6 +14,7 @@ KEY_PARAMETERS = (("tau*", lambda s: s.fluid.shields if s.fluid_on else "-"),
                   ("dt (s)", lambda s: s.time.dt), ("kn (N/m)", lambda s: s.contact.kn),
                   ("normal rule", lambda s: s.contact.normal_rule),
                   ("inertia", lambda s: s.particles.inertia),
+                  ("bed", lambda s: s.bed.preparation if not s.explicit else "bodies"),
                   ("packing (s)", lambda s: s.time.packing if not s.explicit else "-"),
                   ("duration (s)", lambda s: s.time.duration),
                   ("grains", lambda s: s.n_particles), ("seed", lambda s: s.run.seed))
@@ -21,7 +23,8 @@ KEY_PARAMETERS = (("tau*", lambda s: s.fluid.shields if s.fluid_on else "-"),
 def build(inputs) -> Section:
     section = Section(ANCHOR, "What was run",
                       "The scenes (scene.toml of every run directory and the campaign's "
-                      "scenes/), the runs (meta.json), the sweeps (sweep.json), the runs of "
+                      "scenes/), the runs (meta.json), the beds they packed (bed.json of "
+                      "their analyses), the sweeps (sweep.json), the runs of "
                       "each cross-check by suite and code (its summary.json), the campaign's "
                       "stages (campaign.json), the machine and the commit.")
     scene_rows = _scenes(inputs)
@@ -39,6 +42,9 @@ def build(inputs) -> Section:
     else:
         section.add(Missing("run directories (meta.json and scene.toml)",
                             "bedload run SCENE --out DIR  (or bedload validate)"))
+    beds = [r for r in inputs.runs if r.analysis is not None and r.analysis.bed is not None]
+    if beds:
+        section.add(_beds(beds, inputs.roots))
     if inputs.sweeps:
         section.add(_sweeps(inputs))
     for xc in inputs.crosschecks:
@@ -65,6 +71,24 @@ def _scenes(inputs) -> list:
             rows.append([name, scene.hash, case_of(scene), variant_of(scene) or "Table 1",
                          *[num(f(scene)) for _, f in KEY_PARAMETERS], "(checked, not run)"])
     return rows
+
+
+def _beds(runs, roots) -> Table:
+    """The packed bed of each analysed run (docs/analysis.md, "The packed bed")."""
+    rows = []
+    for r in runs:
+        b = r.analysis.bed
+        rest = b.get("rest_time_s")
+        rows.append([shown(r.dir, roots), b["preparation"], num(b.get("packing_s")),
+                     num(rest, 3) if rest is not None else "-", b["n_loose"],
+                     num(b["psi6_mean"], 3), num(b["crystalline_fraction"], 3),
+                     num(b["coordination"], 3), num(b["solid_fraction_bulk"], 3),
+                     num(b["roughness_d"], 3), pm(b["exposure_mean"], b["exposure_std"])])
+    return Table(["run directory", "preparation", "packing (s)", "at rest after (s)",
+                  "loose grains", "mean |psi_6|", "crystalline share", "contacts a grain",
+                  "bulk solid fraction", "roughness (d)", "surface exposure (mean ± sd)"],
+                 rows, "Packed beds at t = 0 (bed.json): order, contacts, solid fraction, "
+                 "surface")
 
 
 def _sweeps(inputs) -> Table:
