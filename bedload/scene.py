@@ -317,14 +317,10 @@ class Scene:
 
     def to_dict(self) -> dict:
         """The resolved scene as TOML tables; fluid.shields is left out where
-        fluid.shear_velocity sets the flow (a scene may give only one of them), and
-        bed.preparation where it is "lattice": the scenes made before it was a key keep
-        their text and hash (a sweep's finished runs, a run to resume, are found by it)."""
+        fluid.shear_velocity sets the flow (a scene may give only one of them)."""
         out = {name: dataclasses.asdict(getattr(self, name)) for name in SECTIONS}
         if self.fluid.shear_velocity > 0:
             del out["fluid"]["shields"]
-        if self.bed.preparation == "lattice":
-            del out["bed"]["preparation"]
         if self.body:
             out["body"] = [dataclasses.asdict(b) for b in self.body]
         return out
@@ -381,8 +377,14 @@ class Scene:
 
     @functools.cached_property
     def hash(self) -> str:
-        """Short hash of the resolved scene: names what made a result or a generated file."""
-        return hashlib.sha256(self.to_toml().encode()).hexdigest()[:16]
+        """Short hash of the resolved scene: names what made a result or a generated file.
+        bed.preparation is left out of it where it is "lattice", so that a scene keeps
+        the hash it had before the key existed (a sweep's finished runs and a run to
+        resume are found by it)."""
+        data = self.to_dict()
+        if self.bed.preparation == "lattice":
+            del data["bed"]["preparation"]
+        return hashlib.sha256(tomli_w.dumps(data).encode()).hexdigest()[:16]
 
     # -- derived quantities (docs/model.md) ----------------------------------------------
     @property

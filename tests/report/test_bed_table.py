@@ -14,6 +14,7 @@ import bedload
 from bedload.analysis import analyze, write
 from bedload.constants import HEX_LAYER
 from bedload.report.build import build_report
+from bedload.report.cases import variant_of
 from report_helpers import sections_of
 from synthetic import COLUMNS, D, scene, times, tracks, write_result
 
@@ -40,3 +41,11 @@ def test_the_report_shows_the_packed_bed(tmp_path):
     # no energy stream: no time at rest; a flat surface: exposures without spread
     bulk, phi = f"{record['solid_fraction_bulk']:.3g}", f"{record['exposure_mean']:.4g}"
     assert f"/run lattice 0.3 - {ROWS * COLUMNS} 1 1 6 {bulk} 0 {phi} " in text
+
+
+def test_a_deposition_is_a_variant_of_the_paper_case():
+    """The report groups a deposition apart from the paper's lattice bed (its packing
+    time is a setting, not a variant)."""
+    rained = scene(**{"bed.preparation": "deposition", "time.packing": 1.0})
+    assert variant_of(rained) == "bed.preparation = deposition"
+    assert variant_of(scene()) == ""

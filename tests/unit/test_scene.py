@@ -1,6 +1,7 @@
 """Scene files: defaults, round trip, replace, and every kind of bad input."""
 
 import dataclasses
+import hashlib
 import math
 import re
 import subprocess
@@ -161,12 +162,13 @@ def test_shear_velocity_scene_saves_without_shields(tmp_path):
         scene.replace(**{"fluid.shields": 1.0})
 
 
-def test_a_lattice_bed_is_written_as_before_preparation_was_a_key(tmp_path):
-    """bed.preparation = "lattice" (the default) is left out of the resolved scene, so a
-    scene keeps the text and hash it had before the key existed; a deposition names it."""
+def test_a_lattice_bed_keeps_the_hash_it_had_before_preparation_was_a_key(tmp_path):
+    """bed.preparation = "lattice" (the default) is left out of the hash, so a scene
+    keeps the hash it had before the key existed: that of its TOML without the key."""
     lattice = shipped("paper_tau1.50")
-    assert "preparation" not in lattice.to_toml()
-    assert lattice.replace(**{"bed.preparation": "lattice"}).hash == lattice.hash
+    assert 'preparation = "lattice"' in lattice.to_toml()
+    before = lattice.to_toml().replace('preparation = "lattice"\n', "")
+    assert lattice.hash == hashlib.sha256(before.encode()).hexdigest()[:16]
     rained = lattice.replace(**{"bed.preparation": "deposition", "time.packing": 1.0})
     assert 'preparation = "deposition"' in rained.to_toml() and rained.hash != lattice.hash
     assert bedload.load_scene(rained.save(tmp_path / "s.toml")) == rained

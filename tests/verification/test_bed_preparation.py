@@ -23,6 +23,7 @@ import pytest
 import bedload
 from bedload.analysis import bed
 from bedload.build import deposition_column, initial_bodies
+from bedload.constants import DEPOSITION_SETTLE
 from bedload.geometry import close_pairs
 from helpers import D, paper_scene
 
@@ -33,13 +34,11 @@ STILL = {"fluid.shields": 0.0, "turbulence.enabled": False, "time.duration": 0.0
 def still_bed(preparation: str, **keys) -> bedload.Scene:
     """The paper's bed in still water, packed only; a deposition for its least packing
     (rounded up to the ms), the lattice for the shipped scenes' 0.3 s."""
-    scene = paper_scene(**STILL, **keys)
     if preparation == "lattice":
-        return scene
-    rained = dict(keys, **{"bed.preparation": "deposition"})
-    rained.pop("bed.jitter", None)
-    least = paper_scene(**STILL, **rained, **{"time.packing": 1e3}).deposition_packing
-    return paper_scene(**STILL, **rained, **{"time.packing": math.ceil(least * 1e3) / 1e3})
+        return paper_scene(**{**STILL, **keys})
+    rained = {**STILL, **keys, "bed.preparation": "deposition"}
+    least = paper_scene(**rained, **{"time.packing": 1e3}).deposition_packing
+    return paper_scene(**rained, **{"time.packing": math.ceil(least * 1e3) / 1e3})
 
 
 @pytest.fixture(scope="module")
@@ -105,14 +104,23 @@ MEASURES = ("psi6_mean", "crystalline_fraction", "coordination", "solid_fraction
 
 
 def survey(out: Path):
-    print("preparation keys seed | rest (s) least packing (s) | " + " ".join(MEASURES))
+    """Each bed of SURVEY with each seed: when it came to rest, and after its fall how
+    many sqrt(d/g) it took (what DEPOSITION_SETTLE must cover), its least packing, its
+    measures."""
+    print("preparation keys seed | rest (s) settling (sqrt(d/g)) least packing (s) | "
+          + " ".join(MEASURES))
     for preparation, keys in SURVEY:
         for seed in SEEDS:
             scene = still_bed(preparation, **keys, **{"run.seed": seed})
             result = bedload.run(scene, out=out / f"{preparation}-{len(list(out.iterdir()))}")
             record = bed.measure_result(result).record
-            shown = ",".join(f"{k}={v:g}" for k, v in keys.items()) or "paper"
-            print(f"{preparation} {shown} {seed} | {record['rest_time_s']:.3f} "
+            rest, settling = record["rest_time_s"], "-"
+            if preparation == "deposition":
+                unit = math.sqrt(D / scene.run.gravity)
+                fall = scene.deposition_packing - DEPOSITION_SETTLE * unit
+                settling = f"{(rest - fall) / unit:.1f}"
+            shown = ",".join(f"{k}={v}" for k, v in keys.items()) or "paper"
+            print(f"{preparation} {shown} {seed} | {rest:.3f} {settling} "
                   f"{scene.time.packing:.3f} | "
                   + " ".join(f"{record[m]:.3f}" for m in MEASURES), flush=True)
 
