@@ -85,10 +85,10 @@ TRIES = 10_000  # draws per grain at most: the column is sparse enough to need a
 
 def deposition_column(scene: Scene) -> tuple[float, float]:
     """(lowest, highest) centre elevation a rained grain may start at: clear of the
-    fixed row (or from the floor y = d/2 without one), DEPOSITION_COLUMN x layers d up."""
-    d, bed = scene.particles.diameter, scene.bed
-    low = 0.5 * d + (d * (1.0 + ROW_GAP) if bed.fixed_row else 0.0)
-    return low, low + DEPOSITION_COLUMN * bed.layers * d
+    fixed row (a deposition has one: scene.py), DEPOSITION_COLUMN x layers d up."""
+    d = scene.particles.diameter
+    low = 0.5 * d + d * (1.0 + ROW_GAP)
+    return low, low + DEPOSITION_COLUMN * scene.bed.layers * d
 
 
 def _rained(scene: Scene, rng) -> tuple[np.ndarray, np.ndarray]:

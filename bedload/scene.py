@@ -21,7 +21,8 @@ from typing import Union
 
 import tomli_w
 
-from .constants import A2, A3, DEPOSITION_COLUMN, DEPOSITION_SETTLE, MAX_JITTER, OVERLAP_TOLERANCE
+from .constants import (A2, A3, DEPOSITION_COLUMN, DEPOSITION_SETTLE, MAX_JITTER,
+                        OVERLAP_TOLERANCE)
 from .errors import SceneError
 from .geometry import close_pairs
 
@@ -179,7 +180,8 @@ class Output:
 @dataclass(frozen=True)
 class Run:
     seed: int = key(1, "", "seed of the bed's start (lattice jitter, deposition draws) and "
-                    "the turbulence (every code takes the same seed as itself in this range)", **NON_NEGATIVE, high=MAX_SEED)
+                    "the turbulence (every code takes the same seed as itself in this range)",
+                    **NON_NEGATIVE, high=MAX_SEED)
     gravity: float = key(9.81, "m/s2", "gravitational acceleration g; 0: none", **NON_NEGATIVE,
                          high=1.0e3)
 
@@ -570,6 +572,9 @@ class Scene:
             raise SceneError("scene key 'bed.preparation': \"deposition\" rains the grains "
                              "onto the bed under gravity; run.gravity = 0 would leave them "
                              "where they were drawn")
+        if not self.bed.fixed_row:
+            raise SceneError("scene key 'bed.fixed_row': a deposition rains its grains onto "
+                             "the fixed row; without it nothing would stop their fall")
         need, v = self.deposition_packing, self.settling_velocity
         if self.time.packing < need:
             how = f"at {v:.3g} m/s" if math.isfinite(v) else "freely"

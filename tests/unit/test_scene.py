@@ -77,6 +77,8 @@ def test_replace_returns_validated_new_scene():
      r"'time.packing': 0.5 s .* fall 42 d freely"),
     ({"bed": {"preparation": "deposition"}, "time": {"packing": 1.0}, "run": {"gravity": 0.0},
       "fluid": {"shear_velocity": 0.03}}, r"'bed.preparation': \"deposition\" rains"),
+    ({"bed": {"preparation": "deposition", "fixed_row": False}, "time": {"packing": 1.0}},
+     r"'bed.fixed_row': a deposition rains its grains onto the fixed row"),
 ])
 def test_bad_input_names_the_key(data, message):
     with pytest.raises(SceneError, match=message):
