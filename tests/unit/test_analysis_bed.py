@@ -44,15 +44,15 @@ def test_psi6_is_one_on_a_perfect_hexagonal_lattice():
 
 
 def test_psi6_is_small_on_random_points():
-    """Points uniform in a 10 x 10 d box, 6 a d^2: about pi 1.2^2 x 6 = 27 neighbours
-    each at random angles, so E|psi_6| ~ sqrt(pi / (4 x 27)) = 0.17 (measured 0.168 with
-    this seed); a lattice's is 1."""
-    rng = np.random.default_rng(7)
-    n = 600
+    """Points uniform in a 10 x 10 d box, 12 a d^2: about pi 1.2^2 x 12 = 54 neighbours
+    each at random angles, so E|psi_6| ~ sqrt(pi / (4 x 54)) = 0.12 (measured 0.122 with
+    this seed, 0.118-0.125 with seeds 0-7); a lattice's is 1."""
+    rng = np.random.default_rng(0)
+    n = 1200
     x, y = rng.uniform(0, WIDTH, n), rng.uniform(0, 10, n)
     psi, neighbours = bed.psi6(x, y, WIDTH)
     inner = (y > 1.2) & (y < 8.8)
-    assert neighbours[inner].mean() == pytest.approx(math.pi * 1.44 * 6, rel=0.1)
+    assert neighbours[inner].mean() == pytest.approx(math.pi * 1.44 * 12, rel=0.1)
     assert np.abs(psi[inner]).mean() < 0.2
 
 
