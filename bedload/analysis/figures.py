@@ -168,7 +168,7 @@ def _profiles_on(ax, tables, columns):
             ax.errorbar(table[column], table["y_over_d"], xerr=err, lw=1.0, elinewidth=0.5,
                         capsize=0, label=name)
     ax.axhline(0.0, color="k", lw=0.5, ls="--")
-    if ax.has_data():
+    if ax.get_legend_handles_labels()[0]:  # the origin's line alone is no data
         ax.legend(fontsize=7)
     else:
         ax.text(0.5, 0.5, "not measured in this result", ha="center", transform=ax.transAxes)
