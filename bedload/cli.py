@@ -243,6 +243,9 @@ def parser():
     x.add_argument("--out", default="crosscheck", help="directory for summary.json, tables, "
                    "figures and runs")
     x.add_argument("--list", action="store_true", help="list the suites and their scenes")
+    x.add_argument("--scene", metavar="FILE", help="build every suite from this scene (a "
+                   "TOML file, as bedload run takes) in place of the paper's; a suite it "
+                   "makes meaningless is skipped with the reason")
     x.add_argument("--mutants", nargs="*", metavar="MUTANT", default=None,
                    help="run the quick suites with deliberately wrong inputs given to each "
                    "engine (all mutants, or those named); exit 1 if one survives")

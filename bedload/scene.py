@@ -349,14 +349,17 @@ class Scene:
     def with_bodies(self, bodies, **changes) -> "Scene":
         """This scene's physics with explicit bodies in place of its bed (and `changes`):
         the keys only a bed uses go back to their defaults, bed.columns too where
-        domain.width sets the width."""
+        domain.width sets the width. A change to None unsets its key, as in `replace`."""
         data = self.to_dict()
         for section, name in (k.split(".") for k in BED_ONLY_KEYS):
             data[section][name] = _default(section, name)
         data["body"] = [dataclasses.asdict(b) if isinstance(b, Body) else b for b in bodies]
         for dotted, value in changes.items():
             section, _, name = dotted.partition(".")
-            data[section][name] = value
+            if value is None:
+                data[section].pop(name, None)
+            else:
+                data[section][name] = value
         if data["domain"]["width"] > 0:
             data["bed"]["columns"] = _default("bed", "columns")
         return Scene.from_dict(data)

@@ -16,6 +16,10 @@ an interval T carries its weight to within 2 v / (g' T) (g' = weight / mass, the
 momentum the grains above a plane can gain or lose). The pair forces are not: a packed
 bed is hyperstatic, and the forces it settles into depend on how it relaxed, so a
 difference beyond their tolerance is reported with the rows that make the relax differ.
+
+The packing is the setup's bed (bedload.crosscheck.setup, as suite 2's: the paper's at
+DT, or a user scene's at its own step); a scene with no packing (explicit bodies, no
+gravity) skips the suite (packing.skip).
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ from ..scene import Scene
 from . import figures
 from .context import Job
 from .packing import ROW_SPLIT
+from .packing import skip as no_packing
+from .setup import still_bed
 from .tolerances import NATIVE
 from .variants import VARIANTS, variant
 
@@ -44,12 +50,10 @@ QUANTILES = (0.1, 0.25, 0.5, 0.75, 0.9)
 ROW_GAP = 0.4  # d: a gap this large between sorted centre elevations starts a new row
 
 
-def packing_scene(quick: bool) -> Scene:
+def packing_scene(quick: bool, base: Scene | None = None) -> Scene:
     cfg = QUICK if quick else FULL
-    return Scene().replace(**{
-        "bed.layers": cfg["layers"], "fluid.shields": 0.0, "turbulence.enabled": False,
-        "time.dt": DT, "time.packing": cfg["packing"], "time.duration": 0.0,
-        "output.every": 1e-3})
+    return still_bed(base, cfg["layers"], DT, **{
+        "time.packing": cfg["packing"], "time.duration": 0.0, "output.every": 1e-3})
 
 
 def relax_scenes(packing: Scene, frame: pd.DataFrame, quick: bool) -> dict:
@@ -62,7 +66,13 @@ def relax_scenes(packing: Scene, frame: pd.DataFrame, quick: bool) -> dict:
     return {f"relax-{v}": variant(base, v) for v in VARIANTS}
 
 
-def cases(quick: bool = False) -> list[str]:
+def skip(base: Scene) -> str:
+    """Why the scene has no packing to load ("" where it has: packing.skip)."""
+    why = no_packing(base)
+    return f"{why}, so no packing to load" if why else ""
+
+
+def cases(quick: bool = False, base: Scene | None = None) -> list[str]:
     return ["settle"] + [f"relax-{v}" for v in VARIANTS]
 
 
@@ -119,7 +129,7 @@ def distribution(forces: pd.Series) -> dict:
 
 # -- the suite ----------------------------------------------------------------------------
 def run(ctx, cases=None):
-    packing = packing_scene(ctx.quick)
+    packing = packing_scene(ctx.quick, ctx.base)
     settled = ctx.run([Job("settle", packing, NATIVE)])["settle", NATIVE]
     if not settled.finished:
         ctx.gap("contact_forces", "the shared packing", f"the native packing {settled.status}: "

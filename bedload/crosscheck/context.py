@@ -78,6 +78,11 @@ class Context:
     codes: tuple  # native first: the reference of every cross-code comparison
     quick: bool
     tolerances: Tolerances
+    # the scene every suite builds its scenes from (bedload.crosscheck.setup); None: the
+    # paper's setup, each suite's own scenes
+    base: Scene | None = None
+    setup: dict = field(default_factory=dict)  # summary.json's `setup`: whose it is
+    skipped: dict = field(default_factory=dict)  # {suite: why the base makes it meaningless}
     suite: str = ""
     records: list = field(default_factory=list)
     cells: list = field(default_factory=list)
@@ -86,6 +91,7 @@ class Context:
     files: dict = field(default_factory=dict)
     mutant: object = None  # bedload.crosscheck.mutants.Mutant given to mutant_engine
     mutant_engine: str = ""
+    mutated: int = 0  # runs given a wrong scene by the mutant
     _tables: dict = field(default_factory=dict)  # equivalence tables by (code, scene hash)
 
     @property
@@ -108,6 +114,7 @@ class Context:
         given = {}  # the job each code runs: under a mutant, one engine's scene is wrong
         for j in jobs:
             scene, forced = mutate(self.mutant, self.mutant_engine, j.code, j.scene)
+            self.mutated += scene is not j.scene
             given[j.name, j.code] = Job(j.name, scene, j.code, j.force or forced, j.timeout)
         with ThreadPoolExecutor(max_workers=ENGINE_WORKERS) as pool:
             pending = {key: pool.submit(execute, job, root / job.name / job.code)

@@ -23,10 +23,12 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
     """Force-time history of the normal impacts, restitution against zeta, and the
     oblique sweeps (e_t, rebound spin, rebound angle) against the exact sliding curves."""
     from . import impact_theory as th
-    from .impacts import (D, LOW_BATCH, MAIN_BATCH, laws, measure, normal_force,
-                          oscillator, t_touch, target_pair)
-    if MAIN_BATCH in plan:
-        scene, units, _ = plan[MAIN_BATCH]
+    from .impacts import (batches, laws, measure, normal_force, oscillator, t_touch,
+                          target_pair, threshold_or_none)
+    names = [name for name, _, _ in batches(ctx.base)]
+    main = names[0]
+    if main in plan:
+        scene, units, _ = plan[main]
         c = scene.contact
         fig, axes = subplots(1, 2, figsize=(10, 3.8))
         for ax, target in zip(axes, ("fixed", "pair")):
@@ -42,7 +44,7 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
                                                contact_duration(omega, zeta, rule)) / f_peak,
                         "k", ls=ls, lw=1, label=f"exact, {rule} rule")
             for code in ctx.codes:
-                o = outcomes.get((MAIN_BATCH, code))
+                o = outcomes.get((main, code))
                 if o is None or not o.finished:
                     continue
                 m = measure(o.result, units)[k]
@@ -83,10 +85,11 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
         fig.tight_layout()
         ctx.figure(fig, "restitution")
 
-    for name in (LOW_BATCH, MAIN_BATCH):
+    for name in reversed(names):
         if name not in plan or table.empty:
             continue
         scene, units, _ = plan[name]
+        d = scene.particles.diameter
         rows = table[(table["scene"] == name) & (table["test"] == "oblique")]
         if rows.empty:
             continue
@@ -101,12 +104,14 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
                     continue
                 k2_done.add(round(pair.k2, 6))
                 e = restitution(oscillator(c.kn, c.eta_n, pair.m_star)[1], rule)
-                threshold = th.sliding_threshold(pair, c.mu, e, c.kn, c.ks)
+                threshold = threshold_or_none(pair, scene, e)
+                if threshold is None:
+                    continue  # no closed form (a gap of the suite)
                 ok = np.tan(np.radians(angles)) >= threshold
                 ex = [th.rebound(pair, math.cos(math.radians(a)), math.sin(math.radians(a)),
                                  0.0, 0.0, c.mu, e) for a in angles]
                 et = np.array([x["vt"] / math.sin(math.radians(a)) for x, a in zip(ex, angles)])
-                spin = np.array([0.5 * D * x["w_g"] / math.cos(math.radians(a))
+                spin = np.array([0.5 * d * x["w_g"] / math.cos(math.radians(a))
                                  for x, a in zip(ex, angles)])
                 ang = np.array([th.rebound_angle(x["slip"], x["vn"]) for x in ex])
                 for ax, y in zip(axes, (et, spin, ang)):
@@ -119,7 +124,7 @@ def impacts(ctx, plan, outcomes, table: pd.DataFrame):
                 continue
             angle = r["case"].str.removesuffix("deg").astype(float)
             axes[0].plot(angle, r["vt1"] / r["vt0"], ls="none", mfc="none", **_style(code))
-            axes[1].plot(angle, 0.5 * D * r["w_g1"] / r["vn0"], ls="none", mfc="none",
+            axes[1].plot(angle, 0.5 * d * r["w_g1"] / r["vn0"], ls="none", mfc="none",
                          **_style(code))
             axes[2].plot(angle, np.degrees(np.arctan2(r["slip1"], r["vn1"])), ls="none",
                          mfc="none", **_style(code))

@@ -18,6 +18,13 @@ same deterministic path and nothing chaotic hides a difference.
   native counter-based generator), so the velocity history is the native one to the
   step's round-off; a code without the turbulence, or with other draws, leaves it by
   about the turbulence's intensity, s_u ~ 2 u*.
+
+The grain and the fluid are the setup's (bedload.crosscheck.setup): Table 1's, or a user
+scene's (its diameter, density, fluid, drag, turbulence and gravity), the heights and
+the width in its diameters, the step DT scaled by the drag's relaxation time (so that
+lambda dt stays Table 1's), the flow of the carried grains the suite's own U_STAR. A
+scene without fluid has nothing to force its grains (skip); without gravity it has no
+settling case, without turbulence no turbulent one (gaps).
 """
 
 from __future__ import annotations
@@ -29,40 +36,72 @@ from .. import closed_forms
 from ..flow import disk_average, log_law
 from ..scene import Scene
 from . import figures
+from .setup import TABLE1, bodies, physics
 
 NUMBER = 6
 NAME = "forcing"
 TITLE = "Fluid forcing of free grains (settling, carried, turbulent: closed forms and paths)"
 
-D = 0.005  # m, Table 1's grain
 DT = 1e-5  # s: no contact, so the step only has to resolve the drag's relaxation time
 FULL = dict(duration=0.5)
 QUICK = dict(duration=0.3)
-Y0 = 0.01  # m above the flow origin: a grain clear of the bed's roughness
+Y0 = 2.0  # d above the flow origin: a grain clear of the bed's roughness
 U_STAR = 0.05  # m/s, the carried and turbulent grains' shear velocity (tau* ~ 0.03 ... 1.5)
 
 
-def _scene(duration: float, **keys) -> Scene:
-    base = {"particles": {"diameter": D}, "domain": {"width": 4 * D},
-            "fluid": {"origin": 0.0}, "turbulence": {"enabled": False},
-            "time": {"dt": DT, "duration": duration}, "output": {"every": 1e-3},
-            "body": [dict(x=2 * D, y=Y0)]}
-    for dotted, value in keys.items():
-        section, _, key = dotted.partition(".")
-        base.setdefault(section, {})[key] = value
-    return Scene.from_dict(base)
+def relaxation_rate(scene: Scene) -> float:
+    """lambda = (2 a w + b) / m, the rate at which the drag relaxes a grain's slip at its
+    settling velocity w (w = 0 without gravity)."""
+    a, b = closed_forms.drag_coefficients(scene)
+    w = closed_forms.terminal_velocity(a, b, scene.weight) if a > 0 and scene.weight > 0 \
+        else (scene.weight / b if b > 0 else 0.0)
+    return (2.0 * a * w + b) / scene.mass
 
 
-def scenes(quick: bool) -> dict:
+def forcing_dt(base: Scene | None) -> float:
+    """DT for Table 1's grain; for a scene's, the step with Table 1's lambda dt."""
+    return DT * (relaxation_rate(TABLE1) / relaxation_rate(physics(base)))
+
+
+def _scene(duration: float, base: Scene | None = None, **keys) -> Scene:
+    d = physics(base).particles.diameter
+    return bodies(base, [dict(x=2 * d, y=Y0 * d)], **{
+        "domain.width": 4 * d, "fluid.origin": 0.0, "turbulence.enabled": False,
+        "time.dt": forcing_dt(base), "time.duration": duration, "output.every": 1e-3,
+        "output.contacts": False, "output.collisions": False, **keys})
+
+
+def skip(base: Scene) -> str:
+    """Why the scene has no fluid forcing to test ("" where it has)."""
+    if not base.fluid_on:
+        return "the scene has no fluid (fluid.enabled = false): nothing forces its grains"
+    if relaxation_rate(base) == 0:
+        return "the scene's drag is zero (fluid.cd_inf = 0 and fluid.viscosity = 0)"
+    return ""
+
+
+def scenes(quick: bool, base: Scene | None = None) -> dict:
+    """{name: scene} of the setup; a scene without gravity has no settling case, one
+    without turbulence no turbulent one (missing: run records them as gaps)."""
+    own = physics(base)
     duration = (QUICK if quick else FULL)["duration"]
-    flow = {"fluid.shear_velocity": U_STAR, "run.gravity": 0.0}
-    return {"settling": _scene(duration, **{"fluid.shields": 0.0}),
-            "carried": _scene(duration, **flow),
-            "turbulent": _scene(duration, **flow, **{"turbulence.enabled": True})}
+    flow = {"fluid.shear_velocity": U_STAR, "fluid.shields": None, "run.gravity": 0.0}
+    out = {}
+    if own.run.gravity > 0:
+        out["settling"] = _scene(duration, base, **{"fluid.shields": 0.0,
+                                                    "fluid.shear_velocity": None})
+    out["carried"] = _scene(duration, base, **flow)
+    if own.turbulence.enabled:
+        out["turbulent"] = _scene(duration, base, **flow, **{"turbulence.enabled": True})
+    return out
 
 
-def cases(quick: bool = False) -> list[str]:
-    return list(scenes(quick))
+MISSING = {"settling": "the scene has no gravity (run.gravity = 0): no grain settles",
+           "turbulent": "the scene has no turbulence (turbulence.enabled = false)"}
+
+
+def cases(quick: bool = False, base: Scene | None = None) -> list[str]:
+    return list(scenes(quick, base))
 
 
 def settling_velocity(scene: Scene, t: float) -> float:
@@ -83,8 +122,16 @@ def carried_velocity(scene: Scene, y: float, t: float) -> float:
     return u_e - float(closed_forms.relaxed_slip(t, scene.mass, a, b, u_e))
 
 
+def start(scene: Scene) -> float:
+    """The height the grain starts at (above the flow origin)."""
+    return scene.body[0].y
+
+
 def run(ctx, cases=None):
-    plan = {n: s for n, s in scenes(ctx.quick).items() if not cases or n in cases}
+    plan = {n: s for n, s in scenes(ctx.quick, ctx.base).items() if not cases or n in cases}
+    for name, why in MISSING.items():
+        if name not in plan and not cases:
+            ctx.gap(name, f"the {name} grain", why)
     outcomes = ctx.run([j for n, s in plan.items() for j in ctx.jobs(n, s)])
     rows, paths = [], {}
     for name, scene in plan.items():
@@ -98,7 +145,8 @@ def run(ctx, cases=None):
     ctx.table("forcing", pd.DataFrame(rows))
     closed = {n: f for n, f in (
         ("settling", lambda t: settling_velocity(plan["settling"], t)),
-        ("carried", lambda t: carried_velocity(plan["carried"], Y0, t))) if n in plan}
+        ("carried", lambda t: carried_velocity(plan["carried"], start(plan["carried"]),
+                                               t))) if n in plan}
     figures.forcing(ctx, plan, paths, closed)
 
 
@@ -115,7 +163,8 @@ def _compare(ctx, name, scene, paths):
                         reference_kind="closed form", law="own", **common)
         elif name == "carried":
             ctx.compare("forcing.terminal", quantity="velocity carried by the flow",
-                        value=last["vx"], reference=carried_velocity(scene, Y0, last["t"]),
+                        value=last["vx"], reference=carried_velocity(scene, start(scene),
+                                                                     last["t"]),
                         unit="m/s", reference_kind="closed form", law="own", **common)
         ref = paths.get((name, "native"))
         if code == "native" or ref is None or name == "settling":

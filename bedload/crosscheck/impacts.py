@@ -21,6 +21,11 @@ normal force ("clip" rule) and integrate their own rotational inertia (LIGGGHTS:
 r^2 of its data-file density, `bedload.engines.liggghts.inertia`); where that differs from
 the scene's law, a second record compares with the scene's law and names the row of the
 equivalence table that explains the difference.
+
+The grains and contacts are the setup's (bedload.crosscheck.setup): Table 1's, or a
+user's scene's (its diameter, density, inertia, kn, ks, dashpots, friction and normal
+rule), always dry, without gravity or caps; the step gives the scene's pair the omega_0
+dt of Table 1's at DT, so every contact keeps its ~500 steps.
 """
 
 from __future__ import annotations
@@ -31,11 +36,13 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ..constants import A3
 from ..engines import liggghts, yade
 from ..engines.common import plan
 from ..scene import Scene
 from ..stability import contact_duration, restitution
 from . import figures
+from .setup import TABLE1, physics
 from .impact_theory import (Pair, normal_force, oscillator, peak_force, rebound,
                             rebound_angle, sliding_threshold)
 from .tolerances import NATIVE
@@ -45,8 +52,6 @@ NUMBER = 1
 NAME = "impacts"
 TITLE = "Impacts (Chung & Ooi 2011, linear spring-dashpot with Coulomb friction)"
 
-TABLE1 = Scene()  # the paper's grain and contact constants
-D = TABLE1.particles.diameter
 DT = 2e-8  # s: ~500 steps per contact of Table 1 (t_c = 9.5e-6 s for a pair)
 SPEED = 0.2  # m/s, the speed of the oblique sweep (the normal speed of the others)
 N_FREE = 10  # free steps before the touch
@@ -59,8 +64,6 @@ E_SWEEP_QUICK = (0.1, 0.5, 0.99)
 SLIDE_MARGIN = 1.05  # a unit is tested as sliding from this factor above the threshold
 HEAVY = 1000.0  # the free target far heavier than the grain, in grain masses
 MU_LOW = 0.1  # a low friction widens the range of gross sliding, as in Chung & Ooi's tests
-MAIN_BATCH = f"batch-mu{TABLE1.contact.mu:g}"  # Table 1's friction: the normal impacts too
-LOW_BATCH = f"batch-mu{MU_LOW:g}"
 
 
 @dataclass(frozen=True)
@@ -75,16 +78,30 @@ class Unit:
     phase: float = 0.5
 
 
-def _units(quick: bool, mu_sweep: bool) -> list[Unit]:
-    """The units of one batch scene: the normal impacts (Table 1 friction only), the
-    oblique sweep, constant normal speed with growing tangential speed, spin, and the
-    spinning pairs."""
+def batches(base: Scene | None) -> list[tuple]:
+    """(name, mu, low-friction sweep) of the batch scenes: the setup's friction (with the
+    normal impacts), and MU_LOW where the setup's friction is higher (a scene with
+    mu <= MU_LOW is its own low-friction sweep)."""
+    mu = physics(base).contact.mu
+    main = [(f"batch-mu{mu:g}", mu, False)]
+    return main + ([(f"batch-mu{MU_LOW:g}", MU_LOW, True)] if mu > MU_LOW else [])
+
+
+def _units(quick: bool, mu_sweep: bool, d: float, friction: bool = True) -> list[Unit]:
+    """The units of one batch scene (grains of diameter d): the normal impacts (the
+    setup's friction only), the oblique sweep, constant normal speed with growing
+    tangential speed, spin, and the spinning pairs. Without friction (mu = 0) only the
+    normal impacts and the counter-rotating pairs (nothing tangential may change)."""
     step = 10 if quick else 5
     out = []
     if not mu_sweep:
         for k, phase in enumerate(PHASES[::2] if quick else PHASES):
             out += [Unit("normal", f"fixed#{k}", "fixed", SPEED, phase=phase),
                     Unit("normal", f"pair#{k}", "pair", SPEED, phase=phase)]
+    if not friction:
+        return out + [Unit("counter-rotating", f"R w/vn={r:g}", "pair", SPEED,
+                           w_g=r * SPEED / (0.5 * d), w_b=-r * SPEED / (0.5 * d))
+                      for r in (1.0, 4.0)]
     for angle in range(5, 90, step):
         a = math.radians(angle)
         out.append(Unit("oblique", f"{angle}deg", "fixed", SPEED * math.cos(a),
@@ -94,10 +111,10 @@ def _units(quick: bool, mu_sweep: bool) -> list[Unit]:
         out.append(Unit("tangential", f"vt/vn={r:g}", "fixed", 0.5 * SPEED, r * 0.5 * SPEED))
     spins = (-4.0, -1.0, 1.0, 4.0) if quick else (-8.0, -4.0, -2.0, -1.0, 1.0, 2.0, 4.0, 8.0)
     for r in spins:
-        out.append(Unit("spin", f"R w/vn={r:g}", "fixed", SPEED, w_g=r * SPEED / (0.5 * D)))
+        out.append(Unit("spin", f"R w/vn={r:g}", "fixed", SPEED, w_g=r * SPEED / (0.5 * d)))
     if not mu_sweep:
         for r in (1.0, 4.0):
-            w = r * SPEED / (0.5 * D)
+            w = r * SPEED / (0.5 * d)
             out += [Unit("pair-spin", f"R w/vn={r:g}", "pair", SPEED, w_g=w, w_b=w),
                     Unit("counter-rotating", f"R w/vn={r:g}", "pair", SPEED, w_g=w, w_b=-w)]
     return out
@@ -111,16 +128,16 @@ def _restitution_units(quick: bool) -> list[Unit]:
             for k, phase in enumerate(phases)]
 
 
-def _layout(units: list[Unit], dt: float) -> tuple[list[dict], float]:
-    """Bodies (grain then target per unit) and the domain width."""
+def _layout(units: list[Unit], dt: float, d: float) -> tuple[list[dict], float]:
+    """Bodies (grain then target per unit, diameter d) and the domain width."""
     bodies = []
     for k, u in enumerate(units):
-        centre = np.array([(k + 0.5) * CELL * D, 0.01])
+        centre = np.array([(k + 0.5) * CELL * d, 2.0 * d])
         n = np.array([math.cos(k * GOLDEN), math.sin(k * GOLDEN)])
         t = np.array([-n[1], n[0]])
         gap = u.vn * dt * (N_FREE + u.phase)
-        grain = centre + 0.5 * (D + gap) * n
-        target = centre - 0.5 * (D + gap) * n
+        grain = centre + 0.5 * (d + gap) * n
+        target = centre - 0.5 * (d + gap) * n
         v_rel = -u.vn * n + u.vt * t
         share = 1.0 if u.target == "fixed" else 0.5
         v_g, v_b = share * v_rel, (share - 1.0) * v_rel
@@ -131,20 +148,27 @@ def _layout(units: list[Unit], dt: float) -> tuple[list[dict], float]:
         else:
             bodies.append(dict(x=float(target[0]), y=float(target[1]), vx=float(v_b[0]),
                                vy=float(v_b[1]), omega=u.w_b))
-    return bodies, len(units) * CELL * D
+    return bodies, len(units) * CELL * d
 
 
-def base_scene(units: list[Unit], dt: float, mu: float = TABLE1.contact.mu,
-               eta_n: float = TABLE1.contact.eta_n, rule: str = "paper") -> Scene:
-    """An impact scene: Table 1 contacts without caps (the law of Chung & Ooi's tests;
-    Table 1's es_max = 3.5 N would bind in the sliding impacts at mu = 0.5, where mu e_n
-    reaches 4 N), no gravity, no fluid, frames and contacts at every step, long enough
-    for every unit to touch and part."""
-    bodies, width = _layout(units, dt)
+def base_scene(units: list[Unit], dt: float, mu: float | None = None,
+               eta_n: float | None = None, rule: str | None = None,
+               base: Scene | None = None) -> Scene:
+    """An impact scene: the setup's grains and contacts (Table 1's by default; mu, eta_n
+    and the normal rule the setup's unless given) without caps (the law of Chung & Ooi's
+    tests; Table 1's es_max = 3.5 N would bind in the sliding impacts at mu = 0.5, where
+    mu e_n reaches 4 N), no gravity, no fluid, frames and contacts at every step, long
+    enough for every unit to touch and part."""
+    own = physics(base).to_dict()
+    c = own["contact"]
+    bodies, width = _layout(units, dt, own["particles"]["diameter"])
     probe = Scene.from_dict({
+        "particles": own["particles"],
         "fluid": {"enabled": False}, "turbulence": {"enabled": False},
         "run": {"gravity": 0.0}, "domain": {"width": width},
-        "contact": {"mu": mu, "eta_n": eta_n, "normal_rule": rule,
+        "contact": {**c, "mu": c["mu"] if mu is None else mu,
+                    "eta_n": c["eta_n"] if eta_n is None else eta_n,
+                    "normal_rule": c["normal_rule"] if rule is None else rule,
                     "en_max": math.inf, "es_max": math.inf},
         "time": {"dt": dt, "duration": dt}, "output": {"every": dt, "contacts": True},
         "body": bodies})
@@ -153,6 +177,30 @@ def base_scene(units: list[Unit], dt: float, mu: float = TABLE1.contact.mu,
                   for m in (probe.mass, 0.5 * probe.mass) for r in ("paper", "clip"))
     duration = (N_FREE + 1) * dt + 1.3 * longest + 20 * dt
     return probe.replace(**{"time.duration": round(duration / dt) * dt})
+
+
+def dry_pair_omega(scene: Scene) -> float:
+    """omega_0 of a dry pair of the scene's grains (m* = m / 2, no added mass)."""
+    d = scene.particles.diameter
+    return math.sqrt(scene.contact.kn / (0.5 * scene.particles.density * A3 * d**3))
+
+
+def impact_dt(base: Scene | None) -> float:
+    """DT for Table 1; for a scene, the step at which its pair has Table 1's omega_0 dt
+    (the tolerances scaled by omega_dt and step_error stay what they are)."""
+    return DT * (dry_pair_omega(TABLE1) / dry_pair_omega(physics(base)))
+
+
+def skip(base: Scene) -> str:
+    """Why the scene has no impacts to test ("" where it has): an overdamped pair does
+    not rebound."""
+    d, c = base.particles.diameter, base.contact
+    m_star = 0.5 * base.particles.density * A3 * d**3
+    zeta = c.eta_n / (2.0 * math.sqrt(m_star * c.kn))
+    if zeta >= 1.0:
+        return (f"its contacts are overdamped (zeta = {zeta:.3g} for a dry pair of its "
+                f"grains): an impact does not rebound, and the closed forms need zeta < 1")
+    return ""
 
 
 # -- measurement ------------------------------------------------------------------------
@@ -176,6 +224,7 @@ def measure(result, units: list[Unit]) -> list[dict | None]:
     times = a["t"]
     contacts = result.contacts
     step = result.scene.time.dt
+    d = result.scene.particles.diameter
     out = []
     for k, u in enumerate(units):
         g, b = 2 * k, 2 * k + 1
@@ -203,8 +252,8 @@ def measure(result, units: list[Unit]) -> list[dict | None]:
         force[np.rint(rows["t"].to_numpy() / step).astype(int)] = rows["fn"].to_numpy()
         out.append(dict(vn0=float(-dv[0] @ n), vt0=float(dv[0] @ t), vn1=vn1, turn=turn,
                         vt1=float(dv[1] @ t), w_g1=w_g1, w_b1=w_b1,
-                        slip1=float(dv[1] @ t) - 0.5 * D * (w_g1 + w_b1),
-                        t_part=float(times[-1] - (np.linalg.norm(centres(-1)) - D) / vn1),
+                        slip1=float(dv[1] @ t) - 0.5 * d * (w_g1 + w_b1),
+                        t_part=float(times[-1] - (np.linalg.norm(centres(-1)) - d) / vn1),
                         peak=float(force.max()), force=force, times=times))
     return out
 
@@ -232,10 +281,10 @@ def laws(code: str, scene: Scene, inertia: bool = True) -> list[tuple]:
 
 
 def target_pair(target: str, scene: Scene, inertia: float) -> Pair:
-    m = scene.mass
+    m, r = scene.mass, 0.5 * scene.particles.diameter
     if target == "fixed":
-        return Pair(m, inertia, math.inf, math.inf, 0.5 * D)
-    return Pair(m, inertia, m, inertia, 0.5 * D)
+        return Pair(m, inertia, math.inf, math.inf, r)
+    return Pair(m, inertia, m, inertia, r)
 
 
 def _zeta(scene: Scene, m_star: float) -> float:
@@ -258,6 +307,22 @@ def sliding_error(scene: Scene, m_star: float, turn: float) -> float:
     while in contact (the closed form holds for a fixed normal): a normal impulse tilted
     by up to `turn` puts up to turn J_n along the tangent, turn / mu of mu J_n."""
     return step_error(scene, m_star) + turn / scene.contact.mu
+
+
+def threshold_or_none(pair: Pair, scene: Scene, e: float) -> float | None:
+    """The sliding threshold (impact_theory.sliding_threshold) of the scene's contact,
+    or None where it has no closed form (a shear spring too stiff for its normal one:
+    ks m* (1/m* + R^2 (1/I_g + 1/I_b)) > kn)."""
+    c = scene.contact
+    try:
+        return sliding_threshold(pair, c.mu, e, c.kn, c.ks)
+    except ValueError:
+        return None
+
+
+NO_THRESHOLD = ("ks m* (1/m* + R^2 (1/I_g + 1/I_b)) > kn for its contacts: which "
+                "impacts slide from touch to release has no closed form, so neither has "
+                "their rebound")
 
 
 def t_touch(unit: Unit, scene: Scene) -> float:
@@ -325,17 +390,20 @@ def _compare_tangential(ctx, scene, unit, m, code):
     each judged by the error of the change it undergoes. Against the scene's law the
     closed forms of the code's own law bound the rows no_tension and inertia."""
     c = scene.contact
+    radius = 0.5 * scene.particles.diameter
     own_rule_, own_k = own_rule(code, scene), own_inertia(code, scene)
     for law, rule, inertia in laws(code, scene):
         pair = target_pair(unit.target, scene, inertia)
         e = restitution(_zeta(scene, pair.m_star), rule)
         s0 = unit.vt - pair.radius * (unit.w_g + unit.w_b)
-        threshold = sliding_threshold(pair, c.mu, e, c.kn, c.ks)
+        threshold = threshold_or_none(pair, scene, e)
+        if threshold is None and s0 != 0.0:
+            continue  # no closed form: the gap is recorded once per batch (_sticking)
         common = dict(test=unit.test, case=unit.case, code=code, scene=scene, rule=rule,
                       k2=pair.k2, mu=c.mu, slip_ratio=abs(s0) / unit.vn, threshold=threshold)
         if s0 == 0.0:  # the contact points move together: nothing may change
             for quantity, value in (("tangential velocity change / vn", m["vt1"] - m["vt0"]),
-                                    ("spin change R / vn", 0.5 * D * (m["w_g1"] - unit.w_g))):
+                                    ("spin change R / vn", radius * (m["w_g1"] - unit.w_g))):
                 ctx.compare("impacts.no_slip", quantity=quantity, value=value / unit.vn,
                             reference=0.0, law=law, **common)
             continue
@@ -373,10 +441,10 @@ def _compare_tangential(ctx, scene, unit, m, code):
             ctx.compare("impacts.sliding", quantity="tangential velocity / vn",
                         value=m["vt1"] / vn, reference=ex["vt"] / vn, norm=norm, law=law,
                         case_bounds=gaps(lambda x: x["vt"] / vn, norm), **scale, **common)
-        norm = 0.5 * D * (ex["w_g"] - unit.w_g) / vn
+        norm = radius * (ex["w_g"] - unit.w_g) / vn
         ctx.compare("impacts.sliding", quantity="rebound spin R w' / vn",
-                    value=0.5 * D * m["w_g1"] / vn, reference=0.5 * D * ex["w_g"] / vn,
-                    norm=norm, law=law, case_bounds=gaps(lambda x: 0.5 * D * x["w_g"] / vn,
+                    value=radius * m["w_g1"] / vn, reference=radius * ex["w_g"] / vn,
+                    norm=norm, law=law, case_bounds=gaps(lambda x: radius * x["w_g"] / vn,
                                                          norm), **scale, **common)
         # the angle's error follows from those of the slip and of the rebound speed
         s0 = vt - pair.radius * (unit.w_g + unit.w_b)
@@ -406,7 +474,12 @@ def _sticking(ctx, scene, units, measured, code, step_deg):
     c = scene.contact
     pair = target_pair("fixed", scene, own_inertia(code, scene))
     e = restitution(_zeta(scene, pair.m_star), own_rule(code, scene))
-    threshold = sliding_threshold(pair, c.mu, e, c.kn, c.ks)
+    threshold = threshold_or_none(pair, scene, e)
+    if threshold is None:
+        ctx.gap("oblique", f"the sliding impacts, {code}, mu = {c.mu:g}", NO_THRESHOLD)
+        return
+    if not any(u.test == "oblique" for u in units):
+        return  # no friction: no oblique sweep (bedload.crosscheck.impacts._units)
     sweep = [(float(u.case.removesuffix("deg")), impulse_ratio(m, pair, c.mu),
               tol.limit(sliding_error(scene, pair.m_star, m["turn"])))
              for u, m in zip(units, measured) if u.test == "oblique" and m is not None]
@@ -442,23 +515,25 @@ def _eta_for(e_target: float, scene: Scene) -> float:
     return 2.0 * zeta * math.sqrt(scene.mass * scene.contact.kn)
 
 
-def scenes(quick: bool) -> dict:
-    """{name: (scene, units, codes-or-None)}: None runs every code; a "paper" sweep
-    scene runs natively only (the engines' input is the "clip" scene's). Without
-    `quick`, each scene has a twin at dt/2 ("NAME@half-dt") for the time-step error."""
+def scenes(quick: bool, base: Scene | None = None) -> dict:
+    """{name: (scene, units, codes-or-None)} of the setup (`base`, None: Table 1): None
+    runs every code; a "paper" sweep scene runs natively only (the engines' input is the
+    "clip" scene's). Without `quick`, each scene has a twin at dt/2 ("NAME@half-dt") for
+    the time-step error."""
     out = {}
-    for dt in (DT,) if quick else (DT, 0.5 * DT):
-        tag = "" if dt == DT else HALF
-        for name, mu, sweep in ((MAIN_BATCH, TABLE1.contact.mu, False),
-                                (LOW_BATCH, MU_LOW, True)):
-            units = _units(quick, sweep)
-            out[name + tag] = (base_scene(units, dt, mu=mu), units, None)
+    d = physics(base).particles.diameter
+    step = impact_dt(base)
+    for dt in (step,) if quick else (step, 0.5 * step):
+        tag = "" if dt == step else HALF
+        for name, mu, sweep in batches(base):
+            units = _units(quick, sweep, d, friction=mu > 0)
+            out[name + tag] = (base_scene(units, dt, mu=mu, base=base), units, None)
         units = _restitution_units(quick)
-        probe = base_scene(units, dt)
+        probe = base_scene(units, dt, base=base)
         for e in (E_SWEEP_QUICK if quick else E_SWEEP):
             eta = _eta_for(e, probe)
             for rule in ("clip", "paper"):
-                scene = base_scene(units, dt, eta_n=eta, rule=rule)
+                scene = base_scene(units, dt, eta_n=eta, rule=rule, base=base)
                 out[f"restitution-e{e:g}-{rule}{tag}"] = (
                     scene, units, None if rule == "clip" else (NATIVE,))
     return out
@@ -513,7 +588,7 @@ def _deviation(tol, kw) -> float:
 
 
 def run(ctx, cases=None):
-    every = scenes(ctx.quick)
+    every = scenes(ctx.quick, ctx.base)
     wanted = set(cases or [n for n in every if not n.endswith(HALF)])
     wanted |= {n.replace("-paper", "-clip") for n in wanted}  # the engines' runs of it
     wanted |= {n + HALF for n in wanted if n + HALF in every}
@@ -528,8 +603,12 @@ def run(ctx, cases=None):
         if name + HALF in plan_:
             _compare_scene(twin, name + HALF, plan_, outcomes, [])
         _compare_scene(_WithDtError(ctx, twin.values), name, plan_, outcomes, rows)
-    if MAIN_BATCH in plan_:
-        _heavy_gap(ctx, plan_[MAIN_BATCH][0])
+    main = batches(ctx.base)[0]
+    if main[0] in plan_:
+        _heavy_gap(ctx, plan_[main[0]][0])
+    if len(batches(ctx.base)) == 1:
+        ctx.gap("oblique", f"the sweep at mu = {MU_LOW:g}", f"the setup's own friction, "
+                f"mu = {main[1]:g}, is no higher: its batch is the low-friction sweep")
     table = pd.DataFrame(rows)
     ctx.table("impacts", table)
     figures.impacts(ctx, plan_, outcomes, table)
@@ -583,5 +662,5 @@ def _heavy_gap(ctx, scene):
             f"{t_heavy / t_fixed - 1.0:+.2e} (relative) from the fixed one's")
 
 
-def cases(quick: bool = False) -> list[str]:
-    return [n for n in scenes(quick) if not n.endswith(HALF)]
+def cases(quick: bool = False, base: Scene | None = None) -> list[str]:
+    return [n for n in scenes(quick, base) if not n.endswith(HALF)]

@@ -124,6 +124,10 @@ def run(names, engines, out, run_suites) -> dict:
             start = time.perf_counter()
             where = Path(out) / f"{name}-{engine}"
             summary = run_suites(mutant.suites, engine, mutant, where)
+            why = unchanged(summary)
+            if why:  # the setup (a user's scene) gives the mistake nothing to act on
+                skipped.append(dict(mutant=name, engine=engine, why=why))
+                continue
             failed = [r for r in summary["records"] if r["status"] == "fail"]
             killers = sorted({f"{r['suite']}/{r['test']}: {r['quantity']}" for r in failed})
             rows.append(dict(mutant=name, what=mutant.what, engine=engine,
@@ -138,6 +142,18 @@ def run(names, engines, out, run_suites) -> dict:
     pd.DataFrame([dict(r, suites=";".join(r["suites"]), killed_by=" | ".join(r["killed_by"]))
                   for r in rows]).to_csv(Path(out) / "mutants.csv", index=False)
     return result
+
+
+def unchanged(summary: dict) -> str:
+    """Why a mutant's run tested nothing ("" where it did): the setup skipped every suite
+    it runs, or none of their scenes carries the mistake (a friction mutant on a scene
+    without friction)."""
+    if not summary["suites"]:
+        return "the setup skips its suites: " + "; ".join(
+            f"{n}: {s['reason']}" for n, s in summary.get("skipped", {}).items())
+    if summary.get("mutated_runs") == 0:
+        return "none of the setup's scenes in its suites carries the mistake"
+    return ""
 
 
 def table(result: dict) -> str:

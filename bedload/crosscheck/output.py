@@ -58,6 +58,9 @@ def summary(ctx, registry, timings: dict, wall_s: float, version: str) -> dict:
     for r in ctx.runs:
         if r["engine_version"]:
             versions.setdefault(r["code"], r["engine_version"])
+    skipped = {name: dict(number=registry[name].NUMBER, title=registry[name].TITLE,
+                          reason=reason) for name, reason in ctx.skipped.items()}
+    extra = {} if ctx.mutant is None else dict(mutated_runs=ctx.mutated)
     return dict(
         schema=SCHEMA, bedload_version=version,
         created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -65,7 +68,10 @@ def summary(ctx, registry, timings: dict, wall_s: float, version: str) -> dict:
                      python=platform.python_version()),
         quick=ctx.quick, codes=list(ctx.codes), engine_versions=versions,
         tolerances=ctx.tolerances.source, wall_s=wall_s,
-        passed=all(s["passed"] for s in suites.values()),
+        setup=ctx.setup or None, skipped=skipped, **extra,
+        # over the suites that ran: a skipped suite is not passed, and nothing run is
+        # no pass
+        passed=bool(suites) and all(s["passed"] for s in suites.values()),
         counts={s: sum(r["status"] == s for r in records) for s in STATUSES},
         suites=suites, records=records, cells=cells, gaps=ctx.gaps,
         runs=[_clean(r) for r in ctx.runs],
@@ -136,8 +142,18 @@ def table(summary: dict) -> str:
                      + ", ".join(f"{k} {v}" for k, v in cells["agreement"].value_counts().items()))
     for g in summary["gaps"]:
         lines.append(f"gap [{g['suite']}/{g['test']}] {g['what']}: {g['why']}")
+    skipped = summary.get("skipped") or {}
+    for name, s in skipped.items():
+        lines.append(f"skipped [{name}] (not passed): {s['reason']}")
+    setup = summary.get("setup") or {}
+    if setup.get("hash"):
+        lines.append(f"setup: the scene {setup['scene']} (hash {setup['hash']})")
     counts = summary["counts"]
+    ran = len(summary["suites"])
+    verdict = "PASSED" if summary["passed"] else "FAILED" if ran else "NOTHING RUN"
     lines.append(f"{counts['pass']} passed, {counts['fail']} failed, {counts['info']} "
-                 f"shown; {'PASSED' if summary['passed'] else 'FAILED'} in "
-                 f"{summary['wall_s']:.0f} s")
+                 f"shown; {verdict}"
+                 + (f" ({ran} suites; {len(skipped)} skipped, not passed: "
+                    f"{', '.join(skipped)})" if skipped else "")
+                 + f" in {summary['wall_s']:.0f} s")
     return "\n".join(lines)

@@ -30,6 +30,12 @@ What is judged against what:
 
 Run for both laws (bedload.crosscheck.variants): the engine-equivalent one and (full
 configuration) the model's.
+
+The bed is the setup's (bedload.crosscheck.setup): the paper's at DT, or a user scene's
+(its grains, contacts, columns, jitter and fixed row; its layers up to the
+configuration's) at the scene's own time step, in its fluid at rest (dry where it has
+none). A scene of explicit bodies has no bed to pack, and one without gravity none that
+packs: the suite is skipped for them (skip).
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ import pandas as pd
 from ..constants import REST_SPEED
 from ..scene import Scene
 from . import figures
+from .setup import still_bed
 from .variants import engine_equivalent, variant
 
 NUMBER = 2
@@ -57,30 +64,38 @@ DECAY = 1e-3  # the kinetic energy's decay is timed to this fraction of its peak
 ROW_SPLIT = 0.25  # d: contacts whose centres differ less than this in y lie within a row
 
 
-def bed_scene(quick: bool) -> Scene:
-    """The paper's bed (Table 1, 5 columns) packed in still water: tau* = 0, no
-    turbulence; the quiet interval is its sheared stage."""
+def bed_scene(quick: bool, base: Scene | None = None) -> Scene:
+    """The setup's bed (the paper's: Table 1, 5 columns) packed in still water: tau* = 0,
+    no turbulence; the quiet interval is its sheared stage."""
     cfg = QUICK if quick else FULL
-    return Scene().replace(**{
-        "bed.layers": cfg["layers"], "fluid.shields": 0.0, "turbulence.enabled": False,
-        "time.dt": DT, "time.packing": cfg["packing"], "time.duration": cfg["quiet"],
+    return still_bed(base, cfg["layers"], DT, **{
+        "time.packing": cfg["packing"], "time.duration": cfg["quiet"],
         "output.every": EVERY, "output.contacts": True})
 
 
-def scenes(quick: bool) -> dict:
-    base = bed_scene(quick)
-    return {f"bed-{v}": variant(base, v) for v in (QUICK if quick else FULL)["variants"]}
+def skip(base: Scene) -> str:
+    """Why the scene has no packing to test ("" where it has)."""
+    if base.explicit:
+        return "the scene places its grains as explicit bodies: it has no bed to pack"
+    if base.run.gravity == 0:
+        return "the scene has no gravity (run.gravity = 0): nothing packs its bed"
+    return ""
 
 
-def cases(quick: bool = False) -> list[str]:
-    return list(scenes(quick))
+def scenes(quick: bool, base: Scene | None = None) -> dict:
+    bed = bed_scene(quick, base)
+    return {f"bed-{v}": variant(bed, v) for v in (QUICK if quick else FULL)["variants"]}
 
 
-def ensemble(quick: bool) -> dict:
+def cases(quick: bool = False, base: Scene | None = None) -> list[str]:
+    return list(scenes(quick, base))
+
+
+def ensemble(quick: bool, base: Scene | None = None) -> dict:
     """{name: scene} of the native ensemble the engines' paths are judged against: the bed
     under the engine-equivalent law (the law the engines integrate) from ENSEMBLE seeds,
     the first the engines' own."""
-    base = engine_equivalent(bed_scene(quick))
+    base = engine_equivalent(bed_scene(quick, base))
     return {f"ensemble@seed{base.run.seed + k}": base.replace(**{"run.seed": base.run.seed + k})
             for k in range(ENSEMBLE)}
 
@@ -190,11 +205,11 @@ PATH = (("t_rest", "packing.time_to_rest", "time to rest", "packing", "s",
 
 
 def run(ctx, cases=None):
-    plan = {n: s for n, s in scenes(ctx.quick).items() if not cases or n in cases}
+    plan = {n: s for n, s in scenes(ctx.quick, ctx.base).items() if not cases or n in cases}
     # a member that a case of the plan already runs natively (the engine-equivalent bed,
     # seed 1) is read from that run, not run twice
     planned = {s.hash: n for n, s in plan.items()}
-    members_plan = {planned.get(s.hash, n): s for n, s in ensemble(ctx.quick).items()}
+    members_plan = {planned.get(s.hash, n): s for n, s in ensemble(ctx.quick, ctx.base).items()}
     jobs = [j for n, s in plan.items() for j in ctx.jobs(n, s)]
     jobs += [j for n, s in members_plan.items() if n not in plan
              for j in ctx.jobs(n, s, ("native",))]

@@ -1,9 +1,11 @@
 """The suite registry and one cross-check run: every selected suite in every code, then
 summary.json, the CSV tables, the figures and the printed table (bedload.crosscheck.output).
 
-A suite is a module of this package with NUMBER, NAME, TITLE, `cases(quick)` (the names
-of its scenes, selectable on the command line) and `run(ctx, cases)`; adding one is
-writing the module and naming it in SUITE_MODULES.
+A suite is a module of this package with NUMBER, NAME, TITLE, `cases(quick, base)` (the
+names of its scenes for the setup `base`, None the paper's: selectable on the command
+line), `run(ctx, cases)` (its scenes derived from `ctx.base`, bedload.crosscheck.setup)
+and, optionally, `skip(base)`: why a user's scene makes the suite meaningless ("" where
+it does not); adding one is writing the module and naming it in SUITE_MODULES.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from pathlib import Path
 
 from .._version import __version__
 from ..errors import BedloadError
-from . import mutants, output
+from . import mutants, output, setup
 from .context import Context, require_native
 from .tolerances import load
 
@@ -27,9 +29,23 @@ def suites() -> dict:
     return {m.NAME: m for m in sorted(modules, key=lambda m: m.NUMBER)}
 
 
-def select(names, quick: bool) -> dict:
+def skip_reason(module, base) -> str:
+    """Why the setup `base` makes the suite meaningless; "" for the paper's, and where
+    it does not."""
+    if base is None or not hasattr(module, "skip"):
+        return ""
+    return module.skip(base)
+
+
+def suite_cases(module, quick: bool, base=None) -> list:
+    """The suite's scenes for the setup (none where the setup skips it)."""
+    return [] if skip_reason(module, base) else module.cases(quick, base)
+
+
+def select(names, quick: bool, base=None) -> dict:
     """{suite name: None (every case) or [case names]} for the command line's SUITE|SCENE
-    words: a suite's name or number, or the name of one of its scenes."""
+    words: a suite's name or number, or the name of one of its scenes (for the setup
+    `base`, None the paper's)."""
     registry = suites()
     if not names:
         return {name: None for name in registry}
@@ -40,7 +56,7 @@ def select(names, quick: bool) -> dict:
         if key in registry or word in by_number:
             chosen[registry[key].NAME if key in registry else by_number[word]] = None
             continue
-        owners = [n for n, m in registry.items() if word in m.cases(quick)]
+        owners = [n for n, m in registry.items() if word in suite_cases(m, quick, base)]
         if not owners:
             known = ", ".join(f"{n} ({m.NUMBER})" for n, m in registry.items())
             raise BedloadError(f"'{word}' is neither a suite ({known}) nor one of their "
@@ -51,18 +67,26 @@ def select(names, quick: bool) -> dict:
 
 
 def crosscheck(names=(), codes=("native", "yade", "liggghts"), quick: bool = False,
-               out="crosscheck", mutant=None, mutant_engine: str = "") -> dict:
+               out="crosscheck", mutant=None, mutant_engine: str = "", scene=None,
+               scene_file=None) -> dict:
     """Run the selected suites; writes out/summary.json (bedload.crosscheck.output) and
     returns it. `mutant` (bedload.crosscheck.mutants) gives `mutant_engine` its wrong
-    scenes."""
-    chosen = select(names, quick)
+    scenes. `scene`: the Scene every suite builds its scenes from in place of the
+    paper's (`scene_file` names it in the summary); a suite it makes meaningless is
+    skipped with the reason (summary["skipped"]), and a skip is not a pass."""
+    chosen = select(names, quick, scene)
     ctx = Context(out=Path(out), codes=require_native(codes), quick=quick,
-                  tolerances=load(), mutant=mutant, mutant_engine=mutant_engine)
+                  tolerances=load(), mutant=mutant, mutant_engine=mutant_engine,
+                  base=scene, setup=setup.describe(scene, scene_file))
     ctx.out.mkdir(parents=True, exist_ok=True)
     registry = suites()
     started = time.perf_counter()
     timings = {}
     for name, case_names in chosen.items():
+        reason = skip_reason(registry[name], scene)
+        if reason:
+            ctx.skipped[name] = reason
+            continue
         ctx.suite = name
         t0 = time.perf_counter()
         registry[name].run(ctx, case_names)
@@ -75,23 +99,29 @@ def crosscheck(names=(), codes=("native", "yade", "liggghts"), quick: bool = Fal
 
 def main(args) -> int:
     """`bedload crosscheck`: 0 when every comparison is within its tolerance, 1 if not."""
+    base = setup.load(args.scene) if getattr(args, "scene", None) else None
     if args.list:
         for name, module in suites().items():
             print(f"{module.NUMBER} {name}: {module.TITLE}")
-            for case in module.cases(args.quick):
+            reason = skip_reason(module, base)
+            if reason:
+                print(f"    skipped for this scene: {reason}")
+            for case in suite_cases(module, args.quick, base):
                 print(f"    {case}")
         return 0
     codes = args.engines.split(",")
     if args.mutants is not None:
-        return run_mutants(args.mutants, codes, args.out)
-    summary = crosscheck(args.targets, codes, args.quick, args.out)
+        return run_mutants(args.mutants, codes, args.out, base, args.scene)
+    summary = crosscheck(args.targets, codes, args.quick, args.out, scene=base,
+                         scene_file=args.scene)
     print(output.table(summary))
     return 0 if summary["passed"] else 1
 
 
-def run_mutants(names, codes, out) -> int:
+def run_mutants(names, codes, out, scene=None, scene_file=None) -> int:
     """`bedload crosscheck --mutants [NAME ...]`: the quick suites with each mutant in each
-    engine; 0 when every mutant is killed, 1 if one survives."""
+    engine (of the setup `scene`, None the paper's); 0 when every mutant is killed, 1 if
+    one survives."""
     unknown = [n for n in names if n not in mutants.BY_NAME]
     if unknown:
         raise BedloadError(f"unknown mutant {unknown[0]!r} (choose from "
@@ -102,7 +132,7 @@ def run_mutants(names, codes, out) -> int:
 
     def run_suites(suites, engine, mutant, where):
         return crosscheck(suites, ("native", engine), quick=True, out=where, mutant=mutant,
-                          mutant_engine=engine)
+                          mutant_engine=engine, scene=scene, scene_file=scene_file)
 
     result = mutants.run(names, engines, out, run_suites)
     print(mutants.table(result))

@@ -15,6 +15,12 @@ without its caps beside it: how often each cap binds, and what the caps do to q*
 The engines' collision profile comes from their contact output (starts between frames,
 a lower bound: bedload.analysis.collisions), the native model's from its impact count;
 the two are shown, not judged.
+
+The case is the setup's (bedload.crosscheck.setup): the paper's CASE at DT, or a user
+scene with its own flow (tau* or u*), bed (its layers up to the configuration's) and
+time step. A scene without a flow (no fluid, still water), with explicit bodies or
+without gravity (a bed that does not pack) has none to shear: the suite is skipped for
+it (skip).
 """
 
 from __future__ import annotations
@@ -28,9 +34,10 @@ from ..analysis.compare import compare_profiles, compare_scalars, summarize
 from ..analysis.pipeline import analyze
 from ..data import scene_path
 from ..engines import liggghts
-from ..scene import load_scene
+from ..scene import Scene, load_scene
 from . import figures
 from .impact_theory import oscillator
+from .setup import layers, step
 from .variants import variant
 
 NUMBER = 4
@@ -53,12 +60,39 @@ TRANSPORT = (("q_star", "q* (flux)"), ("q_star_crossings", "q* (seam crossings)"
 FRICTION_ELASTICITY = 1.0
 
 
-def case_scene(quick: bool):
+def case_scene(quick: bool, base: Scene | None = None):
+    """The setup's sheared bed: the paper's CASE, or the scene, in the configuration's
+    durations (its layers at most the configuration's)."""
     cfg = QUICK if quick else FULL
-    return load_scene(scene_path(CASE)).replace(**{
-        "bed.layers": cfg["layers"], "time.dt": DT, "time.packing": cfg["packing"],
-        "time.duration": cfg["duration"], "output.contacts": True,
-        "output.collisions": True})
+    case = load_scene(scene_path(CASE)) if base is None else base
+    return case.replace(**{
+        "bed.layers": layers(base, cfg["layers"]), "time.dt": step(base, DT),
+        "time.packing": cfg["packing"], "time.duration": cfg["duration"],
+        "output.contacts": True, "output.collisions": True})
+
+
+def skip(base: Scene) -> str:
+    """Why the scene has no sheared flow to test ("" where it has)."""
+    if not base.fluid_on:
+        return "the scene has no fluid (fluid.enabled = false): no flow shears its bed"
+    if not base.flow_on:
+        return "the scene's fluid is still water (u* = 0): no flow shears its bed"
+    if base.explicit:
+        return "the scene places its grains as explicit bodies: the suite packs and " \
+               "shears a bed"
+    if base.run.gravity == 0:
+        return "the scene has no gravity (run.gravity = 0): its bed does not pack"
+    return ""
+
+
+def flow(scene: Scene) -> str:
+    """The case's flow, as the records name it: tau* (from u* where that sets it)."""
+    fl = scene.fluid
+    if fl.shear_velocity == 0:
+        return f"tau* = {fl.shields:g}"
+    g_d = (scene.specific_gravity - 1.0) * scene.run.gravity * scene.particles.diameter
+    return f"tau* = {fl.shear_velocity ** 2 / g_d:.3g}" if g_d > 0 else \
+        f"u* = {fl.shear_velocity:g} m/s"
 
 
 NATIVE_ONLY = ("model-no-caps", "engine-equivalent-disk")
@@ -67,26 +101,27 @@ CAP_SHARES = {"cap_n_binding": "held_n_fraction", "cap_s_binding": "held_s_fract
               "capped_contacts": "capped_contact_fraction"}
 
 
-def scenes(quick: bool) -> dict:
+def scenes(quick: bool, base: Scene | None = None) -> dict:
     """{name: scene}: each law, and for the native model alone the runs that measure the
     bounds of rows (sheared.q_star.bounds): the engine-equivalent law with the disk's
     inertia (row inertia) and (full) the model without caps (spring_caps, no_tension)."""
-    base = case_scene(quick)
-    out = {v: variant(base, v) for v in (QUICK if quick else FULL)["variants"]}
-    out["engine-equivalent-disk"] = variant(base, "engine-equivalent").replace(
+    case = case_scene(quick, base)
+    out = {v: variant(case, v) for v in (QUICK if quick else FULL)["variants"]}
+    out["engine-equivalent-disk"] = variant(case, "engine-equivalent").replace(
         **{"particles.inertia": "disk"})
     if "model" in out:
-        out["model-no-caps"] = base.replace(**NO_CAPS)
+        out["model-no-caps"] = case.replace(**NO_CAPS)
     return out
 
 
-def cases(quick: bool = False) -> list[str]:
-    return list(scenes(quick))
+def cases(quick: bool = False, base: Scene | None = None) -> list[str]:
+    return list(scenes(quick, base))
 
 
 def run(ctx, names):
     cfg = QUICK if ctx.quick else FULL
-    plan = {n: s for n, s in scenes(ctx.quick).items() if names is None or n in names}
+    plan = {n: s for n, s in scenes(ctx.quick, ctx.base).items()
+            if names is None or n in names}
     jobs = []
     for name, scene in plan.items():
         jobs += ctx.jobs(name, scene, codes=("native",) if name in NATIVE_ONLY else None)
@@ -184,7 +219,7 @@ def _compare(ctx, name, scene, analyses, bins, row_fractions):
             t = a.transport
             z = compare_scalars(t["q_star_crossings"], t["q_star_crossings_err"],
                                 t["q_star"], t["q_star_err"])
-            ctx.compare("sheared.q_star", test=name, case="tau* = 1.5", code=code,
+            ctx.compare("sheared.q_star", test=name, case=flow(scene), code=code,
                         scene=scene, quantity="q* by the seam crossings against the flux",
                         value=t["q_star_crossings"], reference=t["q_star"], norm=z["err"],
                         reference_kind="same run", law="own")
@@ -195,7 +230,7 @@ def _compare(ctx, name, scene, analyses, bins, row_fractions):
         a = analyses.get((name, code))
         if a is None or (name, code) not in bins:
             continue
-        common = dict(test=name, case="tau* = 1.5", code=code, scene=scene,
+        common = dict(test=name, case=flow(scene), code=code, scene=scene,
                       reference_kind="native")
         fractions = row_fractions[name, code]
         for key, label in TRANSPORT:
@@ -231,7 +266,7 @@ def _caps(ctx, plan, analyses, binding):
         return
     scene = plan["model"]
     with_caps = analyses["model", "native"].transport
-    common = dict(test="model", case="tau* = 1.5", code="native", scene=scene)
+    common = dict(test="model", case=flow(scene), code="native", scene=scene)
     for key, what in (("cap_n_binding", "contact steps held at the normal cap (en_max)"),
                       ("cap_s_binding", "contact steps held at the tangential cap (es_max)"),
                       ("capped_contacts", "contacts that reach a cap")):

@@ -29,6 +29,13 @@ starting from the check's prediction, and observed / predicted. And the paper's 
 cases: its printed dt = 2e-5 s forced on the paper bed, kn 100 times Table 1's, sheared
 beds up to tau* = 5.
 
+For a user's scene (bedload.crosscheck.setup) the map is built around its kn and dt: every
+column at the scene's kn, with its grains, its ratios ks / kn and eta_s / eta_n and its
+gravity (Table 1's where it has none); beside it, in place of the paper's cases, the
+scene's grains on the small bed at the scene's own dt ("scene-dt") and with kn 100 times
+at that dt ("kn-100x-dt"), and the small bed sheared by the scene's flow, where it has
+one.
+
 A run's outcome comes from its record (bedload.crosscheck.evidence.classify). A cell is
     blew-up     the record shows a divergence;
     inaccurate  it finished, but a settling scene is not at rest at the end (a loose grain
@@ -57,6 +64,7 @@ from ..scene import Scene, load_scene
 from ..stability import verdict
 from . import figures
 from .evidence import allowed_failure, classify
+from .setup import TABLE1, bed, physics
 from .variants import engine_equivalent
 
 NUMBER = 5
@@ -119,42 +127,63 @@ COLUMNS_QUICK = (Column("bed", 0.1, "sphere"), Column("fixed", 0.1, "n/a"))
 BOUNDARY_QUICK = (Column("fixed", 0.1, "n/a"),)
 
 
-def small_bed(**changes) -> Scene:
-    return Scene().replace(**{"bed.columns": 3, "bed.layers": 3, "time.packing": PACKING,
-                              "time.duration": QUIET, "output.every": EVERY,
-                              "output.contacts": True, **changes})
+def _pressed(base: Scene | None) -> dict:
+    """Gravity for the setup's beds and resting grains: its own, Table 1's where it has
+    none (nothing would rest on the fixed grains)."""
+    return {"run.gravity": TABLE1.run.gravity} if physics(base).run.gravity == 0 else {}
+
+
+def small_bed(base: Scene | None = None, **changes) -> Scene:
+    """The small bed (3 columns, 3 layers) of the setup's grains and contacts."""
+    return bed(base, **{"bed.columns": 3, "bed.layers": 3, "domain.width": 0.0,
+                        "time.packing": PACKING, "time.duration": QUIET,
+                        "output.every": EVERY, "output.contacts": True, **_pressed(base),
+                        **changes})
 
 
 DRY = {"fluid.enabled": False, "turbulence.enabled": False}
+STILL = {"fluid.shields": 0.0, "fluid.shear_velocity": None, "turbulence.enabled": False}
 
 
-def _damped(scene: Scene, zeta: float, m_star: float, ks: float | None = None) -> dict:
-    """Keys giving the normal spring KN and the damping ratio zeta at reduced mass m*;
-    ks (default: Table 1's ratio) and eta_s at the same ratio to eta_n as Table 1."""
-    t1 = Scene().contact
-    eta_n = 2.0 * zeta * math.sqrt(m_star * KN)
-    return {"contact.kn": KN, "contact.ks": KN * t1.ks / t1.kn if ks is None else ks,
-            "contact.eta_n": eta_n, "contact.eta_s": eta_n * t1.eta_s / t1.eta_n}
+def map_kn(base: Scene | None) -> float:
+    """The map's kn: KN for the paper, the scene's own for a scene."""
+    return KN if base is None else base.contact.kn
 
 
-def column_scene(col: Column) -> Scene:
-    """The column's scene at the check's dt_crit (time.dt set by scene_at)."""
-    d = Scene().particles.diameter
+def _damped(zeta: float, m_star: float, ks: float | None = None,
+            base: Scene | None = None) -> dict:
+    """Keys giving the normal spring map_kn(base) and the damping ratio zeta at reduced
+    mass m*; ks (default: the setup's ratio ks / kn) and eta_s at the setup's ratio to
+    eta_n (Table 1's where the setup has no normal dashpot)."""
+    kn, c = map_kn(base), physics(base).contact
+    ratio = c if c.eta_n > 0 else TABLE1.contact
+    eta_n = 2.0 * zeta * math.sqrt(m_star * kn)
+    return {"contact.kn": kn, "contact.ks": kn * c.ks / c.kn if ks is None else ks,
+            "contact.eta_n": eta_n, "contact.eta_s": eta_n * ratio.eta_s / ratio.eta_n}
+
+
+def column_scene(col: Column, base: Scene | None = None) -> Scene:
+    """The column's scene of the setup (`base`, None: the paper's) at the check's dt_crit
+    (time.dt set by scene_at)."""
+    d = physics(base).particles.diameter
+    kn = map_kn(base)
     if col.mode == "bed":
-        dry = small_bed(**DRY)
-        scene = engine_equivalent(dry.replace(**_damped(dry, col.zeta, 0.5 * dry.mass)))
+        dry = small_bed(base, **DRY)
+        scene = engine_equivalent(dry.replace(**_damped(col.zeta, 0.5 * dry.mass,
+                                                        base=base)))
     else:
-        probe = engine_equivalent(Scene().replace(**DRY))
+        probe = engine_equivalent(bed(base, **DRY, **_pressed(base)))
         m = probe.mass
         if col.mode == "ring":
             width = RING * d * (1.0 - SQUEEZE)
             # alternate start speeds, the ring's fastest mode, of a quarter of the
             # overlap's oscillation: the contacts never open while the step is stable
-            omega = 2.0 * math.sqrt(KN / m)
+            omega = 2.0 * math.sqrt(kn / m)
             v0 = 0.25 * SQUEEZE * d * omega
             bodies = [dict(x=(k + 0.5) * width / RING, y=0.5 * d, vx=v0 * (-1) ** k)
                       for k in range(RING)]
-            keys = {"run.gravity": 0.0, "contact.mu": 0.0, **_damped(probe, col.zeta, 0.5 * m)}
+            keys = {"run.gravity": 0.0, "contact.mu": 0.0,
+                    **_damped(col.zeta, 0.5 * m, base=base)}
         else:
             width = 3.0 * d
             # 90 % of the static compression: the grain oscillates about its rest by a
@@ -162,20 +191,20 @@ def column_scene(col: Column) -> Scene:
             # (about twice the amplitude at 0.98 dt_crit) keeps the contact closed; an
             # open contact re-closes as an impact, which at omega dt > sqrt(2) can gain
             # energy on a stable step: a different limit, not the check's
-            sink = (1.0 - REST_OFFSET) * probe.weight / KN
+            sink = (1.0 - REST_OFFSET) * probe.weight / kn
             loose = dict(x=1.5 * d, y=1.5 * d - sink)
-            keys = {"contact.mu": 0.0, **_damped(probe, col.zeta, m)}
+            keys = {"contact.mu": 0.0, **_damped(col.zeta, m, base=base)}
             if col.mode == "tangential":
                 loose["omega"] = SPIN
                 spin = m * (0.5 * d) ** 2 / probe.replace(
                     **{"particles.inertia": col.inertia}).inertia
                 m_t = m / (1.0 + spin)
-                keys = {"contact.mu": MU_STICK, **_damped(probe, col.zeta, m, ks=KN)}
-                keys["contact.eta_s"] = 2.0 * col.zeta * math.sqrt(m_t * KN)
+                keys = {"contact.mu": MU_STICK, **_damped(col.zeta, m, ks=kn, base=base)}
+                keys["contact.eta_s"] = 2.0 * col.zeta * math.sqrt(m_t * kn)
             bodies = [dict(x=1.5 * d, y=0.5 * d, fixed=True), loose]
-        scene = probe.replace(**{"domain.width": width, "output.contacts": True,
-                                 "time.dt": 1e-6, "time.duration": 1e-3,
-                                 "output.every": 1e-3, "body": bodies, **keys})
+        scene = probe.with_bodies(bodies, **{"domain.width": width, "output.contacts": True,
+                                             "time.dt": 1e-6, "time.duration": 1e-3,
+                                             "output.every": 1e-3, **keys})
     if col.inertia != "n/a":
         scene = scene.replace(**{"particles.inertia": col.inertia})
     return scene
@@ -207,28 +236,37 @@ def scene_at(col: Column, dt: float, base: Scene | None = None) -> Scene:
     return base.replace(**{"time.dt": dt})
 
 
-def map_scene(col: Column, fraction: float) -> Scene:
+def map_scene(col: Column, fraction: float, base: Scene | None = None) -> Scene:
     """The map's cell: the column's scene at dt = fraction x the check's dt_crit."""
-    base = column_scene(col)
-    return scene_at(col, fraction * predicted(base)[0], base)
+    built = column_scene(col, base)
+    return scene_at(col, fraction * predicted(built)[0], built)
 
 
-def extreme_scenes(quick: bool) -> dict:
-    """{name: (scene, settles)}: the paper's cases."""
+def extreme_scenes(quick: bool, base: Scene | None = None) -> dict:
+    """{name: (scene, settles)}: the paper's cases, or the scene's (its dt on the small
+    bed, kn 100 times at its dt, its flow on the small bed)."""
     out = {}
-    paper_dt = load_scene(scene_path("paper_table1_dt")).replace(**{"time.duration": 0.01})
-    out["paper-dt-2e-5"] = (paper_dt, True)
-    t1 = Scene().contact
-    stiff = small_bed(**{"fluid.shields": 0.0, "turbulence.enabled": False,
-                         "contact.kn": 100 * t1.kn, "contact.ks": 100 * t1.ks})
-    out["kn-100x-dt-1e-6"] = (stiff.replace(**{"time.dt": 1e-6}), True)
+    still = small_bed(base, **STILL)
+    sheared = {"time.duration": SHEARED["quick" if quick else "full"]}
+    if base is None:
+        paper_dt = load_scene(scene_path("paper_table1_dt")).replace(**{"time.duration": 0.01})
+        out["paper-dt-2e-5"] = (paper_dt, True)
+        flows = {f"tau{tau:g}": {"fluid.shields": tau, "time.dt": 2e-6, **sheared}
+                 for tau in (SHIELDS_QUICK if quick else SHIELDS_FULL)}
+        stiff_name = "kn-100x-dt-1e-6"  # the paper's reference dt
+    else:
+        out["scene-dt"] = (still.replace(**{"time.dt": base.time.dt}), True)
+        flows = {} if not base.flow_on or base.explicit else \
+            {"scene-flow": {"time.dt": base.time.dt, **sheared}}
+        stiff_name = "kn-100x-dt"
+    c = physics(base).contact
+    stiff = still.replace(**{"contact.kn": 100 * c.kn, "contact.ks": 100 * c.ks})
+    out[stiff_name] = (stiff.replace(**{"time.dt": physics(base).time.dt}), True)
     if not quick:
         dt_crit = float(verdict(stiff)[1]["dt_crit"])
         out["kn-100x-dt-0.5crit"] = (stiff.replace(**{"time.dt": 0.5 * dt_crit}), True)
-    for tau in (SHIELDS_QUICK if quick else SHIELDS_FULL):
-        out[f"tau{tau:g}"] = (small_bed(**{"fluid.shields": tau, "time.dt": 2e-6,
-                                           "time.duration": SHEARED["quick" if quick
-                                                                    else "full"]}), False)
+    for name, keys in flows.items():
+        out[name] = (small_bed(base, **keys), False)
     return out
 
 
@@ -236,14 +274,15 @@ def columns(quick: bool) -> tuple:
     return COLUMNS_QUICK if quick else COLUMNS_FULL
 
 
-def scenes(quick: bool) -> dict:
-    """{name: (scene, settles, column, fraction)} of the map and the paper's cases."""
+def scenes(quick: bool, base: Scene | None = None) -> dict:
+    """{name: (scene, settles, column, fraction)} of the map and the setup's cases."""
     out = {}
     for col in columns(quick):
+        built = column_scene(col, base)
         for fraction in (FRACTIONS_QUICK if quick else FRACTIONS_FULL):
-            out[f"{col.name}-dt{fraction:g}crit"] = (map_scene(col, fraction), True, col,
-                                                    fraction)
-    for name, (scene, settles) in extreme_scenes(quick).items():
+            out[f"{col.name}-dt{fraction:g}crit"] = (
+                scene_at(col, fraction * predicted(built)[0], built), True, col, fraction)
+    for name, (scene, settles) in extreme_scenes(quick, base).items():
         out[name] = (scene, settles, None, None)
     return out
 
@@ -257,10 +296,10 @@ def boundary_name(col: Column) -> str:
     return f"boundary-{col.name}"
 
 
-def cases(quick: bool = False) -> list[str]:
-    """The map's cells, the paper's cases and the boundaries (each a target of its own:
+def cases(quick: bool = False, base: Scene | None = None) -> list[str]:
+    """The map's cells, the setup's cases and the boundaries (each a target of its own:
     naming a cell runs no bisection)."""
-    return list(scenes(quick)) + [boundary_name(c) for c in boundary_columns(quick)]
+    return list(scenes(quick, base)) + [boundary_name(c) for c in boundary_columns(quick)]
 
 
 # -- the boundary -----------------------------------------------------------------------
@@ -348,7 +387,7 @@ def _kind_and_evidence(answer):
 def boundaries(ctx, cols) -> pd.DataFrame:
     """Bisect every column in every code, all bisections advancing a run each per round
     (the engines' runs of a round in parallel)."""
-    bases = {col: column_scene(col) for col in cols}
+    bases = {col: column_scene(col, ctx.base) for col in cols}
     work = {}
     for col in cols:
         for code in ctx.codes:
@@ -388,7 +427,8 @@ def boundaries(ctx, cols) -> pd.DataFrame:
         else:
             agreement = "undecided"
         rows.append(dict(column=col.name, mode=col.mode, zeta=col.zeta, inertia=col.inertia,
-                         code=code, kn=KN, limiting_mode=row, **r, agreement=agreement,
+                         code=code, kn=map_kn(ctx.base), limiting_mode=row, **r,
+                         agreement=agreement,
                          status="fail" if agreement == "unsafe" else "pass"))
         if shortfall is not None:
             _boundary_record(ctx, col, code, bases[col], r, shortfall, row)
@@ -480,7 +520,7 @@ def time_limit(scene: Scene) -> float | None:
 
 
 def run(ctx, cases=None):
-    plan = {n: v for n, v in scenes(ctx.quick).items() if not cases or n in cases}
+    plan = {n: v for n, v in scenes(ctx.quick, ctx.base).items() if not cases or n in cases}
     outcomes = ctx.run([j for n, (s, *_) in plan.items()
                         for j in ctx.jobs(n, s, force=True, timeout=time_limit(s))])
     for name, (scene, settles, col, fraction) in plan.items():
