@@ -34,7 +34,7 @@ from . import figures
 from .context import Job
 from .packing import ROW_SPLIT
 from .packing import skip as no_packing
-from .setup import still_bed
+from .setup import step_gap, still_bed, within_limits
 from .tolerances import NATIVE
 from .variants import VARIANTS, variant
 
@@ -44,6 +44,7 @@ TITLE = "Contact forces on one shared packing (written out, loaded in every code
 
 DT = 2e-6  # s, as suite 2
 EVERY = 2e-5  # s between saved frames of the relax: 10 steps, many per period of the bed
+# (of a scene at another step: 10 of its steps, relax_scenes)
 FULL = dict(layers=14, packing=0.3, relax=0.01)
 QUICK = dict(layers=4, packing=0.25, relax=0.004)
 QUANTILES = (0.1, 0.25, 0.5, 0.75, 0.9)
@@ -52,18 +53,21 @@ ROW_GAP = 0.4  # d: a gap this large between sorted centre elevations starts a n
 
 def packing_scene(quick: bool, base: Scene | None = None) -> Scene:
     cfg = QUICK if quick else FULL
-    return still_bed(base, cfg["layers"], DT, **{
-        "time.packing": cfg["packing"], "time.duration": 0.0, "output.every": 1e-3})
+    return within_limits(still_bed(base, cfg["layers"], DT, **{
+        "time.packing": cfg["packing"], "time.duration": 0.0, "output.every": 1e-3}), base)
 
 
-def relax_scenes(packing: Scene, frame: pd.DataFrame, quick: bool) -> dict:
-    """The packed bed as explicit bodies at rest, one scene per law."""
+def relax_scenes(packing: Scene, frame: pd.DataFrame, quick: bool,
+                 base: Scene | None = None) -> dict:
+    """The packed bed as explicit bodies at rest, one scene per law (within the check's
+    limits for a user's scene: setup.within_limits)."""
     cfg = QUICK if quick else FULL
     f = frame.sort_values("id")
     bed = (f["x"].to_numpy(), f["y"].to_numpy(), f["fixed"].to_numpy())
-    base = tiled(packing, bed, 1, **{"time.duration": cfg["relax"], "output.every": EVERY,
-                                     "output.contacts": True})
-    return {f"relax-{v}": variant(base, v) for v in VARIANTS}
+    relax = within_limits(tiled(packing, bed, 1, **{
+        "time.duration": cfg["relax"], "output.every": EVERY, "output.contacts": True}), base)
+    relax = relax.replace(**{"output.every": EVERY * (relax.time.dt / DT)})
+    return {f"relax-{v}": variant(relax, v) for v in VARIANTS}
 
 
 def skip(base: Scene) -> str:
@@ -130,6 +134,7 @@ def distribution(forces: pd.Series) -> dict:
 # -- the suite ----------------------------------------------------------------------------
 def run(ctx, cases=None):
     packing = packing_scene(ctx.quick, ctx.base)
+    step_gap(ctx, packing)
     settled = ctx.run([Job("settle", packing, NATIVE)])["settle", NATIVE]
     if not settled.finished:
         ctx.gap("contact_forces", "the shared packing", f"the native packing {settled.status}: "
@@ -137,7 +142,7 @@ def run(ctx, cases=None):
         return
     frames = settled.result.frames
     frame = frames[frames["t"] == frames["t"].max()]
-    plan = {n: s for n, s in relax_scenes(packing, frame, ctx.quick).items()
+    plan = {n: s for n, s in relax_scenes(packing, frame, ctx.quick, ctx.base).items()
             if not cases or n in cases or "settle" in cases}
     outcomes = ctx.run([j for n, s in plan.items() for j in ctx.jobs(n, s)])
     tables = dict(planes=[], distribution=[], pairs=[], grains=[])

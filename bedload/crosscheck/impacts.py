@@ -353,9 +353,9 @@ def _compare_normal(ctx, scene, unit, m, code, history: bool, note: str = ""):
                     value=m["t_part"] - t_touch(unit, scene), reference=t_c, unit="s",
                     scale=omega_dt, case_bounds=gap(abs(t_own / t_c - 1.0)), **common)
         if history:
+            f_peak = peak_force(c.kn, c.eta_n, m_star, unit.vn)
             ctx.compare("impacts.peak_force", quantity="peak force", value=m["peak"],
-                        reference=peak_force(c.kn, c.eta_n, m_star, unit.vn), unit="N",
-                        scale=omega_dt, **common)
+                        reference=f_peak, unit="N", scale=omega_dt, **common)
             error, shift = history_error(m["times"] - t_touch(unit, scene), m["force"],
                                          c.kn, c.eta_n, m_star, unit.vn, rule, t_c,
                                          scene.time.dt)
@@ -363,11 +363,23 @@ def _compare_normal(ctx, scene, unit, m, code, history: bool, note: str = ""):
             rules_gap = math.sqrt(np.mean(
                 (normal_force(t, c.kn, c.eta_n, m_star, unit.vn, own_rule_, t_own)
                  - normal_force(t, c.kn, c.eta_n, m_star, unit.vn, rule, t_c)) ** 2)) \
-                / peak_force(c.kn, c.eta_n, m_star, unit.vn)
+                / f_peak
             ctx.compare("impacts.force_history", quantity="force history (rms / peak)",
-                        value=error, reference=0.0, scale=omega_dt,
+                        value=error, reference=0.0,
+                        scale=history_scale(c.eta_n, zeta, unit.vn, rule, f_peak, omega_dt),
                         alignment_dt=shift / scene.time.dt, case_bounds=gap(rules_gap),
                         **common)
+
+
+def history_scale(eta_n: float, zeta: float, vn: float, rule: str, f_peak: float,
+                  omega_dt: float) -> float:
+    """The scale of the force history's tolerance (history_error): omega_0 dt, plus the
+    jump the exact curve ends on (the "paper" rule: the dashpot's tension eta_n e v_n at
+    the closing overlap; none for the clip rule) over F_peak, times sqrt(omega_0 dt / pi),
+    the rms of one frame in the ~pi / (omega_0 dt) of the contact that may lie on the
+    other side of it."""
+    end = eta_n * restitution(zeta, rule) * vn if rule == "paper" else 0.0
+    return omega_dt + end / f_peak * math.sqrt(omega_dt / math.pi)
 
 
 def history_error(t, force, kn, eta_n, m_star, vn, rule, t_c, dt) -> tuple[float, float]:

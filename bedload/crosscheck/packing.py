@@ -48,7 +48,7 @@ import pandas as pd
 from ..constants import REST_SPEED
 from ..scene import Scene
 from . import figures
-from .setup import still_bed
+from .setup import step_gap, still_bed, within_limits
 from .variants import engine_equivalent, variant
 
 NUMBER = 2
@@ -68,9 +68,9 @@ def bed_scene(quick: bool, base: Scene | None = None) -> Scene:
     """The setup's bed (the paper's: Table 1, 5 columns) packed in still water: tau* = 0,
     no turbulence; the quiet interval is its sheared stage."""
     cfg = QUICK if quick else FULL
-    return still_bed(base, cfg["layers"], DT, **{
+    return within_limits(still_bed(base, cfg["layers"], DT, **{
         "time.packing": cfg["packing"], "time.duration": cfg["quiet"],
-        "output.every": EVERY, "output.contacts": True})
+        "output.every": EVERY, "output.contacts": True}), base)
 
 
 def skip(base: Scene) -> str:
@@ -206,6 +206,7 @@ PATH = (("t_rest", "packing.time_to_rest", "time to rest", "packing", "s",
 
 def run(ctx, cases=None):
     plan = {n: s for n, s in scenes(ctx.quick, ctx.base).items() if not cases or n in cases}
+    step_gap(ctx, bed_scene(ctx.quick, ctx.base))
     # a member that a case of the plan already runs natively (the engine-equivalent bed,
     # seed 1) is read from that run, not run twice
     planned = {s.hash: n for n, s in plan.items()}

@@ -16,8 +16,14 @@ from pathlib import Path
 
 from ..data import resolve_scene
 from ..scene import Scene, _default, load_scene
+from ..stability import verdict
+from .variants import VARIANTS, variant
 
 TABLE1 = Scene()  # the paper's grain, contact and fluid constants (Table 1)
+# where a scene's own dt is past the check's limit under a law a suite runs it under, the
+# suite steps at this fraction of that limit: the paper's DT = 2e-6 s over the critical
+# step of its engine-equivalent bed, 3.06e-6 s (`bedload check` of that bed)
+STEP_FRACTION = 0.65
 
 
 def physics(base: Scene | None) -> Scene:
@@ -29,6 +35,28 @@ def step(base: Scene | None, paper_dt: float) -> float:
     """The time step of a suite's bed: the one the suite chose for the paper, or the
     scene's own."""
     return paper_dt if base is None else base.time.dt
+
+
+def within_limits(scene: Scene, base: Scene | None) -> Scene:
+    """A suite's scene of the setup, at the scene's own dt where the check passes it
+    under every law the suite runs (bedload.crosscheck.variants: the engine-equivalent
+    law spins a sphere, whose lighter spin may lower the limit), else at STEP_FRACTION
+    of the tightest limit. The paper's scenes are returned as they are."""
+    if base is None:
+        return scene
+    checks = [verdict(variant(scene, v)) for v in VARIANTS]
+    if all(ok for ok, _ in checks):
+        return scene
+    tightest = min(float(worst["dt_crit"]) for _, worst in checks)
+    return scene.replace(**{"time.dt": STEP_FRACTION * tightest})
+
+
+def step_gap(ctx, scene: Scene):
+    """Record where a suite steps its scene at another dt than the setup's own."""
+    if ctx.base is not None and scene.time.dt != ctx.base.time.dt:
+        ctx.gap(ctx.suite, "the scene's time step", f"dt = {ctx.base.time.dt:g} s is past "
+                f"the check's critical step under a law the suite runs: its runs step at "
+                f"{scene.time.dt:.3g} s ({STEP_FRACTION:g} of the tightest limit)")
 
 
 def layers(base: Scene | None, size: int) -> int:

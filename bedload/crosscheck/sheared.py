@@ -37,7 +37,7 @@ from ..engines import liggghts
 from ..scene import Scene, load_scene
 from . import figures
 from .impact_theory import oscillator
-from .setup import layers, step
+from .setup import layers, step, step_gap, within_limits
 from .variants import variant
 
 NUMBER = 4
@@ -65,10 +65,10 @@ def case_scene(quick: bool, base: Scene | None = None):
     durations (its layers at most the configuration's)."""
     cfg = QUICK if quick else FULL
     case = load_scene(scene_path(CASE)) if base is None else base
-    return case.replace(**{
+    return within_limits(case.replace(**{
         "bed.layers": layers(base, cfg["layers"]), "time.dt": step(base, DT),
         "time.packing": cfg["packing"], "time.duration": cfg["duration"],
-        "output.contacts": True, "output.collisions": True})
+        "output.contacts": True, "output.collisions": True}), base)
 
 
 def skip(base: Scene) -> str:
@@ -122,6 +122,7 @@ def run(ctx, names):
     cfg = QUICK if ctx.quick else FULL
     plan = {n: s for n, s in scenes(ctx.quick, ctx.base).items()
             if names is None or n in names}
+    step_gap(ctx, case_scene(ctx.quick, ctx.base))
     jobs = []
     for name, scene in plan.items():
         jobs += ctx.jobs(name, scene, codes=("native",) if name in NATIVE_ONLY else None)

@@ -103,8 +103,21 @@ def _overview(xc, roots) -> list:
              num(suite.get("wall_s"), 3),
              Cell("passed", "pass") if suite.get("passed") else Cell("failed", "fail")]
             for name, suite in _suites(s)]
-    return [text, Table(["suite", "what", "codes", *STATUSES, "stiffness cells", "wall (s)",
-                         "result"], rows, "The suites")]
+    return [text, Text(setup_line(s)),
+            Table(["suite", "what", "codes", *STATUSES, "stiffness cells", "wall (s)",
+                   "result"], rows, "The suites")]
+
+
+def setup_line(summary: dict) -> str:
+    """Whose setup the suites were built from (summary.json's `setup`, written by
+    `bedload crosscheck --scene FILE`; the paper's where it names none), and the suites
+    that setup skipped, which are not passed."""
+    setup = summary.get("setup") or {}
+    who = (f"the scene {setup.get('scene') or '?'} (hash {setup['hash']})"
+           if setup.get("hash") else "the paper's (Table 1 and each suite's scenes)")
+    skipped = summary.get("skipped") or {}
+    return f"Setup: {who}." + "".join(
+        f" Skipped, not passed: {name} ({s.get('reason', '')})." for name, s in skipped.items())
 
 
 def _suite(xc, name: str, suite: dict, roots) -> list:
