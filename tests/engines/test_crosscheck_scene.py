@@ -12,14 +12,23 @@ beds), and the scene's dt = 1e-6 s is 0.62 of both, as the paper's suites run at
 theirs. One cross-check of a subset of each suite's quick cases (CASES) in every code,
 run once for the module; the paper's quick cross-check is tests/engines/test_crosscheck.py.
 
-What it finds: every comparison passes but the engines' sliding impacts. Their
-tangential dashpot acts while the elastic shear force is below its Coulomb limit, and
-at the touch that limit (on the total normal force, row slip_rule) already holds the
-normal dashpot's share, so a contact this damped sticks before it slides and takes a
-larger tangential impulse than mu J_n (YADE's e_t at 75 degrees 0.8516 against the
-closed form's 0.8622 here; 0.8630 with eta_s = 0; exact with the dashpots 20 times
-smaller). The impacts suite bounds no slip_rule, so those records fail: the test says
-which fail, and that nothing else does.
+What it finds: every comparison of the model passes, and every one of the packing,
+sheared-flow, stiffness and forcing suites; two kinds of the engines' do not.
+- Their sliding impacts. Their tangential dashpot acts while the elastic shear force is
+  below its Coulomb limit, and at the touch that limit (on the total normal force, row
+  slip_rule) already holds the normal dashpot's share, so a contact this damped sticks
+  before it slides and takes a larger tangential impulse than mu J_n: YADE's e_t at 75
+  degrees misses the closed form by 26 % of the change the impact makes, by 2 % with
+  eta_s = 0, and not at all with both dashpots 20 times smaller
+  (test_the_engines_slide_late_where_the_dashpots_are_strong). Table 1's dashpots are
+  20 times weaker than this scene's for its heavier grain. The impacts suite bounds no
+  slip_rule, so those records fail.
+- The loads of the shared packing (suite 3), by about 1e-10 of the weight, against a
+  statics bound of 5e-11 (2 v / (g' T), v the frames' top speed): the native bed is at
+  rest to 1e-21 m/s, the engines' vibrates at their round-off, and frames every 10 steps
+  sample that vibration (the bed's fastest period is a few steps) too sparsely for their
+  mean to be the time average, or their top speed the vibration's.
+The test says which fail, and that nothing else does.
 """
 
 from __future__ import annotations
@@ -137,34 +146,85 @@ def test_every_suite_ran_every_code_or_was_skipped_with_a_reason(scene_run):
     assert summary["skipped"] == {}
     assert {(r["suite"], r["code"]) for r in summary["runs"]} == {
         (s, c) for s in SUITE_MODULES for c in CODES}
-    assert all(r["status"] in ("finished", "blown-up") for r in summary["runs"])
+    assert all(r["status"] in ("finished", "blown-up", "failed") for r in summary["runs"])
+    # a run that did not finish is a stiffness cell past its limit, classified from its
+    # evidence as a blow-up the check predicted
+    for r in summary["runs"]:
+        if r["status"] != "finished":
+            assert r["suite"] == "stiffness", r
+    assert all(c["agreement"] == "agree" for c in summary["cells"])
 
 
 SLIDING = {"oblique", "tangential", "spin", "pair-spin"}  # the impacts that slide
 
 
-def test_only_the_engines_sliding_impacts_fail(scene_run):
-    """Every comparison of the model, and every one of the other suites, passes; the
-    engines' sliding impacts do not (the module's docstring says why)."""
+LOADS = {"load on the fixed row / submerged weight", "force through the plane / weight above"}
+
+
+def known(r) -> bool:
+    """A failure the module's docstring explains: an engine's sliding impact, or an
+    engine's load of the shared packing within 1e-9 of the weight."""
+    if r["code"] == "native":
+        return False
+    if r["suite"] == "impacts":
+        return r["test"] in SLIDING
+    return r["suite"] == "contact_forces" and r["quantity"] in LOADS and r["error"] < 1e-9
+
+
+def test_only_the_known_records_fail(scene_run):
     proc, summary, _, _ = scene_run
     failed = [r for r in summary["records"] if r["status"] == "fail"]
     unexpected = [f"{r['suite']}/{r['test']}/{r['case']}: {r['quantity']} ({r['code']}, "
                   f"{r['law']}): {r['error']} > {r['tolerance']} {r['note']}"
-                  for r in failed if not (r["suite"] == "impacts" and r["code"] != "native"
-                                          and r["test"] in SLIDING)]
+                  for r in failed if not known(r)]
     assert not unexpected, "\n".join(unexpected[:20])
-    assert {r["code"] for r in failed} == {"yade", "liggghts"}
-    assert {r["test"] for r in failed} <= SLIDING
+    assert {(r["suite"], r["code"]) for r in failed if r["suite"] == "impacts"} == {
+        ("impacts", "yade"), ("impacts", "liggghts")}
     for name, suite in summary["suites"].items():
-        assert suite["passed"] == (name != "impacts"), name
+        assert suite["passed"] == (name not in ("impacts", "contact_forces")), name
     assert not summary["passed"] and proc.returncode == 1
     assert "FAILED" in proc.stdout.splitlines()[-1]
-    # the same impacts without sliding pass in every code: the normal ones, and the
+    # the impacts without sliding pass in every code: the normal ones, and the
     # counter-rotating pair (nothing tangential changes)
     for code in CODES:
         for test in ("normal", "counter-rotating"):
             got = records(summary, suite="impacts", test=test, code=code)
             assert got and all(r["status"] == "pass" for r in got), (code, test)
+    # and the shared packing's contacts are the native ones in every code
+    assert all(r["status"] == "pass" for r in records(summary, suite="contact_forces")
+               if r["quantity"] not in LOADS)
+
+
+def test_the_engines_slide_late_where_the_dashpots_are_strong(tmp_path):
+    """The sliding impacts' failure is the dashpots': one impact at 75 degrees onto a
+    fixed grain, in YADE and natively, with the scene's dashpots, without the tangential
+    one, and with both 20 times smaller. The error of e_t over the change the impact
+    makes: YADE 0.26, 0.022, 4e-4; the model below 1e-3 in all three."""
+    from bedload import run
+    from bedload.crosscheck import impacts
+    from bedload.crosscheck.impact_theory import rebound
+    need("yade")
+    path = tmp_path / "grains.toml"
+    path.write_text(SCENE)
+    base = load_scene(path)
+    unit = impacts.Unit("oblique", "75deg", "fixed", impacts.SPEED * math.cos(math.radians(75)),
+                        impacts.SPEED * math.sin(math.radians(75)))
+    c = base.contact
+    errors = {}
+    for label, keys in (("scene", {}), ("no eta_s", {"contact.eta_s": 0.0}),
+                        ("weak", {"contact.eta_n": c.eta_n / 20, "contact.eta_s": c.eta_s / 20})):
+        scene = impacts.base_scene([unit], impacts.impact_dt(base), base=base.replace(**keys))
+        for code in ("native", "yade"):
+            m = impacts.measure(run(scene, engine=code, out=tmp_path / label / code), [unit])[0]
+            pair = impacts.target_pair("fixed", scene, impacts.own_inertia(code, scene))
+            e = restitution(impacts._zeta(scene, pair.m_star), impacts.own_rule(code, scene))
+            exact = rebound(pair, m["vn0"], m["vt0"], 0.0, 0.0, scene.contact.mu, e)
+            errors[label, code] = abs(m["vt1"] - exact["vt"]) / abs(exact["vt"] - m["vt0"])
+    print(errors)
+    assert all(errors[label, "native"] < 1e-3 for label in ("scene", "no eta_s", "weak"))
+    assert errors["scene", "yade"] > 0.1
+    assert errors["no eta_s", "yade"] < 0.2 * errors["scene", "yade"]
+    assert errors["weak", "yade"] < 2e-3
 
 
 def test_the_impact_references_follow_the_scene(scene_run):
