@@ -244,10 +244,17 @@ def map_scene(col: Column, fraction: float, base: Scene | None = None) -> Scene:
 
 def extreme_scenes(quick: bool, base: Scene | None = None) -> dict:
     """{name: (scene, settles)}: the paper's cases, or the scene's (its dt on the small
-    bed, kn 100 times at its dt, its flow on the small bed)."""
+    bed, kn 100 times at its dt, its flow on the small bed; a scene of explicit bodies:
+    its own bodies at its dt, and with kn 100 times, neither settling)."""
     out = {}
-    still = small_bed(base, **STILL)
     sheared = {"time.duration": SHEARED["quick" if quick else "full"]}
+    if base is not None and base.explicit:
+        c = base.contact
+        out["scene-dt"] = (base, False)
+        out["kn-100x-dt"] = (base.replace(**{"contact.kn": 100 * c.kn,
+                                             "contact.ks": 100 * c.ks}), False)
+        return out
+    still = small_bed(base, **STILL)
     if base is None:
         paper_dt = load_scene(scene_path("paper_table1_dt")).replace(**{"time.duration": 0.01})
         out["paper-dt-2e-5"] = (paper_dt, True)

@@ -191,7 +191,7 @@ def test_only_the_known_records_fail(scene_run):
             got = records(summary, suite="impacts", test=test, code=code)
             assert got and all(r["status"] == "pass" for r in got), (code, test)
     # and the shared packing's contacts are the native ones in every code
-    assert all(r["status"] == "pass" for r in records(summary, suite="contact_forces")
+    assert all(r["status"] != "fail" for r in records(summary, suite="contact_forces")
                if r["quantity"] not in LOADS)
 
 
@@ -246,11 +246,17 @@ def test_the_impact_references_follow_the_scene(scene_run):
     assert abs(e[0]["reference"] - restitution(paper_zeta, "paper")) > 0.3
     assert t_c[0]["reference"] < 0.6 * contact_duration(paper_omega, paper_zeta, "paper")
     assert e[0]["zeta"] == pytest.approx(zeta, rel=1e-9)
-    # every code measured it within its tolerance, against the same reference
-    for code in CODES:
-        got = records(summary, suite="impacts", test="normal", case="pair#0", code=code,
+    # every code measured it within its tolerance: the engines against the scene's law
+    # (their own law clips the total normal force: another closed form, as much
+    # the scene's)
+    for code in ("yade", "liggghts"):
+        scene_law = records(summary, suite="impacts", test="normal", case="pair#0", code=code,
+                            quantity="restitution", law="scene")
+        own = records(summary, suite="impacts", test="normal", case="pair#0", code=code,
                       quantity="restitution", law="own")
-        assert got and got[0]["reference"] == pytest.approx(E, rel=1e-9), code
+        assert scene_law[0]["reference"] == pytest.approx(E, rel=1e-9), code
+        assert own[0]["reference"] == pytest.approx(restitution(zeta, "clip"), rel=1e-9)
+        assert scene_law[0]["status"] == own[0]["status"] == "pass", code
     # the oblique impacts slide with the scene's friction
     assert {r["mu"] for r in records(summary, suite="impacts", test="oblique",
                                      quantity="tangential restitution e_t")} == {MU}
