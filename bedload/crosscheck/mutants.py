@@ -148,7 +148,7 @@ def unchanged(summary: dict) -> str:
     """Why a mutant's run tested nothing ("" where it did): the setup skipped every suite
     it runs, or none of their scenes carries the mistake (a friction mutant on a scene
     without friction)."""
-    if not summary["suites"]:
+    if summary.get("skipped") and not summary.get("suites"):
         return "the setup skips its suites: " + "; ".join(
             f"{n}: {s['reason']}" for n, s in summary.get("skipped", {}).items())
     if summary.get("mutated_runs") == 0:
