@@ -153,7 +153,8 @@ def table(summary: dict) -> str:
     verdict = "PASSED" if summary["passed"] else "FAILED" if ran else "NOTHING RUN"
     lines.append(f"{counts['pass']} passed, {counts['fail']} failed, {counts['info']} "
                  f"shown; {verdict}"
-                 + (f" ({ran} suites; {len(skipped)} skipped, not passed: "
+                 + (f" ({ran} suite{'' if ran == 1 else 's'} ran; {len(skipped)} "
+                    f"skipped, not passed: "
                     f"{', '.join(skipped)})" if skipped else "")
                  + f" in {summary['wall_s']:.0f} s")
     return "\n".join(lines)

@@ -291,7 +291,7 @@ def test_a_scene_without_fluid_skips_the_sheared_suite(tmp_path):
     assert set(summary["suites"]) == {"stiffness"}  # the skipped suites are not passed
     assert summary["passed"] and proc.returncode == 0, proc.stdout + proc.stderr
     assert "skipped [sheared] (not passed): the scene has no fluid" in proc.stdout
-    assert "1 suites; 2 skipped, not passed: sheared, forcing" in proc.stdout
+    assert "PASSED (1 suite ran; 2 skipped, not passed: sheared, forcing)" in proc.stdout
     # a run of skipped suites alone passes nothing
     proc = bedload_cli("crosscheck", "--quick", "--scene", dry, "--engines", "native",
                        "sheared", "--out", tmp_path / "none")

@@ -136,7 +136,7 @@ def test_a_skipped_suite_is_not_passed():
     assert summary["setup"] == dict(scene="dry.toml", hash=DRY.hash, what="the scene dry.toml")
     table = output.table(summary)
     assert "skipped [sheared] (not passed): no fluid" in table
-    assert "PASSED (1 suites; 1 skipped, not passed: sheared)" in table
+    assert "PASSED (1 suite ran; 1 skipped, not passed: sheared)" in table
     nothing = output.summary(ctx, registry, {}, 1.0, version="x")
     assert not nothing["passed"] and "NOTHING RUN" in output.table(nothing)
     paper = output.summary(Context(out=Path("."), codes=("native",), quick=True,
