@@ -42,7 +42,7 @@ from .variants import variant
 
 NUMBER = 4
 NAME = "sheared"
-TITLE = "Sheared flow (one paper case in every code, compared bin by bin)"
+TITLE = "Sheared flow (the setup's flow in every code, compared bin by bin)"
 
 CASE = "paper_tau1.50"
 DT = 2e-6  # s: within every code's limit for the paper bed (bedload check: 3.65e-6 s)
