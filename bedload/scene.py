@@ -333,43 +333,28 @@ class Scene:
         the way to swap one of two keys that exclude each other (fluid.shields for
         fluid.shear_velocity), which setting the other alone would refuse."""
         data = self.to_dict()
-        for dotted, value in changes.items():
-            section, _, key = dotted.partition(".")
-            if section == "body" and not key:
-                data["body"] = [dataclasses.asdict(b) if isinstance(b, Body) else b
-                                for b in value or ()]
-                continue
-            if section in SECTIONS and not key:
-                names = ", ".join(f"{section}.{f.name}" for f in fields(SECTIONS[section]))
-                raise SceneError(f"scene key {dotted!r}: a key is SECTION.NAME ({names})")
-            if section not in SECTIONS:
-                raise SceneError(f"unknown scene key {dotted!r}"
-                                 f"{_suggest(section, list(SECTIONS) + ['body'])}")
-            if value is None:
-                valid = [f.name for f in fields(SECTIONS[section])]
-                if key not in valid:
-                    raise SceneError(f"unknown scene key {dotted!r}{_suggest(key, valid)}")
-                data[section].pop(key, None)
-                continue
-            data[section][key] = value
+        _change(data, changes)
         return Scene.from_dict(data)
 
     def with_bodies(self, bodies, **changes) -> "Scene":
-        """This scene's physics with explicit bodies in place of its bed (and `changes`):
-        the keys only a bed uses go back to their defaults, bed.columns too where
-        domain.width sets the width. A change to None unsets its key, as in `replace`."""
+        """This scene's physics with explicit bodies in place of its bed (and `changes`,
+        as in `replace`): the keys only a bed uses are unset, bed.columns too where
+        domain.width sets the width."""
         data = self.to_dict()
         for section, name in (k.split(".") for k in BED_ONLY_KEYS):
-            data[section][name] = _default(section, name)
-        data["body"] = [dataclasses.asdict(b) if isinstance(b, Body) else b for b in bodies]
-        for dotted, value in changes.items():
-            section, _, name = dotted.partition(".")
-            if value is None:
-                data[section].pop(name, None)
-            else:
-                data[section][name] = value
+            data[section].pop(name, None)
+        _change(data, {"body": bodies, **changes})
         if data["domain"]["width"] > 0:
-            data["bed"]["columns"] = _default("bed", "columns")
+            data["bed"].pop("columns", None)
+        return Scene.from_dict(data)
+
+    def without_bodies(self) -> "Scene":
+        """This scene's physics as a bed scene: an explicit-body scene loses its bodies
+        and the keys only they use (the inverse of `with_bodies`)."""
+        if not self.explicit:
+            return self
+        data = self.to_dict()
+        _change(data, {"body": None, **dict.fromkeys(BODY_ONLY_KEYS)})
         return Scene.from_dict(data)
 
     def save(self, path) -> Path:
@@ -627,9 +612,34 @@ class Inert:
     refused: bool
 
 
+def _change(data: dict, changes: dict) -> None:
+    """Apply dotted-key `changes` to a scene's `data` in place, each key checked; None
+    unsets a key (and `body` = None removes the bodies)."""
+    for dotted, value in changes.items():
+        section, _, key = dotted.partition(".")
+        if section == "body" and not key:
+            data["body"] = [dataclasses.asdict(b) if isinstance(b, Body) else b
+                            for b in value or ()]
+            continue
+        if section in SECTIONS and not key:
+            names = ", ".join(f"{section}.{f.name}" for f in fields(SECTIONS[section]))
+            raise SceneError(f"scene key {dotted!r}: a key is SECTION.NAME ({names})")
+        if section not in SECTIONS:
+            raise SceneError(f"unknown scene key {dotted!r}"
+                             f"{_suggest(section, list(SECTIONS) + ['body'])}")
+        if value is None:
+            valid = [f.name for f in fields(SECTIONS[section])]
+            if key not in valid:
+                raise SceneError(f"unknown scene key {dotted!r}{_suggest(key, valid)}")
+            data[section].pop(key, None)
+            continue
+        data[section][key] = value
+
+
 _FLUID_KEYS = tuple(f"fluid.{f.name}" for f in fields(Fluid) if f.name != "enabled")
 BED_ONLY_KEYS = ("bed.preparation", "bed.layers", "bed.fixed_row", "bed.jitter",
                  "time.packing", "fluid.origin_offset")
+BODY_ONLY_KEYS = ("domain.width", "fluid.origin")
 INERT = (
     Inert(BED_ONLY_KEYS, lambda s: s.explicit, "in an explicit-body scene, which builds no "
           "bed and has no packing stage (its flow origin is fluid.origin)", refused=True),

@@ -15,7 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..data import resolve_scene
-from ..scene import Scene, _default, load_scene
+from ..scene import Scene, load_scene
 from ..stability import verdict
 from .variants import VARIANTS, variant
 
@@ -65,23 +65,10 @@ def layers(base: Scene | None, size: int) -> int:
     return size if base is None else min(size, base.bed.layers)
 
 
-def as_bed(scene: Scene) -> Scene:
-    """The scene's physics as a bed scene: an explicit-body scene loses its bodies (and
-    the keys only they use), so that a suite can build a bed of its grains."""
-    if not scene.explicit:
-        return scene
-    data = scene.to_dict()
-    del data["body"]
-    for dotted in ("domain.width", "fluid.origin"):
-        section, name = dotted.split(".")
-        data[section][name] = _default(section, name)
-    return Scene.from_dict(data)
-
-
 def bed(base: Scene | None, **changes) -> Scene:
     """A bed of the setup's grains and contacts with `changes` (dotted keys; None unsets
     a key, as in Scene.replace)."""
-    return as_bed(physics(base)).replace(**changes)
+    return physics(base).without_bodies().replace(**changes)
 
 
 def still_bed(base: Scene | None, size: int, dt: float, **changes) -> Scene:
@@ -96,7 +83,7 @@ def bodies(base: Scene | None, placed, **changes) -> Scene:
     """An explicit-body scene of the setup's physics: the bodies `placed` and `changes`
     (dotted keys; None unsets a key, e.g. fluid.shields where fluid.shear_velocity sets
     the flow)."""
-    return as_bed(physics(base)).with_bodies(placed, **changes)
+    return physics(base).without_bodies().with_bodies(placed, **changes)
 
 
 def load(path) -> Scene:

@@ -317,7 +317,7 @@ def check_checkpoint(saved: dict, model: NativeModel, stages, path):
     finite("energy_guard", entry("energy_guard", (len(EnergyGuard.FIELDS),)), allow=("nan",))
     wall = entry("wall", ())
     finite("wall", wall)
-    if "compile" in saved:  # a checkpoint of an earlier version has none: resumed as 0
+    if "compile" in saved:  # optional: a checkpoint without it resumes with 0 s of compile
         finite("compile", entry("compile", ()))
     if model.turb is not None:
         for k, a in model.turb._asdict().items():

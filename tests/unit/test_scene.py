@@ -196,6 +196,24 @@ def test_replace_with_none_removes_the_bodies():
     assert scene.replace(**{"body": None}).body == ()
 
 
+def test_with_bodies_and_without_bodies_are_inverse():
+    """A bed scene given bodies and then losing them is the bed scene with the keys only
+    a bed uses unset; the keys of the change are checked like replace's."""
+    paper = shipped("paper_tau1.50")
+    placed = paper.with_bodies([Body(x=0.01, y=0.01)], **{"domain.width": 0.05,
+                                                           "fluid.origin": 0.002})
+    assert placed.domain.width == 0.05 and placed.bed.layers == Scene().bed.layers
+    back = placed.without_bodies()
+    assert back.body == () and back.domain.width == Scene().domain.width
+    assert back.fluid.origin == Scene().fluid.origin
+    unset = dict.fromkeys(("bed.layers", "bed.fixed_row", "bed.jitter", "time.packing",
+                           "fluid.origin_offset", "bed.preparation"))
+    assert back == paper.replace(**unset)
+    assert paper.without_bodies() is paper
+    with pytest.raises(SceneError, match=r"unknown scene key 'fluid.orign'"):
+        paper.with_bodies([Body(x=0.01, y=0.01)], **{"fluid.orign": 0.0})
+
+
 @pytest.mark.parametrize("fluid, gravity, flow", [
     ({"shields": 0.0}, 9.81, False),  # still water
     ({"shields": 0.5}, 9.81, True),
