@@ -6,11 +6,14 @@ force, which says whether the cap must bind at all."""
 
 from __future__ import annotations
 
+import copy
 import math
+import types
 
 import numpy as np
 import pytest
 
+from bedload.crosscheck.sheared import cap_binding
 from helpers import D, explicit_scene
 
 DT = 2e-7
@@ -93,3 +96,32 @@ def test_a_checkpoint_with_a_negative_tally_is_refused():
     saved["cap_tally"] = -np.ones_like(model.tally)
     with pytest.raises(RunDirError, match="cap_tally is negative"):
         check_checkpoint(saved, model, stages_of(scene), "ckpt")
+
+
+def test_the_sheared_suite_reads_the_tally_and_a_wrong_one_changes_its_table(run_scene):
+    """crosscheck's cap_binding gives the sheared suite's table the tally's shares; the
+    mutants (the tally removed, moved to the packing stage, or that of a run whose cap
+    never binds) each change the table."""
+    probe = impact(run_scene, **{"contact.en_max": math.inf})[3]
+    cap = 0.5 * peak_spring(probe)
+    res = run_scene(impact(run_scene, **{"contact.en_max": cap})[3])
+    caps = res.meta["stages"]["sheared"]["caps"]
+    at_cap = int((res.contacts["e_n"] >= cap * (1 - 1e-12)).sum())
+    table = cap_binding(res)
+    assert table == {"cap_n_binding": pytest.approx(at_cap / caps["contact_steps"]),
+                     "cap_s_binding": 0.0, "capped_contacts": 1.0}
+
+    def mutant(change):
+        meta = copy.deepcopy(res.meta)
+        change(meta["stages"])
+        return cap_binding(types.SimpleNamespace(meta=meta))
+
+    removed = mutant(lambda st: st["sheared"].pop("caps"))
+    moved = mutant(lambda st: st.setdefault("packing", {})
+                   .update(caps=st["sheared"].pop("caps")))
+    for wrong in (removed, moved):
+        assert all(math.isnan(v) for v in wrong.values())
+    above = impact(run_scene, **{"contact.en_max": 2 * peak_spring(probe)})[3]
+    never = cap_binding(run_scene(above))
+    assert never["cap_n_binding"] == 0.0 != table["cap_n_binding"]
+    assert never["capped_contacts"] == 0.0
