@@ -24,9 +24,8 @@ import pandas as pd
 from ..constants import HEX_LAYER, KS_OVER_Z0
 from ..results import Result, atomic_write, atomic_write_json
 from . import bed as bed_module
-from . import claims as claims_module
-from . import collisions, modes, profiles
-from .claims import LAYER_WINDOW
+from . import claims, collisions, modes, profiles, quantities
+from .quantities import LAYER_WINDOW
 from .sampling import BIN_WIDTH, Grid, Sample
 from .stats import choose_blocks, jackknife_table
 from .transport import transport
@@ -61,14 +60,14 @@ class Analysis:
         self.sums = dict(profiles.profile_sums(sample, self.blocks),
                          **modes.mode_sums(sample, self.trajectories, self.blocks),
                          **collisions.collision_sums(sample, started, self.blocks),
-                         **claims_module.snapshot_sums(sample, self.blocks),
-                         **claims_module.exchange_sums(sample, self.trajectories, self.blocks),
+                         **quantities.snapshot_sums(sample, self.blocks),
+                         **quantities.exchange_sums(sample, self.trajectories, self.blocks),
                          area_layer=sample.area_sums(self.layer_grid, self.blocks))
         self.profiles = self._profiles()
         self.layers = self._layers()
         self.collisions = self._collisions()
-        self.measurements = claims_module.measure(self)
-        self.claims = claims_module.evaluate(self.measurements)
+        self.measurements = quantities.measure(self)
+        self.claims = claims.evaluate(self.measurements)
         self.bed = bed_module.measure_result(result)
 
     @property

@@ -5,13 +5,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from bedload.analysis import claims, formulas
+from bedload.analysis import claims, formulas, quantities
 
 
 def test_every_claim_names_a_measured_quantity_and_quotes_the_paper():
     table = claims.table()
     assert table["id"].is_unique and len(table) >= 40
-    assert set(table["quantity"]) <= set(claims.QUANTITIES)
+    assert set(table["quantity"]) <= set(quantities.QUANTITIES)
     assert set(table["comparison"]) <= {"approx", "greater", "less", "increasing", "decreasing"}
     assert table["sentence"].str.len().min() > 40
 

@@ -4,7 +4,7 @@ holds and one, differing in the one feature the claim reads, on which it must no
 The beds are per-bin sums of a time window (what bedload.analysis.pipeline accumulates)
 built from profiles in y/d, split into two blocks that differ by a percent so that every
 quantity has an error; they go through the real column functions, the real
-`claims.measure` and `claims.evaluate`. A claim classed "built into the model" keeps
+`quantities.measure` and `claims.evaluate`. A claim classed "built into the model" keeps
 that verdict on both beds, and its measured verdict follows the bed.
 """
 
@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from bedload.analysis import claims, formulas
+from bedload.analysis import claims, formulas, quantities
 from bedload.analysis.modes import MODES, ModeRules
 from bedload.analysis.pipeline import Analysis
 from bedload.analysis.sampling import Grid
@@ -151,7 +151,7 @@ def analysis_of(b: Bed) -> Analysis:
 
 def judge(claim_id: str, beds: dict) -> pd.Series:
     """The claim's row of claims.csv judged on beds {tau*: Bed}."""
-    measured = pd.concat([claims.measure(analysis_of(replace(b, shields=tau)))
+    measured = pd.concat([quantities.measure(analysis_of(replace(b, shields=tau)))
                           for tau, b in beds.items()], ignore_index=True)
     row = claims.evaluate(measured, TABLE[TABLE["id"] == claim_id])
     assert len(row) == 1, f"{claim_id} was not judged on {sorted(beds)}"
@@ -282,7 +282,7 @@ def test_only_what_the_model_fixes_is_built_into_it():
 def test_an_exact_zero_is_no_edge_read_off_the_bins():
     """Nothing moves below the origin: the depth is 0 with no error, and "greater than 0"
     does not hold (bin quantisation added to the zero, the mutant, gives "undecided")."""
-    m = claims.measure(analysis_of(replace(B, y_move=0.5)))
+    m = quantities.measure(analysis_of(replace(B, y_move=0.5)))
     depth = m.set_index("quantity").loc["nonzero_velocity_depth"]
     assert depth["value"] == 0.0 and depth["err"] == 0.0
 
