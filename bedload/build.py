@@ -1,6 +1,7 @@
 """Initial particle placement, shared by every engine so that all start from the same bodies.
 
-Bed scenes: a fixed row of `columns` grains resting on y = 0 (centres at d/2), then
+Bed scenes: a fixed row of `columns` grains resting on y = 0 (centres at d/2, or raised
+at random by multiples of d/12 where bed.fixed_heights = "random"), then
 columns x layers - 1 loose grains placed as `bed.preparation` says (docs/model.md, "Bed
 and packing"). "lattice": `layers` loose rows, staggered by d/2, the top one holding
 columns - 1 grains. Rows are spaced d (1 + 2 jitter) + a small gap apart so that the
@@ -18,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .constants import DEPOSITION_COLUMN, ROW_GAP
+from .constants import DEPOSITION_COLUMN, FIXED_HEIGHT_STEPS, ROW_GAP
 from .scene import Body, Scene
 
 
@@ -50,14 +51,14 @@ def _bed(scene: Scene) -> Bodies:
     xs, ys, fixed = [], [], []
     if bed.fixed_row:
         xs += list((np.arange(bed.columns) + 0.5) * width / bed.columns)
-        ys += [0.5 * d] * bed.columns
+        ys += list(0.5 * d + _lifts(scene, rng))
         fixed += [True] * bed.columns
     if bed.preparation == "deposition":
         x, y = _rained(scene, rng)
         return _bodies(np.concatenate([xs, x]), np.concatenate([ys, y]),
                        np.concatenate([fixed, np.zeros(x.size, bool)]))
     dy = d * (1.0 + 2.0 * bed.jitter + ROW_GAP)
-    y_first = 0.5 * d + (dy if bed.fixed_row else 0.0)
+    y_first = 0.5 * d + (dy + scene.fixed_lift if bed.fixed_row else 0.0)
     for layer in range(bed.layers):
         n = bed.columns - 1 if layer == bed.layers - 1 else bed.columns
         spacing = width / n
@@ -70,6 +71,16 @@ def _bed(scene: Scene) -> Bodies:
         ys += list(y)
         fixed += [False] * n
     return _bodies(np.array(xs), np.array(ys), np.array(fixed, dtype=bool))
+
+
+def _lifts(scene: Scene, rng) -> np.ndarray:
+    """How far each fixed grain's centre lies above d/2: nothing for a level row; for
+    bed.fixed_heights = "random", k d / FIXED_HEIGHT_STEPS with k uniform in
+    0 .. FIXED_HEIGHT_STEPS - 1 (grains side by side at spacing d never overlap)."""
+    n, d = scene.bed.columns, scene.particles.diameter
+    if scene.bed.fixed_heights == "level":
+        return np.zeros(n)
+    return rng.integers(0, FIXED_HEIGHT_STEPS, n) * d / FIXED_HEIGHT_STEPS
 
 
 def _bodies(x, y, fixed) -> Bodies:
@@ -85,9 +96,10 @@ TRIES = 10_000  # draws per grain at most: the column is sparse enough to need a
 
 def deposition_column(scene: Scene) -> tuple[float, float]:
     """(lowest, highest) centre elevation a rained grain may start at: clear of the
-    fixed row (a deposition has one: scene.py), DEPOSITION_COLUMN x layers d up."""
+    fixed row at its highest (a deposition has one: scene.py), DEPOSITION_COLUMN x layers
+    d up."""
     d = scene.particles.diameter
-    low = 0.5 * d + d * (1.0 + ROW_GAP)
+    low = 0.5 * d + scene.fixed_lift + d * (1.0 + ROW_GAP)
     return low, low + DEPOSITION_COLUMN * scene.bed.layers * d
 
 

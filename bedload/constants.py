@@ -52,6 +52,10 @@ MAX_JITTER = 0.25  # d: largest initial displacement; keeps the lattice rows apa
 # new contact takes up exactly (e_n = kn overlap); a larger start overlap is a mistake
 OVERLAP_TOLERANCE = 1e-4
 ROW_GAP = 0.01  # d between the rows of the initial lattice, on top of the jitter margin
+# bed.fixed_heights = "random": each fixed grain's centre raised by k d / FIXED_HEIGHT_STEPS,
+# k drawn uniformly from 0 .. FIXED_HEIGHT_STEPS - 1, as the bottom of Frey's (2014)
+# quasi-2-D flume (6 mm beads glued at random heights from 0 to 11/12 d in steps of d/12)
+FIXED_HEIGHT_STEPS = 12
 
 # -- bed preparation by deposition (docs/model.md, "Bed and packing") --------------------
 # 1: height of the column the grains are rained from, over the lattice bed's layers d:

@@ -21,8 +21,8 @@ from typing import Union
 
 import tomli_w
 
-from .constants import (A2, A3, DEPOSITION_COLUMN, DEPOSITION_SETTLE, MAX_JITTER,
-                        OVERLAP_TOLERANCE)
+from .constants import (A2, A3, DEPOSITION_COLUMN, DEPOSITION_SETTLE, FIXED_HEIGHT_STEPS,
+                        MAX_JITTER, OVERLAP_TOLERANCE)
 from .errors import SceneError
 from .geometry import close_pairs
 
@@ -84,6 +84,12 @@ class Bed:
     layers: int = key(14, "", "loose layers; the top one holds columns - 1 grains (a "
                       "deposition rains as many grains)", low=1, high=10**7)
     fixed_row: bool = key(True, "", "a fixed row of grains at the bottom (the rough bed)")
+    fixed_heights: str = key("level", "", "the fixed row's centres: \"level\" all at d/2; "
+                             "\"random\" each raised by a random multiple of "
+                             f"d/{FIXED_HEIGHT_STEPS} from 0 to "
+                             f"{FIXED_HEIGHT_STEPS - 1}/{FIXED_HEIGHT_STEPS} d (a bottom "
+                             "that no lattice fits, as Frey's 2014 flume)",
+                             choices=("level", "random"))
     jitter: float = key(0.05, "d", "initial random displacement of the loose grains",
                         low=0.0, high=MAX_JITTER)
 
@@ -368,15 +374,24 @@ class Scene:
     @functools.cached_property
     def hash(self) -> str:
         """Short hash of the resolved scene: names what made a result or a generated file.
-        bed.preparation is left out of it where it is "lattice", so that a scene keeps
-        the hash it had before the key existed (a sweep's finished runs and a run to
-        resume are found by it)."""
+        A key of HASH_OMITS at its default is left out of it, so that a scene keeps the
+        hash it had before the key existed (a sweep's finished runs and a run to resume
+        are found by it)."""
         data = self.to_dict()
-        if self.bed.preparation == "lattice":
-            del data["bed"]["preparation"]
+        for dotted in HASH_OMITS:
+            section, name = dotted.split(".")
+            if data[section].get(name) == _default(section, name):
+                del data[section][name]
         return hashlib.sha256(tomli_w.dumps(data).encode()).hexdigest()[:16]
 
     # -- derived quantities (docs/model.md) ----------------------------------------------
+    @property
+    def fixed_lift(self) -> float:
+        """The highest a fixed grain's centre may lie above d/2 (m)."""
+        if self.explicit or self.bed.fixed_heights == "level":
+            return 0.0
+        return (FIXED_HEIGHT_STEPS - 1) / FIXED_HEIGHT_STEPS * self.particles.diameter
+
     @property
     def explicit(self) -> bool:
         return bool(self.body)
@@ -637,8 +652,10 @@ def _change(data: dict, changes: dict) -> None:
 
 
 _FLUID_KEYS = tuple(f"fluid.{f.name}" for f in fields(Fluid) if f.name != "enabled")
-BED_ONLY_KEYS = ("bed.preparation", "bed.layers", "bed.fixed_row", "bed.jitter",
-                 "time.packing", "fluid.origin_offset")
+BED_ONLY_KEYS = ("bed.preparation", "bed.layers", "bed.fixed_row", "bed.fixed_heights",
+                 "bed.jitter", "time.packing", "fluid.origin_offset")
+# keys added after results were named by Scene.hash: left out of it at their default
+HASH_OMITS = ("bed.preparation", "bed.fixed_heights")
 BODY_ONLY_KEYS = ("domain.width", "fluid.origin")
 INERT = (
     Inert(BED_ONLY_KEYS, lambda s: s.explicit, "in an explicit-body scene, which builds no "
@@ -646,6 +663,8 @@ INERT = (
     Inert(("bed.jitter",), lambda s: not s.explicit and s.bed.preparation != "lattice",
           "with bed.preparation = \"deposition\", whose grains start at random positions, "
           "not on a lattice to displace", refused=True),
+    Inert(("bed.fixed_heights",), lambda s: not s.explicit and not s.bed.fixed_row,
+          "with bed.fixed_row = false (no fixed row to raise)", refused=True),
     Inert(("bed.columns",), lambda s: s.explicit and s.domain.width > 0,
           "in an explicit-body scene with domain.width > 0 (that sets the width)", refused=True),
     Inert(("fluid.origin",), lambda s: not s.explicit,

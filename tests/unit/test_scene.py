@@ -128,6 +128,8 @@ NO_FLUID = {"fluid": {"enabled": False}, "turbulence": {"enabled": False}}
      "bed.columns", ()),
     ({"fluid": {"origin": 0.01}}, "fluid.origin", ()),
     ({"body": BODY, **NO_FLUID, "bed": {"preparation": "deposition"}}, "bed.preparation", ()),
+    ({"body": BODY, **NO_FLUID, "bed": {"fixed_heights": "random"}}, "bed.fixed_heights", ()),
+    ({"bed": {"fixed_row": False, "fixed_heights": "random"}}, "bed.fixed_heights", ()),
     ({"bed": {"preparation": "deposition", "jitter": 0.1}, "time": {"packing": 1.0}},
      "'bed.jitter' = 0.1 has no effect with bed.preparation = \"deposition\"", ()),
     ({"bed": {"preparation": "deposition", "jitter": 0.05}, "time": {"packing": 1.0}}, None,
@@ -164,13 +166,18 @@ def test_shear_velocity_scene_saves_without_shields(tmp_path):
         scene.replace(**{"fluid.shields": 1.0})
 
 
-def test_a_lattice_bed_keeps_the_hash_it_had_before_preparation_was_a_key(tmp_path):
-    """bed.preparation = "lattice" (the default) is left out of the hash, so a scene
-    keeps the hash it had before the key existed: that of its TOML without the key."""
+def test_a_lattice_bed_keeps_the_hash_it_had_before_its_newer_keys(tmp_path):
+    """bed.preparation = "lattice" and bed.fixed_heights = "level" (the defaults) are
+    left out of the hash, so a scene keeps the hash it had before the keys existed: that
+    of its TOML without them."""
     lattice = shipped("paper_tau1.50")
-    assert 'preparation = "lattice"' in lattice.to_toml()
-    before = lattice.to_toml().replace('preparation = "lattice"\n', "")
+    before = lattice.to_toml()
+    for line in ('preparation = "lattice"\n', 'fixed_heights = "level"\n'):
+        assert line in before
+        before = before.replace(line, "")
     assert lattice.hash == hashlib.sha256(before.encode()).hexdigest()[:16]
+    raised = lattice.replace(**{"bed.fixed_heights": "random"})
+    assert raised.hash != lattice.hash
     rained = lattice.replace(**{"bed.preparation": "deposition", "time.packing": 1.0})
     assert 'preparation = "deposition"' in rained.to_toml() and rained.hash != lattice.hash
     assert bedload.load_scene(rained.save(tmp_path / "s.toml")) == rained

@@ -64,6 +64,31 @@ def test_a_deposition_is_less_ordered_than_the_lattice(paper_beds):
     assert rained["solid_fraction_bulk"] < lattice["solid_fraction_bulk"] - 0.02
 
 
+def test_a_deposition_on_a_bottom_of_random_heights_escapes_the_crystal(run_scene_session):
+    """On a fixed row raised at random (bed.fixed_heights = "random") every seed's
+    deposition of the paper's bed is disordered: mean |psi_6| 0.848, 0.667, 0.584 and
+    30, 22, 7 % of its grains crystalline (seeds 1-3), where the level row's give 0.932,
+    1.000, 0.846. The lattice on the same bottom still packs nearly a crystal (0.957,
+    0.910, 0.906): its rows are laid before the bottom can disturb them."""
+    for seed in (1, 2, 3):
+        keys = {"run.seed": seed, "bed.fixed_heights": "random"}
+        result = run_scene_session(still_bed("deposition", **keys))
+        rained = bed.measure_result(result).record
+        assert result.meta["packing"]["at_rest"], seed
+        assert rained["psi6_mean"] < 0.9 and rained["crystalline_fraction"] < 0.4, seed
+
+
+def test_a_bottom_of_random_heights_is_a_random_multiple_of_d_over_12():
+    scene = still_bed("deposition", **{"bed.fixed_heights": "random"})
+    b, level = initial_bodies(scene), initial_bodies(still_bed("deposition"))
+    lift = (b.y[b.fixed] - 0.5 * D) / (D / 12)
+    assert np.allclose(lift, np.round(lift)) and lift.min() >= 0 and lift.max() <= 11
+    assert len(set(np.round(lift))) > 1 and np.array_equal(b.x[b.fixed], level.x[level.fixed])
+    low, _ = deposition_column(scene)
+    assert low >= b.y[b.fixed].max() + D  # the column starts clear of the highest
+    assert not len(close_pairs(b.x, b.y, scene.width, D * (1 - 1e-9)))
+
+
 def test_a_deposition_comes_to_rest_within_its_least_packing(paper_beds):
     """The paper's bed rained from a column 42 d tall, packed for the least time the
     scene check allows (0.974 s): at rest by 0.57 s."""
@@ -97,7 +122,9 @@ SURVEY = (
        ("deposition", {"contact.mu": 0.0}),
        ("deposition", {"fluid.enabled": False, "turbulence.enabled": False, "bed.layers": 4}),
        ("deposition", {"fluid.enabled": False, "turbulence.enabled": False}),
-       ("lattice", {}), ("lattice", {"domain.width": 5.5 * D})])
+       ("deposition", {"bed.fixed_heights": "random"}),
+       ("lattice", {}), ("lattice", {"domain.width": 5.5 * D}),
+       ("lattice", {"bed.fixed_heights": "random"})])
 SEEDS = (1, 2, 3)
 MEASURES = ("psi6_mean", "crystalline_fraction", "coordination", "solid_fraction_bulk",
             "roughness_d", "exposure_mean")
