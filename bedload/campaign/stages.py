@@ -15,6 +15,8 @@ finished.
     OUT/work_precision/    work_precision.csv
     OUT/sensitivity/NAME/  each variant's `bedload sweep` of the paper's cases ("paper":
                            the cases themselves)
+    OUT/threshold/         the threshold stage: BED/tauT/ its sweeps, threshold.csv q*
+                           against tau* of each bed, thresholds.csv each bed's threshold
     OUT/sweep/NAME/        each `bedload sweep` of the campaign; the first seed's runs
                            analysed again over shorter windows (RUN/window-Ts/)
     OUT/crosscheck/, OUT/bench.json   what those commands wrote
@@ -40,11 +42,13 @@ import pandas as pd
 
 from .. import data
 from ..analysis import analyze, write
+from ..analysis.threshold import Q_REF, d_star, shields_curve, threshold
 from ..crosscheck.context import Job, execute
 from ..crosscheck.stiffness import agreement, observe, time_limit
 from ..errors import BedloadError, ReportError, SceneError
 from ..report.build import build_report
-from ..report.inputs import CAMPAIGN, EXTREMES, EXTREMES_COLUMNS, SCENES
+from ..report.inputs import (CAMPAIGN, EXTREMES, EXTREMES_COLUMNS, SCENES, THRESHOLD,
+                             THRESHOLDS, THRESHOLDS_COLUMNS)
 from ..report.provenance import machine, source
 from ..report.sections import crosscode, number
 from ..results import atomic_write, atomic_write_json, open_result
@@ -53,8 +57,8 @@ from ..stability import verdict
 from . import work_precision as wp
 
 CAMPAIGN_FILE = files("bedload") / "validation" / "campaign.toml"
-STAGES = ("stability", "work-precision", "bench", "sweep", "sensitivity", "crosscheck",
-          "mutants")
+STAGES = ("stability", "work-precision", "bench", "sweep", "sensitivity", "threshold",
+          "crosscheck", "mutants")
 
 
 def load_campaign(path=None, quick: bool = False) -> dict:
@@ -347,9 +351,58 @@ def stage_sensitivity(config, out: Path, progress):
     return _sweeps(tables, out, "sensitivity", config, progress)
 
 
+def stage_threshold(config, out: Path, progress):
+    """The threshold of motion on each bed of [[threshold.bed]]: a native `bedload sweep`
+    of the case at each tau* of `shields` into OUT/threshold/BED/tauT, then q* against
+    tau* (OUT/threshold/threshold.csv) and each bed's threshold with its error
+    (OUT/threshold/thresholds.csv: bedload.analysis.threshold, beside the Shields curve
+    at the grains' D*)."""
+    t = config["threshold"]
+    common = {k: t[k] for k in ("seeds", "duration", "jobs", "packing") if k in t}
+    beds = t.get("bed", [{"name": "lattice", "set": {}}])
+    tables = [dict(common, name=f"{_slug(b['name'])}/tau{tau:.3f}", cases=[t["case"]],
+                   engines=["native"], set={**b.get("set", {}), "fluid.shields": tau})
+              for b in beds for tau in t["shields"]]
+    status, note, commands = _sweeps(tables, out, "threshold", config, progress)
+    (out / "threshold").mkdir(parents=True, exist_ok=True)
+    rates, found = threshold_tables(out / "threshold", beds, t["shields"], t["case"],
+                                    t.get("q_ref", Q_REF))
+    for name, table in ((THRESHOLD, rates), (THRESHOLDS, found)):
+        atomic_write(out / "threshold" / name,
+                     lambda fh, t=table: fh.write(t.to_csv(index=False).encode()))
+    return status, note, f"{len(tables)} sweeps: " + commands.split(" && ")[0] + " ..."
+
+
+def threshold_tables(root: Path, beds, shields, case: str, q_ref: float):
+    """(q* of each bed and tau*, each bed's threshold) from the sweeps under root."""
+    rows = []
+    for b in beds:
+        for tau in shields:
+            path = root / _slug(b["name"]) / f"tau{tau:.3f}" / "transport.csv"
+            try:
+                q = pd.read_csv(path).iloc[0]
+            except (OSError, ValueError, IndexError):
+                continue  # that sweep did not finish: the bed's curve lacks the point
+            rows.append(dict(bed=b["name"], shields=float(tau), seeds=int(q["seeds"]),
+                             q_star=float(q["q_star"]), q_star_err=float(q["q_star_err"]),
+                             non_stationary_seeds=q.get("non_stationary_seeds", "")))
+    rates = pd.DataFrame(rows, columns=["bed", "shields", "seeds", "q_star", "q_star_err",
+                                        "non_stationary_seeds"])
+    scene = load_scene(data.scene_path(case))
+    dstar = d_star(scene.particles.diameter, scene.specific_gravity, scene.run.gravity,
+                   scene.fluid.viscosity)
+    found = []
+    for name, g in rates.groupby("bed", sort=False):
+        found.append(dict(bed=name, **threshold(g["shields"], g["q_star"], g["q_star_err"],
+                                                q_ref), d_star=dstar,
+                          shields_curve=shields_curve(dstar)))
+    return rates, pd.DataFrame(found, columns=list(THRESHOLDS_COLUMNS))
+
+
 RUNNERS = {"stability": stage_stability, "work-precision": stage_work_precision,
            "bench": stage_bench, "sweep": stage_sweep, "sensitivity": stage_sensitivity,
-           "crosscheck": stage_crosscheck, "mutants": stage_mutants}
+           "threshold": stage_threshold, "crosscheck": stage_crosscheck,
+           "mutants": stage_mutants}
 
 
 def validate(out, campaign=None, quick: bool = False, only=None, progress=print) -> Path:

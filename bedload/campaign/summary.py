@@ -11,6 +11,8 @@ writes into DEST (validation/README.md, "The committed summary"):
     crosscheck/suites.json                         its summary.json without the records,
                                                    cells and runs (the tables above)
     mutants/mutants.json, mutants/mutants.csv      the mutation score (stage mutants)
+    threshold/threshold.csv, thresholds.csv        q* against tau* of each bed, and its
+                                                   threshold of motion (stage threshold)
     sweep-NAME/transport.csv, sweep_claims.csv     each sweep's tables
     sensitivity.csv                                q* of each sensitivity variant and case,
                                                    its change from the paper's case
@@ -35,7 +37,8 @@ from ..results import atomic_write
 PACKAGE = Path(__file__).resolve().parents[1]
 COPIED = ("campaign.json", "extremes.csv", "bench.json", "crosscheck/cells.csv",
           "crosscheck/records.csv", "crosscheck/stiffness/boundary.csv",
-          "mutants/mutants.json", "mutants/mutants.csv")
+          "mutants/mutants.json", "mutants/mutants.csv", "threshold/threshold.csv",
+          "threshold/thresholds.csv")
 TABLES_OF_THE_SUMMARY = ("records", "cells", "runs")
 SWEEP_TABLES = ("transport.csv", "sweep_claims.csv")
 SENSITIVITY_COLUMNS = ("engine", "case", "shields", "seeds", "q_star", "q_star_err",

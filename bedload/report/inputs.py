@@ -57,6 +57,11 @@ WORK_PRECISION_COLUMNS = ("case", "quantity", "code", "dt", "wall_s", "error", "
 EXTREMES = "extremes.csv"
 EXTREMES_COLUMNS = ("case", "code", "kn", "dt", "dt_crit", "predicted", "observed", "agreement",
                     "reason")
+THRESHOLD = "threshold.csv"  # the threshold stage: q* of each bed and tau*
+THRESHOLD_COLUMNS = ("bed", "shields", "seeds", "q_star", "q_star_err")
+THRESHOLDS = "thresholds.csv"  # ... and each bed's threshold (bedload.analysis.threshold)
+THRESHOLDS_COLUMNS = ("bed", "tau_c", "err", "below", "above", "q_ref", "draws",
+                      "undefined_draws", "d_star", "shields_curve")
 CAMPAIGN = "campaign.json"
 DEFAULT_ANALYSIS = "analysis"  # RUN_DIR/analysis: where `bedload analyze` writes
 CROSSCHECK_RUNS = "runs"  # a cross-check's run directories, beside its summary.json
@@ -138,6 +143,8 @@ class Inputs:
     bench: list = field(default_factory=list)  # records of bedload bench --json
     work_precision: pd.DataFrame | None = None
     extremes: pd.DataFrame | None = None
+    threshold: pd.DataFrame | None = None  # q* against tau* of each bed
+    thresholds: pd.DataFrame | None = None  # each bed's threshold of motion
     scenes: dict = field(default_factory=dict)  # name -> Scene, from campaigns' scenes/
     campaigns: list = field(default_factory=list)  # (dir, campaign.json dict)
     problems: list = field(default_factory=list)  # inputs that break the contract
@@ -148,7 +155,7 @@ class Inputs:
                     or self.bench
                     or self.campaigns
                     or self.sweeps or self.work_precision is not None
-                    or self.extremes is not None)
+                    or self.extremes is not None or self.thresholds is not None)
 
     @property
     def cells(self) -> pd.DataFrame | None:
@@ -222,6 +229,11 @@ def _read_dir(here: Path, files: set, found: Inputs, analyses: list) -> bool:
                                        _csv(here / WORK_PRECISION, WORK_PRECISION_COLUMNS, found))
     if EXTREMES in files:
         found.extremes = _concat(found.extremes, _csv(here / EXTREMES, EXTREMES_COLUMNS, found))
+    if THRESHOLDS in files and THRESHOLD in files:
+        found.threshold = _concat(found.threshold, _csv(here / THRESHOLD, THRESHOLD_COLUMNS,
+                                                        found))
+        found.thresholds = _concat(found.thresholds, _csv(here / THRESHOLDS,
+                                                          THRESHOLDS_COLUMNS, found))
     if CAMPAIGN in files:
         record = _json(here / CAMPAIGN, found)
         if isinstance(record, dict):

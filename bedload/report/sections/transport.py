@@ -4,7 +4,8 @@ empirical formulas (bedload.analysis.formulas); and its sensitivity to the model
 choices the paper leaves open (the scene keys a variant changes: the spring caps, the
 inertia, the flow origin offset, the exposure, the turbulence renewal time), each
 against the paper's case at the same tau*, with its trend in tau* and the model-form band
-of q* the changes give. A seed mean's error is the larger of the
+of q* the changes give; and the threshold of motion on each bed (the threshold stage). A
+seed mean's error is the larger of the
 runs' errors propagated and the seeds' spread over sqrt(n) (bedload.analysis.stats); beside
 q* stands each window's stationarity test (transport.json's `stationary`, `drift_z`)."""
 
@@ -63,6 +64,7 @@ def build(inputs) -> Section:
     else:
         section.add(*_rate_figure([r for r in runs if not variant_of(r.scene)]))
     section.add(*_sensitivity(runs))
+    section.add(*_threshold(inputs))
     return section
 
 
@@ -202,6 +204,46 @@ def _band(changes) -> Table:
                   "band relative", "largest change of each choice"], rows,
                  "The model-form uncertainty of q*: of each modelling choice the largest "
                  "change among its alternatives, the choices combined in quadrature")
+
+
+def _threshold(inputs) -> list:
+    """q* against tau* near the threshold of motion on each bed (the threshold stage), and
+    each bed's threshold (bedload.analysis.threshold) beside the Shields curve."""
+    rates, found = inputs.threshold, inputs.thresholds
+    if found is None or rates is None:
+        return [Missing("q* against tau* from 0.02 to 0.3 on each bed, and its threshold of "
+                        "motion", "bedload validate --only threshold")]
+    fig, (ax,) = panels(1, width=6.0, height=4.0)
+    for k, (bed, g) in enumerate(rates.groupby("bed", sort=False)):
+        g = g.sort_values("shields")
+        # q* <= 0 (nothing moved) is drawn at the axis' floor
+        ax.errorbar(g["shields"], np.maximum(g["q_star"], 1e-5), yerr=g["q_star_err"],
+                    marker="os^v"[k % 4], ms=4, capsize=3, label=bed)
+    for row in found.itertuples():
+        if math.isfinite(row.tau_c):
+            ax.axvline(row.tau_c, color="0.4", lw=0.8, ls="--")
+    q_ref = float(found["q_ref"].iloc[0])
+    ax.axhline(q_ref, color="0.5", lw=0.8, ls=":", label=f"q* = {q_ref:g} (the reference)")
+    ax.axvline(float(found["shields_curve"].iloc[0]), color="tab:red", lw=0.9,
+               label="Shields curve (Soulsby & Whitehouse 1997)")
+    ax.set(yscale="log", ylim=(1e-5, None), xlabel="tau*", ylabel="q*",
+           title="The threshold of motion")
+    ax.legend(fontsize=6)
+    table = [[row.bed, pm(row.tau_c, row.err), f"{num(row.below, 3)} .. {num(row.above, 3)}",
+              num(row.q_ref), num(row.d_star, 3), num(row.shields_curve, 3),
+              num(row.tau_c / row.shields_curve, 3)] for row in found.itertuples()]
+    points = [[r.bed, num(r.shields, 3), int(r.seeds), pm(r.q_star, r.q_star_err)]
+              for r in rates.itertuples()]
+    return [embed(fig, "q* against tau* on each bed near the threshold (seed means with "
+                       "their errors; q* at or below zero drawn at 1e-5), the reference rate "
+                       "and each bed's threshold (dashed)"),
+            Table(["bed", "tau*_c (model)", "between tau*", "q* reference", "D*",
+                   "tau*_c (Shields curve)", "model / curve"], table,
+                  "The threshold of motion: the tau* at which q* reaches the reference "
+                  "rate (bedload.analysis.threshold), its error from the seeds' errors, "
+                  "against the Soulsby & Whitehouse (1997) fit of the Shields curve at D*"),
+            Table(["bed", "tau*", "seeds", "q*"], points,
+                  "q* of each bed and tau* of the threshold stage")]
 
 
 def checks(inputs) -> list:
