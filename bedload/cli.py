@@ -70,7 +70,9 @@ def cmd_generate(args):
         return 0
     if not args.out:
         raise BedloadError("generate needs --out DIR (or --explain)")
-    for path in engines.generate(_scene(args.scene), args.engine, Path(args.out)):
+    scene = _scene(args.scene)
+    scene.check_runnable()  # an input that would run the scene as something else
+    for path in engines.generate(scene, args.engine, Path(args.out)):
         print(path)
     return 0
 

@@ -5,6 +5,7 @@ prints it, and docs/scene.md is its output (`bedload keys > docs/scene.md`)."""
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 import typing
 
@@ -97,7 +98,7 @@ def reference(section: str | None = None) -> str:
         title = "[[body]]" if name == "body" else f"[{name}]"
         out += [f"## {title}", ""]
         if cls.__doc__ and not cls.__doc__.startswith(cls.__name__ + "("):
-            out += [cls.__doc__.strip(), ""]
+            out += [inspect.cleandoc(cls.__doc__), ""]
         out += _table(name, cls) + [""]
         inert = _inert(name)
         if inert:

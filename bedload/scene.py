@@ -118,7 +118,9 @@ class Contact:
 
 @dataclass(frozen=True)
 class Fluid:
-    """The one-way fluid: drag, buoyancy and added mass in a log-law flow (eqs. 1, 2, 4)."""
+    """The fluid: drag, buoyancy and added mass (eqs. 1, 2, 4) in a log-law flow (one-way
+    coupling, the paper's), or in a 1-D fluid column over the bed that loses to the grains
+    the momentum it gives them (two-way; docs/coupling.md: not yet run by any engine)."""
     enabled: bool = key(True, "", "fluid forces at all; false: no drag, buoyancy, added mass")
     density: float = key(1000.0, "kg/m3", "fluid density rho", low=0.1, high=1.0e5)
     viscosity: float = key(1.0e-6, "m2/s", "kinematic viscosity nu (eq. 4)", **NON_NEGATIVE,
@@ -142,6 +144,22 @@ class Fluid:
                         low=-LENGTH, high=LENGTH)
     exposure: str = key("area", "", "where a grain samples the flow: \"area\" its exposed "
                         "frontal disk, \"centre\" its centre", choices=("area", "centre"))
+    coupling: str = key("one-way", "", "\"one-way\": the log law, which never feels the grains "
+                        "(the paper's model); \"two-way\": a 1-D fluid column from the fixed "
+                        "row's centre plane (no slip) to fluid.depth above the packed surface, "
+                        "which gives up the momentum the grains take (docs/coupling.md; no "
+                        "engine runs it yet: a run is refused)", choices=("one-way", "two-way"))
+    coupling_interval: float = key(1.0e-4, "s", "two-way: time between the column's implicit "
+                                   "steps, over which the grains' impulse is accumulated",
+                                   **POSITIVE, high=1.0)
+    cell_size: float = key(0.1, "d", "two-way: height of the column's cells (d/10 to d/20 "
+                           "resolve a grain)", low=1.0e-3, high=0.5)
+    drive: str = key("shear", "", "two-way: what drives the column: \"shear\" the stress "
+                     "rho u*^2 at its top (u* from fluid.shields or fluid.shear_velocity); "
+                     "\"slope\" gravity g S along the flow, with a free surface at its top "
+                     "(u* = sqrt(g h S))", choices=("shear", "slope"))
+    slope: float = key(0.0, "", "two-way with fluid.drive = \"slope\": S, the sine of the "
+                       "bed's angle; 0: still water", low=0.0, high=1.0)
 
 
 @dataclass(frozen=True)
@@ -383,12 +401,13 @@ class Scene:
     @functools.cached_property
     def hash(self) -> str:
         """Short hash of the resolved scene: names what made a result or a generated file.
-        bed.preparation is left out of it where it is "lattice", so that a scene keeps
-        the hash it had before the key existed (a sweep's finished runs and a run to
-        resume are found by it)."""
+        The keys of LATER_KEYS are left out of it where they hold their defaults, so that
+        a scene keeps the hash it had before they existed (a sweep's finished runs and a
+        run to resume are found by it)."""
         data = self.to_dict()
-        if self.bed.preparation == "lattice":
-            del data["bed"]["preparation"]
+        for section, name in (k.split(".") for k in LATER_KEYS):
+            if data[section][name] == _default(section, name):
+                del data[section][name]
         return hashlib.sha256(tomli_w.dumps(data).encode()).hexdigest()[:16]
 
     # -- derived quantities (docs/model.md) ----------------------------------------------
@@ -440,8 +459,11 @@ class Scene:
 
     @property
     def shear_velocity(self) -> float:
-        """u* = sqrt(tau* (s - 1) g d), unless fluid.shear_velocity gives it: with
-        run.gravity = 0 the Shields number cannot set a flow."""
+        """u* = sqrt(tau* (s - 1) g d), unless fluid.shear_velocity gives it (with
+        run.gravity = 0 the Shields number cannot set a flow), or, with fluid.drive =
+        "slope", sqrt(g h S): the stress on the bed of a free-surface flow of depth h."""
+        if self.fluid.drive == "slope":
+            return math.sqrt(self.run.gravity * self.fluid.depth * self.fluid.slope)
         if self.fluid.shear_velocity > 0:
             return self.fluid.shear_velocity
         s = self.specific_gravity
@@ -554,11 +576,13 @@ class Scene:
             self._check_overlaps()
         if self.explicit and self.n_loose == 0:
             raise SceneError("scene key 'body': every body is fixed; nothing would move")
-        if self.fluid.enabled and self.run.gravity == 0 and self.fluid.shields > 0 \
-                and self.fluid.shear_velocity == 0:
+        if self.fluid.enabled and self.run.gravity == 0 and self.fluid.drive == "shear" \
+                and self.fluid.shields > 0 and self.fluid.shear_velocity == 0:
             raise SceneError("scene key 'fluid.shields': sets no flow with run.gravity = 0 "
                              "(u* = sqrt(tau* (s-1) g d) = 0); give fluid.shear_velocity "
                              "(or fluid.shields = 0 for still water)")
+        if self.fluid.enabled and self.fluid.coupling == "two-way":
+            self._check_two_way()
         for rule in INERT:
             if rule.refused and rule.applies(self):
                 for dotted in rule.keys:
@@ -569,6 +593,28 @@ class Scene:
                                          f"{rule.why}")
         if not self.explicit and self.bed.preparation == "deposition":
             self._check_deposition()
+
+    def _check_two_way(self):
+        fl, d = self.fluid, self.particles.diameter
+        if fl.coupling_interval < self.time.dt:
+            raise SceneError(f"scene key 'fluid.coupling_interval': {fl.coupling_interval:g} s "
+                             f"is shorter than time.dt = {self.time.dt:g} s")
+        if fl.cell_size * d > fl.depth:
+            raise SceneError(f"scene key 'fluid.cell_size': a cell of {fl.cell_size:g} d "
+                             f"({fl.cell_size * d:g} m) is deeper than fluid.depth = "
+                             f"{fl.depth:g} m")
+        if fl.drive == "slope" and fl.slope > 0 and self.run.gravity == 0:
+            raise SceneError("scene key 'fluid.slope': drives nothing with run.gravity = 0 "
+                             "(u* = sqrt(g h S) = 0); give fluid.slope = 0 for still water")
+
+    def check_runnable(self):
+        """What no engine runs yet is refused before a run, in one line (rather than run
+        as something else): two-way coupling, whose fluid column (bedload.native.
+        fluid_column) is not yet wired into the native kernel, YADE or LIGGGHTS."""
+        if self.fluid.enabled and self.fluid.coupling == "two-way":
+            raise SceneError("scene key 'fluid.coupling': \"two-way\" is not run by any "
+                             "engine yet (docs/coupling.md, \"Not done yet\"); use "
+                             "\"one-way\"")
 
     def _check_deposition(self):
         if self.run.gravity == 0:
@@ -628,6 +674,9 @@ class Inert:
 
 
 _FLUID_KEYS = tuple(f"fluid.{f.name}" for f in fields(Fluid) if f.name != "enabled")
+TWO_WAY_KEYS = ("fluid.coupling_interval", "fluid.cell_size", "fluid.drive", "fluid.slope")
+# Keys added after scenes had hashes: left out of the hash at their defaults (Scene.hash).
+LATER_KEYS = ("bed.preparation", "fluid.coupling") + TWO_WAY_KEYS
 BED_ONLY_KEYS = ("bed.preparation", "bed.layers", "bed.fixed_row", "bed.jitter",
                  "time.packing", "fluid.origin_offset")
 INERT = (
@@ -646,6 +695,17 @@ INERT = (
           lambda s: not s.fluid.enabled, "with fluid.enabled = false", refused=False),
     Inert(("turbulence.renewal_time", "turbulence.renewal_scale"),
           lambda s: not s.turbulence.enabled, "with turbulence.enabled = false", refused=False),
+    Inert(TWO_WAY_KEYS, lambda s: s.fluid.coupling == "one-way",
+          "with fluid.coupling = \"one-way\", which has no fluid column", refused=True),
+    Inert(("fluid.slope",), lambda s: s.fluid.drive == "shear",
+          "with fluid.drive = \"shear\" (the stress at the top drives the column)",
+          refused=True),
+    Inert(("fluid.shields", "fluid.shear_velocity"), lambda s: s.fluid.drive == "slope",
+          "with fluid.drive = \"slope\", whose u* = sqrt(g h S) follows from the slope",
+          refused=True),
+    Inert(("fluid.ks_over_d",), lambda s: s.fluid.coupling == "two-way",
+          "with fluid.coupling = \"two-way\", whose fluid column replaces the log law",
+          refused=False),
     Inert(("output.collision_gap",), lambda s: not s.output.collisions,
           "with output.collisions = false", refused=False),
     Inert(("contact.ks", "contact.eta_s", "contact.es_max"), lambda s: s.contact.mu == 0,

@@ -256,10 +256,12 @@ def describe(worst) -> str:
 
 
 def require_stable(scene: Scene, force: bool = False) -> bool:
-    """What every engine does before a run: refuse a dt past the limit unless forced.
-    Returns True where the run goes ahead forced past the limit."""
+    """What every engine does before a run: refuse what no engine runs yet (
+    Scene.check_runnable), and a dt past the limit unless forced. Returns True where the
+    run goes ahead forced past the limit."""
     from .errors import UnstableError
 
+    scene.check_runnable()
     ok, worst = verdict(scene)
     if not ok and not force:
         raise UnstableError(f"time.dt = {scene.time.dt:g} s is past {describe(worst)}; use a "

@@ -13,7 +13,7 @@ import pytest
 import bedload
 from bedload.errors import SceneError
 from bedload.keys import reference
-from bedload.scene import SECTIONS, Body, Scene
+from bedload.scene import LATER_KEYS, SECTIONS, Body, Scene
 from helpers import shipped
 
 
@@ -142,6 +142,9 @@ NO_FLUID = {"fluid": {"enabled": False}, "turbulence": {"enabled": False}}
      ("turbulence.renewal_time",)),
     ({"contact": {"mu": 0.0, "ks": 1e6, "es_max": 2.0}}, None, ("contact.ks", "contact.es_max")),
     ({"fluid": {"shields": 0.0, "exposure": "centre"}}, None, ("fluid.exposure",)),
+    ({"fluid": {"coupling": "two-way", "ks_over_d": 2.0}}, None, ("fluid.ks_over_d",)),
+    ({**NO_FLUID, "fluid": {"enabled": False, "coupling": "two-way", "cell_size": 0.05}},
+     None, ("fluid.coupling", "fluid.cell_size")),
     ({"run": {"gravity": 0.0}, "fluid": {"shields": 0.0}}, None, ()),
     ({"run": {"gravity": 0.0}, "fluid": {"shear_velocity": 0.03}}, None, ()),
 ])
@@ -164,17 +167,86 @@ def test_shear_velocity_scene_saves_without_shields(tmp_path):
         scene.replace(**{"fluid.shields": 1.0})
 
 
-def test_a_lattice_bed_keeps_the_hash_it_had_before_preparation_was_a_key(tmp_path):
-    """bed.preparation = "lattice" (the default) is left out of the hash, so a scene
-    keeps the hash it had before the key existed: that of its TOML without the key."""
+def test_a_scene_keeps_the_hash_it_had_before_the_later_keys(tmp_path):
+    """The keys added after scenes had hashes (bed.preparation, the two-way coupling's)
+    are left out of the hash at their defaults, so a scene keeps the hash it had before
+    they existed: that of its TOML without them, 22072b1bba6693cd for the shipped
+    tau* = 1.5 scene."""
     lattice = shipped("paper_tau1.50")
-    assert 'preparation = "lattice"' in lattice.to_toml()
-    before = lattice.to_toml().replace('preparation = "lattice"\n', "")
-    assert lattice.hash == hashlib.sha256(before.encode()).hexdigest()[:16]
+    text = lattice.to_toml()
+    assert 'preparation = "lattice"' in text and 'coupling = "one-way"' in text
+    later = re.compile(r"^(preparation|coupling|coupling_interval|cell_size|drive|slope) = .*\n",
+                       re.M)
+    before = later.sub("", text)
+    assert len(before.splitlines()) == len(text.splitlines()) - len(LATER_KEYS)
+    assert lattice.hash == hashlib.sha256(before.encode()).hexdigest()[:16] == \
+        "22072b1bba6693cd"
     rained = lattice.replace(**{"bed.preparation": "deposition", "time.packing": 1.0})
     assert 'preparation = "deposition"' in rained.to_toml() and rained.hash != lattice.hash
     assert bedload.load_scene(rained.save(tmp_path / "s.toml")) == rained
     assert rained.replace(**{"bed.preparation": None}).bed.preparation == "lattice"
+    two_way = lattice.replace(**{"fluid.coupling": "two-way"})
+    finer = two_way.replace(**{"fluid.cell_size": 0.05})
+    assert len({lattice.hash, two_way.hash, finer.hash}) == 3
+    assert bedload.load_scene(finer.save(tmp_path / "t.toml")) == finer
+
+
+TWO_WAY = {"coupling": "two-way"}
+
+
+@pytest.mark.parametrize("fluid, message", [
+    ({"cell_size": 0.05}, "'fluid.cell_size' = 0.05 has no effect with fluid.coupling = "
+     "\"one-way\""),
+    ({"drive": "slope", "slope": 0.01}, "'fluid.drive' = 'slope' has no effect with "
+     "fluid.coupling = \"one-way\""),
+    ({**TWO_WAY, "slope": 0.01}, "'fluid.slope' = 0.01 has no effect with fluid.drive = "
+     "\"shear\""),
+    ({**TWO_WAY, "drive": "slope", "slope": 0.01, "shields": 1.5}, "'fluid.shields' = 1.5 "
+     "has no effect with fluid.drive = \"slope\""),
+    ({**TWO_WAY, "coupling_interval": 1e-7}, "'fluid.coupling_interval': 1e-07 s is shorter "
+     "than time.dt"),
+    ({**TWO_WAY, "depth": 1e-4}, "'fluid.cell_size': a cell of 0.1 d (0.0005 m) is deeper "
+     "than fluid.depth"),
+    ({**TWO_WAY, "cell_size": 0.6}, "'fluid.cell_size': must be <= 0.5"),
+    ({**TWO_WAY, "coupling": "both"}, "'fluid.coupling': must be one of one-way, two-way"),
+])
+def test_two_way_keys_are_checked(fluid, message):
+    with pytest.raises(SceneError, match=re.escape(message)):
+        Scene.from_dict({"fluid": fluid})
+
+
+def test_a_slope_sets_the_shear_velocity():
+    """fluid.drive = "slope": u* = sqrt(g h S), the stress on the bed of a free-surface
+    flow; the Shields number is not the control then."""
+    scene = Scene.from_dict({"fluid": {**TWO_WAY, "drive": "slope", "slope": 2e-3}})
+    assert scene.shear_velocity == pytest.approx(math.sqrt(9.81 * 0.2 * 2e-3), rel=1e-15)
+    assert not Scene.from_dict({"fluid": {**TWO_WAY, "drive": "slope"}}).flow_on
+    with pytest.raises(SceneError, match="'fluid.slope': drives nothing with run.gravity"):
+        Scene.from_dict({"fluid": {**TWO_WAY, "drive": "slope", "slope": 2e-3},
+                         "run": {"gravity": 0.0}})
+
+
+def test_a_two_way_scene_is_refused_by_every_run_in_one_line(tmp_path):
+    """Until the fluid column is wired into an engine, `bedload run` and `bedload
+    generate` refuse a two-way scene in one line, before writing anything (never running
+    it one-way); `bedload check` still reports its time step."""
+    path = Scene.from_dict({"fluid": TWO_WAY, "time": {"duration": 0.01}}).save(
+        tmp_path / "two_way.toml")
+    for argv in (["run", str(path), "--out", str(tmp_path / "run")],
+                 ["generate", str(path), "--engine", "yade", "--out", str(tmp_path / "gen")]):
+        done = subprocess.run([sys.executable, "-m", "bedload.cli", *argv],
+                              capture_output=True, text=True)
+        assert done.returncode != 0 and done.stdout == "", argv
+        assert done.stderr.strip().splitlines() == [
+            "bedload: error: scene key 'fluid.coupling': \"two-way\" is not run by any engine yet "
+            "(docs/coupling.md, \"Not done yet\"); use \"one-way\""], argv
+    assert not (tmp_path / "run").exists() and not (tmp_path / "gen").exists()
+    check = subprocess.run([sys.executable, "-m", "bedload.cli", "check", str(path)],
+                           capture_output=True, text=True)
+    assert check.returncode == 0 and check.stdout.splitlines()[-1].startswith("stable: ")
+    for engine in ("native", "yade", "liggghts"):
+        with pytest.raises(SceneError, match="is not run by any engine yet"):
+            bedload.run(bedload.load_scene(path), engine=engine, out=tmp_path / engine)
 
 
 def test_replace_with_none_restores_the_default():

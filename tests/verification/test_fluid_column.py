@@ -148,8 +148,7 @@ def test_turbulent_profile_follows_the_log_law(turbulent):
     y+))), and the profile lies within 1e-4 u* of (u*/kappa)(ln y+ + B) + u*/(2 kappa^2
     y+), with the mixing length's B = (ln 4 kappa - 1)/kappa = -1.32 (no van Driest
     damping: not the measured 5.5 of a smooth wall) and its first correction (0.016 u*
-    at y+ = 200). Mutant: HydroForceEngine's kappa = 0.41 in the mixing length gives
-    0.411."""
+    at y+ = 200). Mutant: kappa = 0.41 in the mixing length gives 0.411."""
     y, u = turbulent[1600]
     assert _fitted_kappa(y, u) == pytest.approx(KAPPA, rel=0.005)
     yp = y * U_TURB / NU
@@ -205,7 +204,7 @@ def budget_residual(before, after, eps, dz, dt, tau_top, accel, wall, impulse):
 def test_a_step_conserves_momentum_to_round_off(tau_top, accel, iterations):
     """A random bed (solid fraction up to 0.6), random velocities and grain impulses, one
     step of 1e-4 s: the budget closes to 1e-14 of the column's momentum (the change is
-    some 1e-4 of it). Mutant: the grains' impulse given to the
+    some 3e-5 of it). Mutant: the grains' impulse given to the
     fluid instead of taken from it (the wrong sign) leaves twice the impulse unbalanced."""
     rng = np.random.default_rng(7)
     n, d = 400, 0.005
@@ -338,7 +337,7 @@ def test_hexagonal_bed_area_and_volume_fractions():
 def test_chord_weights_sum_to_one_and_sample_a_linear_profile():
     """Weights of random disks on grids d/10 and d/20, across the column's ends too, sum
     to one; for u = a y the chord-weighted sample is a y_c up to the cell's second moment
-    (within a dz^2 / (2 d)). Mutant: the chord at the cell's centre times dz (the
+    (within a dz^2 / d). Mutant: the chord at the cell's centre times dz (the
     midpoint rule) does not sum to one."""
     rng = np.random.default_rng(3)
     for dz in (D / 10.0, D / 20.0):
