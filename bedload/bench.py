@@ -38,7 +38,7 @@ from pathlib import Path
 
 from . import data
 from .build import tiled
-from .engines import run
+from .engines import NATIVE, engine_module, liggghts, run, yade
 from .formats import BENCH_COLUMNS as COLUMNS
 from .scene import Scene, load_scene
 
@@ -138,16 +138,15 @@ def _measure(code, name, scene, tmp, threads=1, runs=1):
     whole run, start-up included (0.3-0.5 s), so engine cases use enough steps to dwarf
     it."""
     steps = round(scene.time.duration / scene.time.dt)
-    if code == "native":
+    if code == NATIVE:
         run(scene.replace(**{"time.duration": 10 * scene.time.dt}), out=tmp / "warm",
             overwrite=True, threads=threads)  # compile outside the timing
         wall = min(run(scene, out=tmp / name, overwrite=True, threads=threads)
                    .meta["stages"]["sheared"]["wall_s"] for _ in range(runs))
         state = _state_bytes(scene, threads)
     else:
-        parallel = {"yade": "threads", "liggghts": "mpi"}[code]
         result = run(scene, engine=code, out=tmp / f"{name}-{code}", overwrite=True,
-                     **{parallel: threads})
+                     **{engine_module(code).PARALLEL: threads})
         wall = result.meta["wall_time_s"]
         state = float("nan")
     return Record(case=name, code=code, n=scene.n_particles, steps=steps, wall_s=wall,
@@ -183,7 +182,7 @@ def _startup(tmp: Path):
         out = subprocess.run([sys.executable, "-c", FIRST_STEPS, str(path)], env=env,
                              check=True, capture_output=True, text=True).stdout
         records.append(Record(
-            case=name, code="native", n=scene.n_particles, steps=2,
+            case=name, code=NATIVE, n=scene.n_particles, steps=2,
             wall_s=float(out.split()[-1]) - started, ns_per_particle_step=float("nan"),
             state_bytes_per_particle=float("nan"),
             peak_rss_mb=resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
@@ -195,11 +194,11 @@ def engine_cases(quick: bool):
     """(name, scene changes, copies, steps, [(code, threads), ...]) for --engines: whole
     runs, start-up included."""
     dry = {"fluid.enabled": False, "turbulence.enabled": False}
-    codes = [("native", 1), ("liggghts", 1), ("yade", 1)]
+    codes = [(NATIVE, 1), (liggghts.NAME, 1), (yade.NAME, 1)]
     return [("paper", {}, 1, 5_000 if quick else 20_000, codes),
             ("packing-only", dry, 1, 20_000 if quick else 100_000, codes),
             ("bed-4000", dry, 54, 500 if quick else 2_000,
-             [("native", 1), ("native", 2), ("liggghts", 1), ("liggghts", 2)])]
+             [(NATIVE, 1), (NATIVE, 2), (liggghts.NAME, 1), (liggghts.NAME, 2)])]
 
 
 # The engines' fluid forcing: the marginal cost per particle-step of the paper bed at
@@ -208,8 +207,9 @@ def engine_cases(quick: bool):
 # cancels; each route of each engine, in CPU time.
 FLUID_ON = {"fluid.shields": 0.5, "time.dt": 2e-6}
 FLUID_OFF = {**FLUID_ON, "fluid.enabled": False, "turbulence.enabled": False}
-FLUID_ROUTES = (("liggghts", {"route": "fix"}), ("liggghts", {"route": "deck"}), ("yade", {}))
-FLUID_TARGETS = {"liggghts": 1.5, "yade": 2.0}  # fluid on / off, at most
+FLUID_ROUTES = ((liggghts.NAME, {"route": "fix"}), (liggghts.NAME, {"route": "deck"}),
+                (yade.NAME, {}))
+FLUID_TARGETS = {liggghts.NAME: 1.5, yade.NAME: 2.0}  # fluid on / off, at most
 
 
 def fluid_cases(quick: bool):
@@ -283,7 +283,7 @@ def bench(quick: bool = False, only=None, engines: bool = False, rounds: int = 2
             return tiled(base, bed, copies, **changes, **{"time.duration": steps * dt})
 
         records += _fastest([
-            ((name, threads), partial(_measure, "native", name,
+            ((name, threads), partial(_measure, NATIVE, name,
                                       scene_of(changes, copies, steps), tmp, threads, runs))
             for name, changes, copies, steps, threads, runs in cases(quick)
             if not only or name in only], rounds)

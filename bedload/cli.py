@@ -156,6 +156,8 @@ def cmd_sweep(args):
 
 
 def parser():
+    from .engines import EXTERNAL, NAMES, NATIVE
+
     p = argparse.ArgumentParser(prog="bedload", description=DESCRIPTION)
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -163,7 +165,7 @@ def parser():
     r.add_argument("scene", nargs="?", help="scene TOML file")
     r.add_argument("--resume", metavar="RUN_DIR",
                    help="continue a stopped native run from its last checkpoint")
-    r.add_argument("--engine", default="native", choices=("native", "yade", "liggghts"))
+    r.add_argument("--engine", default=NATIVE, choices=NAMES)
     r.add_argument("--out", help="run directory (default runs/<scene name>)")
     r.add_argument("--force", action="store_true", help="run even if dt is past dt_crit")
     r.add_argument("--overwrite", action="store_true", help="replace results already there")
@@ -182,7 +184,7 @@ def parser():
 
     g = sub.add_parser("generate", help="write the YADE script or LIGGGHTS deck only")
     g.add_argument("scene", nargs="?")
-    g.add_argument("--engine", required=True, choices=("yade", "liggghts"))
+    g.add_argument("--engine", required=True, choices=EXTERNAL)
     g.add_argument("--out", help="directory for the generated input")
     g.add_argument("--route", choices=("fix", "deck"),
                    help="liggghts --explain: the table of the fix route (default) or the deck")
@@ -237,7 +239,7 @@ def parser():
                        "against exact results and each other; exit 1 outside a tolerance")
     x.add_argument("targets", nargs="*", metavar="SUITE|SCENE",
                    help="suites (name or number) or scenes of a suite (--list); default all")
-    x.add_argument("--engines", default="native,yade,liggghts",
+    x.add_argument("--engines", default=",".join(NAMES),
                    help="codes to run, comma-separated (native always runs: the reference)")
     x.add_argument("--quick", action="store_true", help="the short configuration (CI)")
     x.add_argument("--out", default="crosscheck", help="directory for summary.json, tables, "
@@ -280,7 +282,7 @@ def parser():
     s = sub.add_parser("sweep", help="the paper's five cases, seeds and engines, analysed")
     s.add_argument("--cases", nargs="+", help="shipped scenes (default: the five paper cases)")
     s.add_argument("--seeds", type=int, default=2, help="seeds 1..N per case")
-    s.add_argument("--engines", default="native", help="comma-separated: native,yade,liggghts")
+    s.add_argument("--engines", default=NATIVE, help=f"comma-separated: {','.join(NAMES)}")
     s.add_argument("--duration", type=float, help="s of sheared flow (default: the scene's)")
     s.add_argument("--packing", type=float,
                    help="s of packing (default: the scene's; shorter for a quick sweep)")

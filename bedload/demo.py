@@ -20,7 +20,7 @@ def demo(out: Path, duration: float = 1.0, overwrite: bool = True):
     its validation report (report.html)."""
     scene = load_scene(data.scene_path(DEMO_SCENE)).replace(**{"time.duration": duration})
     out.mkdir(parents=True, exist_ok=True)
-    result = run(scene, engine="native", out=out / "run", overwrite=overwrite, progress=True)
+    result = run(scene, out=out / "run", overwrite=overwrite, progress=True)
     analysis = analyze(result)
     written = write(analysis, result.dir / "analysis")
     energy = figures.packing_energy(result, out / "energy.png")

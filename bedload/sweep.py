@@ -21,12 +21,12 @@ import numpy as np
 import pandas as pd
 
 from . import data
+from .engines import NAMES, NATIVE
 from .errors import BedloadError, InterruptedRun, SceneError
 from .results import atomic_write, atomic_write_json
 from .scene import Scene, load_scene
 
 CASES = ("paper_tau0.05", "paper_tau0.25", "paper_tau0.50", "paper_tau1.50", "paper_tau3.00")
-ENGINES = ("native", "yade", "liggghts")
 CONFIG = "sweep.json"
 
 
@@ -62,7 +62,7 @@ def case_scene(case: str, engine: str, seed: int, duration=None, packing=None,
     if packing is not None:
         changes["time.packing"] = packing
     scene = load_scene(data.scene_path(case)).replace(**changes)
-    if engine == "native":
+    if engine == NATIVE:
         try:
             return scene.replace(**{"output.collisions": True})
         except SceneError:
@@ -70,11 +70,11 @@ def case_scene(case: str, engine: str, seed: int, duration=None, packing=None,
     return scene.replace(**{"output.contacts": True})
 
 
-def plan(out: Path, cases=CASES, seeds: int = 2, engines=("native",), duration=None,
+def plan(out: Path, cases=CASES, seeds: int = 2, engines=(NATIVE,), duration=None,
          packing=None, settings: dict | None = None, t_from=None) -> list[Task]:
     for engine in engines:
-        if engine not in ENGINES:
-            raise SweepError(f"unknown engine '{engine}' (choose from {', '.join(ENGINES)})")
+        if engine not in NAMES:
+            raise SweepError(f"unknown engine '{engine}' (choose from {', '.join(NAMES)})")
     if seeds < 1:
         raise SweepError(f"--seeds {seeds}: a sweep needs one seed at least")
     tasks = []
@@ -101,7 +101,7 @@ def run_task(task: Task) -> dict:
     meta = _meta(run_dir)
     try:
         if meta.get("status") != "finished" and meta.get("status") != "blown-up":
-            resume = (task.engine == "native" and (run_dir / "checkpoint.npz").is_file()
+            resume = (task.engine == NATIVE and (run_dir / "checkpoint.npz").is_file()
                       and meta.get("status") in ("running", "interrupted"))
             options = dict(resume=True) if resume else dict(overwrite=True)
             run(scene, engine=task.engine, out=run_dir, **options)
@@ -146,7 +146,7 @@ def _analysis(result, task: Task) -> dict:
 
 
 # -- the sweep --------------------------------------------------------------------------
-def sweep(out, cases=CASES, seeds: int = 2, engines=("native",), duration=None, packing=None,
+def sweep(out, cases=CASES, seeds: int = 2, engines=(NATIVE,), duration=None, packing=None,
           jobs: int = 1, scheduler: str | None = None, settings: dict | None = None,
           t_from=None, progress: bool = True) -> Path:
     """Run the sweep into `out` (continuing what is there) and aggregate it."""

@@ -3,33 +3,30 @@ Numba's on-disk cache, two processes at a time, so later runs start stepping at 
 
 from __future__ import annotations
 
-import math
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from .crosscheck.variants import ENGINE_EQUIVALENT
 from .scene import Body, Scene
 
 _COLLISION = dict(body=[Body(x=0.01, y=0.01, vx=0.1), Body(x=0.0151, y=0.01, vx=-0.1)],
                   **{"domain.width": 0.05})
 _NO_FLUID = {"fluid.enabled": False, "turbulence.enabled": False}
-# One scene per combination of blocks (caps, friction, gravity, fluid, turbulence).
+# One scene per combination of blocks (caps, friction, gravity, fluid, turbulence); the
+# scenes without caps take the engines' law (ENGINE_EQUIVALENT), as the cross-check does.
 SPECIALISATIONS = {
     "paper (packing in still water, then sheared with turbulence)": {},
     "sheared without turbulence": {"turbulence.enabled": False},
     "paper, counting contact starts": {"output.collisions": True},
     # its packing stage is also the kernel of still water without caps
-    "engine-equivalent, sheared (no caps; bedload crosscheck)": {
-        "contact.en_max": math.inf, "contact.es_max": math.inf},
+    "engine-equivalent, sheared (no caps; bedload crosscheck)": ENGINE_EQUIVALENT,
     "dry packing": _NO_FLUID,
-    "dry packing without caps": {**_NO_FLUID, "contact.en_max": math.inf,
-                                 "contact.es_max": math.inf},
-    "collision": {**_NO_FLUID, "run.gravity": 0.0, "contact.en_max": math.inf,
-                  "contact.es_max": math.inf, **_COLLISION},
+    "dry packing without caps": {**_NO_FLUID, **ENGINE_EQUIVALENT},
+    "collision": {**_NO_FLUID, "run.gravity": 0.0, **ENGINE_EQUIVALENT, **_COLLISION},
     "frictionless collision": {**_NO_FLUID, "run.gravity": 0.0, "contact.mu": 0.0,
-                               "contact.en_max": math.inf, "contact.es_max": math.inf,
-                               **_COLLISION},
+                               **ENGINE_EQUIVALENT, **_COLLISION},
 }
 
 

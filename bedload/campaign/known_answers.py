@@ -3,7 +3,7 @@ for each, a scene at a given time step and a measurement of its result against t
 closed form (bedload.stability, bedload.closed_forms), in any code.
 
 Every code is held to the closed form of the law it implements: the native model to
-the scene's normal rule, YADE and LIGGGHTS to the clipped normal force (their
+the scene's normal rule, an engine to its own (bedload.engines.normal_rule: its
 equivalence row `no_tension`), each with its own rotational inertia (row `inertia`).
 Each scene holds COPIES grains (or pairs) side by side that never meet: impacts that
 touch at evenly spread fractions of a step (the error is the rms over where in a step
@@ -14,7 +14,6 @@ enough particle-steps to grow as 1/dt rather than a start-up cost alone.
 
 from __future__ import annotations
 
-import importlib
 import math
 from dataclasses import dataclass
 from typing import Callable
@@ -24,7 +23,7 @@ import numpy as np
 from ..analysis.loads import load_on_fixed_row
 from ..closed_forms import (drag_coefficients, gross_sliding, relaxed_slip,
                             settling_velocity, terminal_velocity)
-from ..engines.common import plan
+from ..engines import inertia, normal_rule, velocity_shift
 from ..flow import U_E, FlowTable
 from ..scene import Scene
 from ..stability import contact_duration, restitution
@@ -35,12 +34,11 @@ SPACING = 4.0  # d between the copies of an impact
 V_IMPACT = 0.2  # m/s, speed of approach of the impacts
 SLIDING_ANGLE = 60.0  # degrees between the approach and the line of centres
 SLIDING_MU = 0.1  # friction of the sliding impact: gross sliding from ~25 degrees on
-ENGINE_RULE = "clip"  # the normal rule of YADE and LIGGGHTS (equivalence row no_tension)
 # Every code takes a start velocity as v(-dt/2) (the leapfrog's; LIGGGHTS' data file moves
-# it to t = 0); a saved velocity is v(t - dt/2) in the leapfrog (native, YADE), v(t) in
-# LIGGGHTS' velocity Verlet (equivalence row integrator). A frame at t therefore holds
-# the exact solution that starts at the given velocity at 0, at t + SHIFT[code] dt.
-SHIFT = {"native": 0.0, "yade": 0.0, "liggghts": 0.5}
+# it to t = 0), and saves the velocity of t a part of a step after the leapfrog's
+# v(t - dt/2) (bedload.engines.velocity_shift: equivalence row integrator). A frame at t
+# therefore holds the exact solution that starts at the given velocity at 0, at
+# t + velocity_shift(code) dt.
 
 
 @dataclass(frozen=True)
@@ -68,17 +66,6 @@ def _base(bodies, **dotted) -> Scene:
 
 def _phase(k: int, copies: int) -> float:
     return (k + 0.5) / copies
-
-
-def code_rule(code: str, scene: Scene) -> str:
-    return scene.contact.normal_rule if code == "native" else ENGINE_RULE
-
-
-def code_inertia(code: str, scene: Scene) -> float:
-    """The rotational inertia `code` integrates for `scene`'s grains."""
-    if code == "native":
-        return scene.inertia
-    return importlib.import_module(f"bedload.engines.{code}").inertia(plan(scene))
 
 
 def _impact_time(scene: Scene, m_star: float) -> float:
@@ -117,7 +104,7 @@ def head_on_measure(target: str):
         m_star = scene.mass if target == "fixed" else 0.5 * scene.mass
         omega = math.sqrt(c.kn / m_star)
         zeta = c.eta_n / (2.0 * math.sqrt(m_star * c.kn))
-        rule = code_rule(code, scene)
+        rule = normal_rule(code, scene)
         e_exact, t_exact = restitution(zeta, rule), contact_duration(omega, zeta, rule)
         last = result.frame(result.frames["t"].max()).set_index("id")
         e, t_c = [], []
@@ -170,8 +157,8 @@ def sliding_measure(result, scene: Scene, code: str) -> dict:
     d, c = scene.particles.diameter, scene.contact
     n0, v0 = _sliding_geometry()
     zeta = c.eta_n / (2.0 * math.sqrt(scene.mass * c.kn))
-    e_n = restitution(zeta, code_rule(code, scene))
-    k2 = code_inertia(code, scene) / (scene.mass * (0.5 * d) ** 2)
+    e_n = restitution(zeta, normal_rule(code, scene))
+    k2 = inertia(code, scene) / (scene.mass * (0.5 * d) ** 2)
     last = result.frame(result.frames["t"].max()).set_index("id")
     e_t, spin, exact = [], [], None
     for k in range(len(scene.body) // 2):
@@ -232,7 +219,7 @@ def settling_measure(result, scene: Scene, code: str) -> dict:
     f = f[f["t"] > 0]
     v0 = settling_starts(scene, len(scene.body))[f["id"].to_numpy()]
     v = -f["vy"].to_numpy()
-    v_exact = settling_velocity(f["t"].to_numpy() + SHIFT[code] * scene.time.dt,
+    v_exact = settling_velocity(f["t"].to_numpy() + velocity_shift(code) * scene.time.dt,
                                 scene.mass, a, b, scene.weight, v0)
     worst = int(np.abs(v - v_exact).argmax())
     return {"settling velocity": (float(v[worst]), float(v_exact[worst]),
@@ -254,7 +241,7 @@ def carried_measure(result, scene: Scene, code: str) -> dict:
     f = f[f["t"] > 0]
     # the flow each grain feels at its (fixed) elevation: the table every code is given
     u_flow = FlowTable(scene).at(f["y"].to_numpy())[:, U_E]
-    t = f["t"].to_numpy() + SHIFT[code] * scene.time.dt
+    t = f["t"].to_numpy() + velocity_shift(code) * scene.time.dt
     u_exact = u_flow - relaxed_slip(t, scene.mass, a, b, u_flow)
     error = np.abs(f["vx"].to_numpy() - u_exact) / u_flow
     worst = int(error.argmax())

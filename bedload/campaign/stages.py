@@ -42,6 +42,7 @@ from .. import data
 from ..analysis import analyze, write
 from ..crosscheck.context import Job, execute
 from ..crosscheck.stiffness import agreement, observe, time_limit
+from ..engines import NATIVE
 from ..errors import BedloadError, ReportError, SceneError
 from ..report.build import build_report
 from ..report.inputs import CAMPAIGN, EXTREMES, EXTREMES_COLUMNS, SCENES
@@ -319,7 +320,7 @@ def stage_mutants(config, out: Path, progress):
     t = config.get("mutants", {})
     args = ["crosscheck", "--mutants", *t.get("names", []), "--engines",
             ",".join(t.get("engines", [c for c in config["campaign"]["codes"]
-                                       if c != "native"])), "--out", out / "mutants"]
+                                       if c != NATIVE])), "--out", out / "mutants"]
     return _judging_stage(args, out, "mutants", "mutants.json",
                           f"a mutant survived (section {number(crosscode.ANCHOR)})", progress)
 
@@ -342,7 +343,7 @@ def stage_sensitivity(config, out: Path, progress):
     sets each variant's q* against the paper's case run alike (the transport section)."""
     t = config["sensitivity"]
     common = {k: t[k] for k in ("cases", "seeds", "duration", "jobs", "packing") if k in t}
-    tables = [dict(common, name=_slug(v["name"]), engines=["native"], set=v["set"])
+    tables = [dict(common, name=_slug(v["name"]), engines=[NATIVE], set=v["set"])
               for v in [{"name": "paper", "set": {}}] + t.get("variant", [])]
     return _sweeps(tables, out, "sensitivity", config, progress)
 

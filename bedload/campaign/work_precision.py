@@ -15,14 +15,13 @@ a run outside the timing first.
 
 from __future__ import annotations
 
-import importlib
 import math
 import tempfile
 from pathlib import Path
 
 import pandas as pd
 
-from ..engines import run
+from ..engines import NATIVE, engine_module, run
 from ..errors import BlowUpError, EngineError, UnstableError
 from ..results import atomic_write
 from .known_answers import CASES, COPIES
@@ -38,10 +37,10 @@ SHORT = 0.125  # the short timing run's share of the long one's steps (at least 
 
 def unavailable(code: str) -> str | None:
     """Why `code` cannot run on this machine (the engine's own message), or None."""
-    if code == "native":
+    if code == NATIVE:
         return None
     try:
-        importlib.import_module(f"bedload.engines.{code}").command(1)
+        engine_module(code).command(1)
     except EngineError as exc:
         return str(exc)
     return None
@@ -56,7 +55,7 @@ def measure_case(case, code: str, dts, workdir: Path, copies: int = COPIES) -> l
     if why is not None:
         return [dict(what, quantity=q, status=f"missing: {why}") for q in case.tolerance]
     rows = []
-    if code == "native":  # compile the kernels outside the timing, on a few steps
+    if code == NATIVE:  # compile the kernels outside the timing, on a few steps
         scene = case.scene(max(dts), copies)
         few = {"time.duration": min(10 * scene.time.dt, scene.time.duration)}
         if not scene.explicit:

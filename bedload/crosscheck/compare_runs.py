@@ -46,7 +46,7 @@ import pandas as pd
 
 from ..analysis.compare import compare_profiles, compare_scalars, summarize
 from ..analysis.pipeline import Analysis, analyze
-from ..engines import ENGINES, equivalence
+from ..engines import ENGINES, NATIVE, engine_module, equivalence
 from ..errors import AnalysisError, BedloadError, RunDirError
 from ..formats import COMPARE_SCHEMA as SCHEMA
 from ..results import META, SCENE, Result, atomic_write, atomic_write_json, open_result
@@ -54,7 +54,7 @@ from ..scene import Scene
 from . import packing
 from .output import _clean
 from .sheared import PROFILES, TRANSPORT, chi2_bound, scene_bounds
-from .tolerances import NATIVE, judge, load, not_exact
+from .tolerances import judge, load, not_exact
 
 Q_TOLERANCE = "sheared.q_star"
 PROFILE_TOLERANCE = "sheared.profile"
@@ -196,7 +196,8 @@ def law_rows(run: Run, tolerance_rows, given: dict) -> tuple[dict, dict]:
     if run.engine not in ENGINES:
         raise RunDirError(f"{run.label}: meta.json names the engine {run.engine!r}, not one "
                           f"of {', '.join(ENGINES)}: its law's rows are unknown")
-    options = {"route": run.route} if run.engine == "liggghts" and run.route else {}
+    routed = run.route and "route" in engine_module(run.engine).OPTIONS
+    options = {"route": run.route} if routed else {}
     table = equivalence(run.engine, run.scene, **options)
     computed = scene_bounds(run.scene)
     entries, fractions = {}, {}

@@ -29,13 +29,13 @@ import numpy as np
 import pandas as pd
 
 from ..build import tiled
+from ..engines import NATIVE
 from ..scene import Scene
 from . import figures
 from .context import Job
 from .packing import ROW_SPLIT
 from .packing import skip as no_packing
 from .setup import step_gap, still_bed, within_limits
-from .tolerances import NATIVE
 from .variants import VARIANTS, variant
 
 NUMBER = 3
@@ -211,13 +211,13 @@ def _compare_pairs(ctx, name, scene, forces, done, tables):
                    note=HYPERSTATIC, **common)
         ctx.compare("contact_forces.contacts", quantity="contacts not shared with native",
                     case="all contacts", value=len(set(f.index) ^ set(ref.index)),
-                    reference=0.0, reference_kind="native",
+                    reference=0.0, reference_kind=NATIVE,
                     case_bounds={"tangential_spring": weak}, weak_contacts=weak, **common)
         native_counts = _per_grain(ref.index)
         differ = sum(counts.get(g, 0) != n for g, n in native_counts.items()) + \
             sum(g not in native_counts for g in counts)
         ctx.compare("contact_forces.contacts", quantity="grains whose contact count differs",
-                    case="all grains", value=differ, reference=0.0, reference_kind="native",
+                    case="all grains", value=differ, reference=0.0, reference_kind=NATIVE,
                     case_bounds={"tangential_spring": 2 * weak}, weak_contacts=weak, **common)
 
 

@@ -10,13 +10,13 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..engines import equivalence, run
+from ..engines import NAMES, NATIVE, equivalence, run
 from ..errors import BedloadError, BlowUpError, EngineError, UnstableError
 from ..results import Result, open_result
 from ..scene import Scene
 from .evidence import allowed_failure, classify
 from .mutants import mutate
-from .tolerances import NATIVE, Tolerances, judge
+from .tolerances import Tolerances, judge
 
 # YADE and LIGGGHTS run as subprocesses: this many at a time beside the native runs,
 # which step in this process
@@ -200,7 +200,7 @@ class Context:
         return record
 
     def report(self, *, test: str, case: str, quantity: str, code: str, scene: Scene,
-               value: float, reference: float | None = None, reference_kind: str = "native",
+               value: float, reference: float | None = None, reference_kind: str = NATIVE,
                unit: str = "", note: str = "", **extra):
         """A measured value shown beside the comparisons (status "info"): no verdict, and
         counted apart from them."""
@@ -247,9 +247,8 @@ class Context:
 def require_native(codes) -> tuple:
     """The codes to run, native first (it is the reference and settles suite 3's
     packing); an unknown name is a BedloadError."""
-    known = (NATIVE, "yade", "liggghts")
     codes = [c.strip() for c in codes if c.strip()]
     for c in codes:
-        if c not in known:
-            raise BedloadError(f"unknown code '{c}' (choose from {', '.join(known)})")
+        if c not in NAMES:
+            raise BedloadError(f"unknown code '{c}' (choose from {', '.join(NAMES)})")
     return (NATIVE,) + tuple(dict.fromkeys(c for c in codes if c != NATIVE))

@@ -35,25 +35,10 @@ from pathlib import Path
 import numpy as np
 
 from ..data import crosscheck_allowed_failures
+from ..engines import EXTERNAL, engine_module
 from ..stability import blow_up_bounds
 
 KINDS = ("finished", "blew-up", "failed", "timed-out", "refused")
-LOGS = {"liggghts": "liggghts.log", "yade": "yade.log"}
-
-# an engine's own words for a diverged state. LIGGGHTS drops an atom that leaves a fixed
-# boundary and goes on (its default is thermo_modify lost ignore): the count in its thermo
-# table is then the record (lost_atoms), and once every loose grain is gone its next run
-# stops with "Atom types must start from 1", which alone says nothing; with `lost error`
-# it stops with the message
-ENGINE_MESSAGES = {
-    "liggghts": (  # the words in libliggghts.so.3 of Debian's liggghts
-        r"ERROR: Lost atoms[^\n]*",
-        r"ERROR[^\n]*[Nn]eighbor list overflow[^\n]*",
-    ),
-    # the script's own check (templates/yade/script.py.j2): a speed past the blow-up
-    # bound, or a non-finite one, stops it with this line
-    "yade": (r"bedload-engine-blow-up: [^\n]*",),
-}
 TIMEOUT = re.compile(r"\btimed out after\b")
 
 
@@ -88,10 +73,9 @@ def classify(outcome) -> tuple[str, str]:
 # -- the engine's log ---------------------------------------------------------------------
 def engine_log(outcome) -> str:
     """The engine's own record of a divergence in its log, quoted; "" where none."""
-    name = LOGS.get(outcome.code)
-    if name is None or outcome.run_dir is None:
+    if outcome.code not in EXTERNAL or outcome.run_dir is None:
         return ""
-    path = Path(outcome.run_dir) / name
+    path = Path(outcome.run_dir) / engine_module(outcome.code).LOG
     try:
         text = path.read_text(errors="replace")
     except OSError:
@@ -100,35 +84,10 @@ def engine_log(outcome) -> str:
 
 
 def log_evidence(code: str, text: str) -> str:
-    """What `text`, an engine's log, says of a divergence; "" where nothing."""
-    for pattern in ENGINE_MESSAGES.get(code, ()):
-        match = re.search(pattern, text)
-        if match:
-            return f"{code} log: {match.group(0).strip()[:200]}"
-    if code == "liggghts":
-        return lost_atoms(text)
-    return ""
-
-
-def lost_atoms(text: str) -> str:
-    """Atoms lost from the box in LIGGGHTS' thermo tables (columns Step, Atoms, ...): the
-    first count is the deck's; a later smaller one means grains flew out of the domain."""
-    original, lines = None, text.splitlines()
-    for k, line in enumerate(lines):
-        head = line.split()
-        if len(head) < 2 or head[0] != "Step" or head[1] != "Atoms":
-            continue
-        for row in lines[k + 1:]:
-            cells = row.split()
-            if len(cells) < 2 or not (cells[0].isdigit() and cells[1].isdigit()):
-                break
-            step, atoms = int(cells[0]), int(cells[1])
-            if original is None:
-                original = atoms
-            elif atoms < original:
-                return (f"liggghts log: atoms lost from the box, {original} -> {atoms} at "
-                        f"step {step} (thermo)")
-    return ""
+    """What `text`, the log of engine `code`, says of a divergence (the engine module's
+    `divergence`), quoted; "" where nothing."""
+    found = engine_module(code).divergence(text)
+    return f"{code} log: {found[:200]}" if found else ""
 
 
 # -- the frames ---------------------------------------------------------------------------

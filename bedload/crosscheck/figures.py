@@ -1,7 +1,6 @@
 """The cross-check's figures, one function per suite, drawn from its measured tables and
 records with the exact curves beside them (PNG and SVG through Context.figure). The
-impacts suite draws its own (impacts.py) from its units and its measurement, which this
-module would otherwise import from the module that imports it."""
+impacts suite draws its own, from its units and its measurement, in its module."""
 
 from __future__ import annotations
 
@@ -9,14 +8,12 @@ import numpy as np
 import pandas as pd
 
 from ..analysis.figures import subplots
-
-MARKERS = {"native": "o", "yade": "s", "liggghts": "^"}
-COLOURS = {"native": "tab:blue", "yade": "tab:orange", "liggghts": "tab:green"}
+from ..engines import style
 
 
 def code_style(code):
-    """The marker, colour and label of `code` in every cross-check figure."""
-    return dict(marker=MARKERS.get(code, "x"), color=COLOURS.get(code, "k"), label=code)
+    """The marker, colour (bedload.engines.style) and label of `code`."""
+    return dict(style(code), label=code)
 
 
 def packing(ctx, plan, energies):
@@ -30,9 +27,9 @@ def packing(ctx, plan, energies):
             e = energies.get((name, code))
             if e is None:
                 continue
-            style = dict(color=COLOURS.get(code, "k"), label=code, lw=1)
-            axes[0, col].semilogy(e["t"], e["ke"].clip(lower=1e-30), **style)
-            axes[1, col].semilogy(e["t"], e["vmax"].clip(lower=1e-16), **style)
+            line = dict(color=style(code)["color"], label=code, lw=1)
+            axes[0, col].semilogy(e["t"], e["ke"].clip(lower=1e-30), **line)
+            axes[1, col].semilogy(e["t"], e["vmax"].clip(lower=1e-16), **line)
         axes[1, col].axhline(REST_SPEED, color="k", ls=":", lw=0.8, label="rest speed")
         axes[0, col].set_title(name, fontsize=9)
         axes[0, col].set_ylabel("kinetic energy (J)")
@@ -56,7 +53,7 @@ def contact_forces(ctx, plan, forces, planes: pd.DataFrame):
             top = max(s.max() for _, s in series)
             bins = np.linspace(0.0, top * 1.02, 30)
             for code, s in series:
-                ax.hist(s, bins=bins, histtype="step", color=COLOURS.get(code, "k"),
+                ax.hist(s, bins=bins, histtype="step", color=style(code)["color"],
                         label=f"{code} ({s.size} contacts)")
         ax.set_xlabel("time-averaged contact normal force (N)")
         ax.set_ylabel("contacts")

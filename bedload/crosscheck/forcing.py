@@ -33,6 +33,7 @@ import numpy as np
 import pandas as pd
 
 from .. import closed_forms
+from ..engines import NATIVE
 from ..flow import disk_average, log_law
 from ..scene import Scene
 from . import figures
@@ -166,14 +167,14 @@ def _compare(ctx, name, scene, paths):
                         value=last["vx"], reference=carried_velocity(scene, start(scene),
                                                                      last["t"]),
                         unit="m/s", reference_kind="closed form", law="own", **common)
-        ref = paths.get((name, "native"))
-        if code == "native" or ref is None or name == "settling":
+        ref = paths.get((name, NATIVE))
+        if code == NATIVE or ref is None or name == "settling":
             continue
         both = p.merge(ref, on="t", suffixes=("", "_ref"))
         travelled = float(ref["x_unwrapped"].iloc[-1] - ref["x_unwrapped"].iloc[0])
         ctx.compare("forcing.path", quantity="wrapped position against native",
                     value=float((both["x"] - both["x_ref"]).abs().max()) / travelled,
-                    reference=0.0, reference_kind="native",
+                    reference=0.0, reference_kind=NATIVE,
                     case_bounds={"integrator": 0.0}, **common)
         speed = np.hypot(both["vx"] - both["vx_ref"], both["vy"] - both["vy_ref"])
         # half a step of the acceleration at each frame, from the drag the step applied
@@ -181,4 +182,4 @@ def _compare(ctx, name, scene, paths):
         half_step = float(accel.max()) * scene.time.dt / 2.0 / scene.shear_velocity
         ctx.compare("forcing.path", quantity="velocity against native (max / u*)",
                     value=float(speed.max()) / scene.shear_velocity, reference=0.0,
-                    reference_kind="native", case_bounds={"integrator": half_step}, **common)
+                    reference_kind=NATIVE, case_bounds={"integrator": half_step}, **common)

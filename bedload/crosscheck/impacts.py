@@ -16,9 +16,9 @@ point: exact in gross sliding; the sticking range and its threshold); normal imp
 spin; a pair spinning the same way and a counter-rotating pair (contact points moving
 together: nothing changes, a sign-convention test).
 
-Each code is compared with the exact result of its own law: the engines clip the total
-normal force ("clip" rule) and integrate their own rotational inertia (LIGGGHTS: 2/5 m
-r^2 of its data-file density, `bedload.engines.liggghts.inertia`); where that differs from
+Each code is compared with the exact result of its own law, its normal rule and
+rotational inertia (bedload.engines.normal_rule, inertia: the engines clip the total
+normal force, LIGGGHTS spins 2/5 m r^2 of its data-file density); where that differs from
 the scene's law, a second record compares with the scene's law and names the row of the
 equivalence table that explains the difference.
 
@@ -36,18 +36,16 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .. import engines
 from ..analysis.figures import subplots
 from ..constants import A3
-from ..engines import liggghts, yade
-from ..engines.common import plan
+from ..engines import NATIVE
 from ..scene import Scene
 from ..stability import contact_duration, restitution
 from .figures import code_style
 from .setup import TABLE1, physics
 from .impact_theory import (Pair, normal_force, oscillator, peak_force, rebound,
                             rebound_angle, sliding_threshold)
-from .tolerances import NATIVE
-from .variants import ENGINE_EQUIVALENT
 
 NUMBER = 1
 NAME = "impacts"
@@ -59,7 +57,6 @@ N_FREE = 10  # free steps before the touch
 CELL = 4.0  # d per unit
 GOLDEN = math.pi * (3.0 - math.sqrt(5.0))  # rad between the lines of centres of two units
 PHASES = (0.125, 0.375, 0.625, 0.875)  # where in its step a normal impact touches
-ENGINE_RULE = ENGINE_EQUIVALENT["contact.normal_rule"]  # what both engines do
 E_SWEEP = (0.1, 0.3, 0.5, 0.7, 0.9, 0.99)  # restitution of the fixed unit, "paper" rule
 E_SWEEP_QUICK = (0.1, 0.5, 0.99)
 SLIDE_MARGIN = 1.05  # a unit is tested as sliding from this factor above the threshold
@@ -260,22 +257,11 @@ def measure(result, units: list[Unit]) -> list[dict | None]:
 
 
 # -- each code's own law --------------------------------------------------------------
-def own_inertia(code: str, scene: Scene) -> float:
-    """The rotational inertia the code integrates for the scene."""
-    if code == NATIVE:
-        return scene.inertia
-    return (liggghts if code == "liggghts" else yade).inertia(plan(scene))
-
-
-def own_rule(code: str, scene: Scene) -> str:
-    return scene.contact.normal_rule if code == NATIVE else ENGINE_RULE
-
-
 def laws(code: str, scene: Scene, inertia: bool = True) -> list[tuple]:
     """(law, normal rule, rotational inertia): "own", the law the code integrates, and
     where that differs from the scene's (in the normal rule, or in the inertia when
     `inertia`), "scene", the scene's law."""
-    own = ("own", own_rule(code, scene), own_inertia(code, scene))
+    own = ("own", engines.normal_rule(code, scene), engines.inertia(code, scene))
     differs = own[1] != scene.contact.normal_rule or \
         (inertia and abs(own[2] / scene.inertia - 1.0) > 1e-12)
     return [own] + ([("scene", scene.contact.normal_rule, scene.inertia)] if differs else [])
@@ -337,7 +323,7 @@ def _compare_normal(ctx, scene, unit, m, code, history: bool, note: str = ""):
     m_star = target_pair(unit.target, scene, scene.inertia).m_star
     omega, zeta, _ = oscillator(c.kn, c.eta_n, m_star)
     omega_dt = omega * scene.time.dt
-    own_rule_ = own_rule(code, scene)
+    own_rule_ = engines.normal_rule(code, scene)
     t_own = contact_duration(omega, zeta, own_rule_)
     for law, rule, _ in laws(code, scene, inertia=False):
         common = dict(test=unit.test, case=unit.case, code=code, scene=scene, law=law,
@@ -404,7 +390,7 @@ def _compare_tangential(ctx, scene, unit, m, code):
     closed forms of the code's own law bound the rows no_tension and inertia."""
     c = scene.contact
     radius = 0.5 * scene.particles.diameter
-    own_rule_, own_k = own_rule(code, scene), own_inertia(code, scene)
+    own_rule_, own_k = engines.normal_rule(code, scene), engines.inertia(code, scene)
     for law, rule, inertia in laws(code, scene):
         pair = target_pair(unit.target, scene, inertia)
         e = restitution(_zeta(scene, pair.m_star), rule)
@@ -485,8 +471,8 @@ def _sticking(ctx, scene, units, measured, code, step_deg):
     (below it, the tangential spring's rebound may still give |J_t| = mu J_n)."""
     tol = ctx.tolerances["impacts.sliding"]
     c = scene.contact
-    pair = target_pair("fixed", scene, own_inertia(code, scene))
-    e = restitution(_zeta(scene, pair.m_star), own_rule(code, scene))
+    pair = target_pair("fixed", scene, engines.inertia(code, scene))
+    e = restitution(_zeta(scene, pair.m_star), engines.normal_rule(code, scene))
     threshold = threshold_or_none(pair, scene, e)
     if threshold is None:
         ctx.gap("oblique", f"the sliding impacts, {code}, mu = {c.mu:g}", NO_THRESHOLD)

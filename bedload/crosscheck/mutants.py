@@ -21,6 +21,7 @@ from typing import Callable
 
 import pandas as pd
 
+from ..engines import liggghts
 from ..errors import SceneError
 from ..results import atomic_write_json
 from ..scene import Scene
@@ -80,7 +81,7 @@ MUTANTS = (
            ("impacts", "packing"),
            _where(_always, **{"particles.inertia": lambda s: "sphere"
                               if s.particles.inertia == "disk" else "disk"}),
-           inapplicable=(("liggghts", "LIGGGHTS' input has no rotational inertia: it spins "
+           inapplicable=((liggghts.NAME, "LIGGGHTS' input has no rotational inertia: it spins "
                           "2/5 m r^2 of its data file's density whatever the scene says "
                           "(row inertia), so the swap leaves its input unchanged"),)),
     Mutant("damping-sqrt2", "the dashpots eta_n, eta_s mapped with a factor sqrt(2)",

@@ -46,6 +46,7 @@ import numpy as np
 import pandas as pd
 
 from ..constants import REST_SPEED
+from ..engines import NATIVE
 from ..scene import Scene
 from . import figures
 from .setup import step_gap, still_bed, within_limits
@@ -213,18 +214,18 @@ def run(ctx, cases=None):
     members_plan = {planned.get(s.hash, n): s for n, s in ensemble(ctx.quick, ctx.base).items()}
     jobs = [j for n, s in plan.items() for j in ctx.jobs(n, s)]
     jobs += [j for n, s in members_plan.items() if n not in plan
-             for j in ctx.jobs(n, s, ("native",))]
+             for j in ctx.jobs(n, s, (NATIVE,))]
     outcomes = ctx.run(jobs)
     rows, energies, members = [], {}, []
     for name, scene in members_plan.items():
         if name in plan:  # the case's own native run, recorded with the case below
-            o = outcomes[name, "native"]
+            o = outcomes[name, NATIVE]
             if o.finished:
                 members.append(measures(o.result, scene))
             continue
         for _, o in ctx.finished(outcomes, name):
             members.append(measures(o.result, scene))
-            rows.append(dict(scene=name, code="native", seed=scene.run.seed, **members[-1]))
+            rows.append(dict(scene=name, code=NATIVE, seed=scene.run.seed, **members[-1]))
     for name, scene in plan.items():
         values = {}
         for code, o in ctx.finished(outcomes, name):
@@ -259,12 +260,12 @@ def _compare(ctx, name, scene, values, members: pd.DataFrame):
                     value=v["between_rows"], reference=lattice_coordination(scene),
                     reference_kind="hexagonal lattice", scale=1.0 / scene.n_loose,
                     **dict(common, case="packed"))
-        if code == "native" or "native" not in values:
+        if code == NATIVE or NATIVE not in values:
             continue
         common = dict(test=name, code=code, scene=scene)
         ctx.compare("packing.solid_fraction", quantity="solid fraction", case="packed",
-                    value=v["solid_fraction"], reference=values["native"]["solid_fraction"],
-                    scale=strain * hex_phi, reference_kind="native", **common)
+                    value=v["solid_fraction"], reference=values[NATIVE]["solid_fraction"],
+                    scale=strain * hex_phi, reference_kind=NATIVE, **common)
         if len(members) < 3:
             ctx.gap(name, f"{code}'s path to rest", f"{len(members)} native packings "
                     f"finished: no spread to judge a path against")

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from .._version import __version__
+from ..engines import NAMES, NATIVE
 from ..errors import BedloadError
 from . import mutants, output, setup
 from .context import Context, require_native
@@ -66,9 +67,8 @@ def select(names, quick: bool, base=None) -> dict:
     return {n: chosen[n] for n in registry if n in chosen}
 
 
-def crosscheck(names=(), codes=("native", "yade", "liggghts"), quick: bool = False,
-               out="crosscheck", mutant=None, mutant_engine: str = "", scene=None,
-               scene_file=None) -> dict:
+def crosscheck(names=(), codes=NAMES, quick: bool = False, out="crosscheck", mutant=None,
+               mutant_engine: str = "", scene=None, scene_file=None) -> dict:
     """Run the selected suites; writes out/summary.json (bedload.crosscheck.output) and
     returns it. `mutant` (bedload.crosscheck.mutants) gives `mutant_engine` its wrong
     scenes. `scene`: the Scene every suite builds its scenes from in place of the
@@ -126,12 +126,12 @@ def run_mutants(names, codes, out, scene=None, scene_file=None) -> int:
     if unknown:
         raise BedloadError(f"unknown mutant {unknown[0]!r} (choose from "
                            f"{', '.join(mutants.BY_NAME)})")
-    engines = [c for c in require_native(codes) if c != "native"]
+    engines = [c for c in require_native(codes) if c != NATIVE]
     if not engines:
         raise BedloadError("--mutants needs an engine to give the wrong inputs to (--engines)")
 
     def run_suites(suites, engine, mutant, where):
-        return crosscheck(suites, ("native", engine), quick=True, out=where, mutant=mutant,
+        return crosscheck(suites, (NATIVE, engine), quick=True, out=where, mutant=mutant,
                           mutant_engine=engine, scene=scene, scene_file=scene_file)
 
     result = mutants.run(names, engines, out, run_suites)

@@ -33,7 +33,7 @@ import pandas as pd
 from ..analysis.compare import compare_profiles, compare_scalars, summarize
 from ..analysis.pipeline import analyze
 from ..data import scene_path
-from ..engines import liggghts
+from ..engines import NATIVE, liggghts
 from ..scene import Scene, load_scene
 from . import figures
 from .impact_theory import oscillator
@@ -125,7 +125,7 @@ def run(ctx, names):
     step_gap(ctx, case_scene(ctx.quick, ctx.base))
     jobs = []
     for name, scene in plan.items():
-        jobs += ctx.jobs(name, scene, codes=("native",) if name in NATIVE_ONLY else None)
+        jobs += ctx.jobs(name, scene, codes=(NATIVE,) if name in NATIVE_ONLY else None)
     outcomes = ctx.run(jobs)
     analyses, binding, bins, fractions, rows = {}, {}, {}, {}, []
     for name, scene in plan.items():
@@ -139,7 +139,7 @@ def run(ctx, names):
                              t_from=t["t_from"], t_to=t["t_to"], block_s=t["block_s"],
                              collisions=a.collision_method, **binding[name, code]))
     for name, scene in plan.items():  # once every law has run: some bounds are measured
-        ref = analyses.get((name, "native"))
+        ref = analyses.get((name, NATIVE))
         for code in ctx.engines if ref is not None else ():
             if (name, code) in analyses:  # each engine's profiles bin by bin, once
                 own = row_bounds(ctx, code, scene, name, analyses)
@@ -198,11 +198,11 @@ def row_bounds(ctx, code: str, scene, name: str, analyses: dict) -> dict | None:
     for row, (a, b) in measured.items():
         if row not in open_ or row in out:
             continue
-        if (a, "native") not in analyses or (b, "native") not in analyses:
+        if (a, NATIVE) not in analyses or (b, NATIVE) not in analyses:
             ctx.gap(name, f"{code}: bound of row {row}", f"the native runs '{a}' and '{b}' "
                     f"that measure it did not both run")
             return None
-        ta, tb = analyses[a, "native"].transport, analyses[b, "native"].transport
+        ta, tb = analyses[a, NATIVE].transport, analyses[b, NATIVE].transport
         z = compare_scalars(ta["q_star"], ta["q_star_err"], tb["q_star"], tb["q_star_err"])
         out[row] = (abs(z["diff"]) + 2.0 * z["err"]) / abs(tb["q_star"])
     return {r: v for r, v in out.items() if r in open_}
@@ -224,7 +224,7 @@ def _compare(ctx, name, scene, analyses, bins, row_fractions):
                         scene=scene, quantity="q* by the seam crossings against the flux",
                         value=t["q_star_crossings"], reference=t["q_star"], norm=z["err"],
                         reference_kind="same run", law="own")
-    ref = analyses.get((name, "native"))
+    ref = analyses.get((name, NATIVE))
     if ref is None:
         return
     for code in ctx.engines:
@@ -232,7 +232,7 @@ def _compare(ctx, name, scene, analyses, bins, row_fractions):
         if a is None or (name, code) not in bins:
             continue
         common = dict(test=name, case=flow(scene), code=code, scene=scene,
-                      reference_kind="native")
+                      reference_kind=NATIVE)
         fractions = row_fractions[name, code]
         for key, label in TRANSPORT:
             z = compare_scalars(a.transport[key], a.transport[f"{key}_err"],
@@ -263,18 +263,18 @@ def _compare(ctx, name, scene, analyses, bins, row_fractions):
 
 def _caps(ctx, plan, analyses, binding):
     """The native model's caps: how often each binds, and q* with and without them."""
-    if "model" not in plan or ("model", "native") not in analyses:
+    if "model" not in plan or ("model", NATIVE) not in analyses:
         return
     scene = plan["model"]
-    with_caps = analyses["model", "native"].transport
-    common = dict(test="model", case=flow(scene), code="native", scene=scene)
+    with_caps = analyses["model", NATIVE].transport
+    common = dict(test="model", case=flow(scene), code=NATIVE, scene=scene)
     for key, what in (("cap_n_binding", "contact steps held at the normal cap (en_max)"),
                       ("cap_s_binding", "contact steps held at the tangential cap (es_max)"),
                       ("capped_contacts", "contacts that reach a cap")):
-        ctx.report(quantity=f"share of {what}", value=binding["model", "native"][key],
+        ctx.report(quantity=f"share of {what}", value=binding["model", NATIVE][key],
                    **common)
-    if ("model-no-caps", "native") in analyses:
-        without = analyses["model-no-caps", "native"].transport
+    if ("model-no-caps", NATIVE) in analyses:
+        without = analyses["model-no-caps", NATIVE].transport
         z = compare_scalars(with_caps["q_star"], with_caps["q_star_err"],
                             without["q_star"], without["q_star_err"])
         ctx.report(quantity=f"q* with the caps against without them (z = {z['z']:.2g})",

@@ -60,6 +60,7 @@ import pandas as pd
 
 from ..constants import REST_SPEED
 from ..data import scene_path
+from ..engines import NATIVE, liggghts
 from ..scene import Scene, load_scene
 from ..stability import verdict
 from . import figures
@@ -213,12 +214,12 @@ def column_scene(col: Column, base: Scene | None = None) -> Scene:
 def law_of(scene: Scene, code: str) -> Scene:
     """The scene as `code` integrates it, for the check's prediction: LIGGGHTS spins every
     grain as a sphere (its equivalence row inertia)."""
-    if code == "liggghts" and scene.particles.inertia != "sphere":
+    if code == liggghts.NAME and scene.particles.inertia != "sphere":
         return scene.replace(**{"particles.inertia": "sphere"})
     return scene
 
 
-def predicted(scene: Scene, code: str = "native"):
+def predicted(scene: Scene, code: str = NATIVE):
     """(dt_crit, the limiting row's name) the check gives for `code`'s law."""
     _, worst = verdict(law_of(scene, code))
     return float(worst["dt_crit"]), f"{worst['kind']} {worst['mode']}"

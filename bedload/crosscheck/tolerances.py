@@ -31,17 +31,14 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 
+from ..engines import equivalence_rows
 from ..errors import BedloadError
 
 ERRORS = ("relative", "absolute", "normalised", "bound")
 KEYS = {"value", "error", "scaled_by", "row", "rows", "bounds", "reason", "unit"}
 BOUND_KEYS = {"value", "error", "reason"}
 BOUND_ERRORS = ("same", "relative")  # the tolerance's units, or a fraction of |reference|
-ROWS = ("normal_spring", "tangential_spring", "spring_caps", "no_tension", "slip_rule",
-        "inertia", "added_mass",
-        "buoyancy", "drag_law", "log_law_flow", "turbulence", "periodicity",
-        "planar_constraint", "fixed_row", "integrator", "contact_output")
-NATIVE = "native"
+ROWS = equivalence_rows()
 
 
 class ToleranceError(BedloadError):

@@ -6,7 +6,8 @@ where YADE and LIGGGHTS cannot follow the model to what both engines do, so that
 three codes integrate one law and any difference left is numerical or a row of the
 engines' equivalence table that the scene cannot switch (`bedload.engines.equivalence`):
 
-    contact.normal_rule = "clip"    the total normal force clipped at zero (row no_tension)
+    contact.normal_rule = "clip"    the engines' NORMAL_RULE: the total normal force clipped
+                                    at zero (row no_tension)
     particles.inertia   = "sphere"  sigma pi d^5/60 (row inertia; LIGGGHTS adds C_M rho to
                                     the density of its rotation too, so with a fluid its
                                     spin inertia stays (sigma + C_M rho)/sigma times larger)
@@ -18,10 +19,14 @@ from __future__ import annotations
 
 import math
 
+from ..engines import EXTERNAL, engine_module
 from ..scene import Scene
 
-ENGINE_EQUIVALENT = {"contact.normal_rule": "clip", "particles.inertia": "sphere",
-                     "contact.en_max": math.inf, "contact.es_max": math.inf}
+
+# the normal rule is the engines' own (every engine's: tests/unit/test_engine_facts.py)
+ENGINE_EQUIVALENT = {"contact.normal_rule": engine_module(EXTERNAL[0]).NORMAL_RULE,
+                     "particles.inertia": "sphere", "contact.en_max": math.inf,
+                     "contact.es_max": math.inf}
 VARIANTS = ("model", "engine-equivalent")
 
 

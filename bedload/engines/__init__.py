@@ -11,9 +11,21 @@ from __future__ import annotations
 
 import importlib
 
-ENGINES = {"native": "bedload.native.run", "yade": "bedload.engines.yade",
+NATIVE = "native"  # the model itself: the reference of every cross-code comparison
+ENGINES = {NATIVE: "bedload.native.run", "yade": "bedload.engines.yade",
            "liggghts": "bedload.engines.liggghts"}
-EXTERNAL = ("yade", "liggghts")
+NAMES = tuple(ENGINES)  # the order in which every output lists the codes
+EXTERNAL = tuple(name for name in NAMES if name != NATIVE)
+# each code's colour and marker in every figure (the cross-check's and the report's)
+STYLE = {NATIVE: dict(color="tab:blue", marker="o"),
+         "yade": dict(color="tab:orange", marker="s"),
+         "liggghts": dict(color="tab:green", marker="^")}
+UNKNOWN_STYLE = dict(color="tab:gray", marker="x")
+
+
+def style(code: str) -> dict:
+    """The colour and marker of `code` in a figure."""
+    return dict(STYLE.get(code, UNKNOWN_STYLE))
 
 
 def engine_module(name: str):
@@ -63,6 +75,34 @@ def explain(engine: str, scene=None, **options) -> str:
     module = _external(engine)
     title = module.TITLE + "".join(f", {k} {v}" for k, v in sorted(options.items()))
     return format_table(module.equivalence(scene, **options), title)
+
+
+def normal_rule(code: str, scene) -> str:
+    """The normal rule `code` integrates for `scene`: the native model, being the model,
+    the scene's; an engine the one its module declares (NORMAL_RULE, its equivalence row
+    no_tension)."""
+    return scene.contact.normal_rule if code == NATIVE else _external(code).NORMAL_RULE
+
+
+def inertia(code: str, scene) -> float:
+    """The rotational inertia `code` integrates for `scene`'s grains: the native model
+    the scene's; an engine what its module's `inertia` says (its row inertia)."""
+    if code == NATIVE:
+        return scene.inertia
+    from .common import plan
+    return _external(code).inertia(plan(scene))
+
+
+def velocity_shift(code: str) -> float:
+    """The part of a step by which a velocity `code` saves at t lies after the leapfrog's
+    v(t - dt/2), the native model's (an engine's VELOCITY_SHIFT, its row integrator)."""
+    return 0.0 if code == NATIVE else _external(code).VELOCITY_SHIFT
+
+
+def equivalence_rows() -> tuple:
+    """The elements of the model an equivalence table has a row for (every engine's has
+    the same rows), in the first engine's order."""
+    return tuple(_external(EXTERNAL[0]).EQUIVALENCE)
 
 
 def _external(name: str):

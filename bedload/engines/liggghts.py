@@ -52,6 +52,16 @@ ATOL_VELOCITY = 1e-3  # of u*
 ATOL_PLAIN = 1e-3  # gamma and sqrt(1 - gamma^2)
 MAX_KNOTS = 400
 SEED_FLOOR = 10000  # LIGGGHTS wants random seeds that are primes above this
+NORMAL_RULE = "clip"  # limitForce: the total normal force clipped at zero (row no_tension)
+VELOCITY_SHIFT = 0.5  # saved velocities are velocity Verlet's v(t) (row integrator)
+PARALLEL = "mpi"  # the option that runs it on more than one core
+# its own words for a diverged state (in libliggghts.so.3 of Debian's liggghts). LIGGGHTS
+# drops an atom that leaves a fixed boundary and goes on (its default is thermo_modify
+# lost ignore): the count in its thermo table is then the record (lost_atoms), and once
+# every loose grain is gone its next run stops with "Atom types must start from 1", which
+# alone says nothing; with `lost error` it stops with the message
+DIVERGED = (re.compile(r"ERROR: Lost atoms[^\n]*"),
+            re.compile(r"ERROR[^\n]*[Nn]eighbor list overflow[^\n]*"))
 
 EQUIVALENCE = {
     "normal_spring": dict(
@@ -336,3 +346,34 @@ def version(log: Path) -> str:
 def inertia(p: common.Plan) -> float:
     """nve/sphere's 2/5 m r^2 with the data-file density (sigma + C_M rho)."""
     return 0.4 * p.density * A3 * p.d ** 3 * (0.5 * p.d) ** 2
+
+
+def divergence(log: str) -> str:
+    """What LIGGGHTS' log says of a divergence: its message, or atoms lost from the box;
+    "" where nothing."""
+    for pattern in DIVERGED:
+        match = pattern.search(log)
+        if match:
+            return match.group(0).strip()
+    return lost_atoms(log)
+
+
+def lost_atoms(text: str) -> str:
+    """Atoms lost from the box in LIGGGHTS' thermo tables (columns Step, Atoms, ...): the
+    first count is the deck's; a later smaller one means grains flew out of the domain."""
+    original, lines = None, text.splitlines()
+    for k, line in enumerate(lines):
+        head = line.split()
+        if len(head) < 2 or head[0] != "Step" or head[1] != "Atoms":
+            continue
+        for row in lines[k + 1:]:
+            cells = row.split()
+            if len(cells) < 2 or not (cells[0].isdigit() and cells[1].isdigit()):
+                break
+            step, atoms = int(cells[0]), int(cells[1])
+            if original is None:
+                original = atoms
+            elif atoms < original:
+                return (f"atoms lost from the box, {original} -> {atoms} at step {step} "
+                        f"(thermo)")
+    return ""

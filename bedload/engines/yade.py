@@ -25,6 +25,12 @@ SCRIPT = "yade_script.py"
 PYTHON = "/usr/bin/python3"  # Debian's interpreter: the one yade's library is built for
 LIBRARY_GLOB = "/usr/lib/*/yade*/py"  # where the package installs yade's Python modules
 RENAME = {}  # the script writes the column names the reader expects
+NORMAL_RULE = "clip"  # the total normal force clipped at zero (row no_tension)
+VELOCITY_SHIFT = 0.0  # saved velocities are the leapfrog's v(t - dt/2) (row integrator)
+PARALLEL = "threads"  # the option that runs it on more than one core
+# the script's own check (templates/yade/script.py.j2): a speed past the blow-up bound,
+# or a non-finite one, stops it with this line
+DIVERGED = re.compile(r"bedload-engine-blow-up: [^\n]*")
 
 EQUIVALENCE = {
     "normal_spring": dict(
@@ -167,3 +173,9 @@ def version(log: Path) -> str:
 
 def inertia(p: common.Plan) -> float:
     return p.scene.inertia
+
+
+def divergence(log: str) -> str:
+    """The line of YADE's log that says it diverged; "" where none."""
+    match = DIVERGED.search(log)
+    return match.group(0).strip() if match else ""

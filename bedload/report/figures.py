@@ -1,5 +1,5 @@
 """Figures of the report: matplotlib, drawn off-screen and embedded as base64 PNG, with
-one colour and marker per code throughout the page."""
+each code in its colour and marker (bedload.engines.style) throughout the page."""
 
 from __future__ import annotations
 
@@ -9,23 +9,22 @@ import io
 from matplotlib.ticker import LogFormatter, NullFormatter
 
 from ..analysis.figures import subplots
+from ..engines import NAMES, style  # noqa: F401  (the sections draw each code with it)
 from .page import Figure
 
 DPI = 90
-CODES = ("native", "yade", "liggghts")
-STYLE = {"native": dict(color="tab:blue", marker="o"),
-         "yade": dict(color="tab:orange", marker="s"),
-         "liggghts": dict(color="tab:green", marker="^")}
 
 
 def ordered(codes) -> list:
-    """The distinct codes of `codes`: native, YADE, LIGGGHTS first, then any other."""
+    """The distinct codes of `codes`: the engines' in the registry's order, then any
+    other."""
     present = set(codes)
-    return [c for c in CODES if c in present] + sorted(present - set(CODES))
+    return [c for c in NAMES if c in present] + sorted(present - set(NAMES))
 
 
-def style(code: str) -> dict:
-    return STYLE.get(code, dict(color="tab:gray", marker="x"))
+def rank(code: str) -> int:
+    """Where `code` comes in the registry's order (any other code after them)."""
+    return NAMES.index(code) if code in NAMES else len(NAMES)
 
 
 def embed(fig, caption: str) -> Figure:

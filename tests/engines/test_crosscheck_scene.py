@@ -40,7 +40,7 @@ import sys
 
 import pytest
 
-from bedload import load_scene
+from bedload import engines, load_scene
 from bedload.constants import A3
 from bedload.crosscheck.runner import SUITE_MODULES
 from bedload.stability import contact_duration, restitution
@@ -216,8 +216,8 @@ def test_the_engines_slide_late_where_the_dashpots_are_strong(tmp_path):
         scene = impacts.base_scene([unit], impacts.impact_dt(base), base=base.replace(**keys))
         for code in ("native", "yade"):
             m = impacts.measure(run(scene, engine=code, out=tmp_path / label / code), [unit])[0]
-            pair = impacts.target_pair("fixed", scene, impacts.own_inertia(code, scene))
-            e = restitution(impacts._zeta(scene, pair.m_star), impacts.own_rule(code, scene))
+            pair = impacts.target_pair("fixed", scene, engines.inertia(code, scene))
+            e = restitution(impacts._zeta(scene, pair.m_star), engines.normal_rule(code, scene))
             exact = rebound(pair, m["vn0"], m["vt0"], 0.0, 0.0, scene.contact.mu, e)
             errors[label, code] = abs(m["vt1"] - exact["vt"]) / abs(exact["vt"] - m["vt0"])
     print(errors)

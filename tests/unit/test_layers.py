@@ -25,6 +25,10 @@ ALLOWED = {
     # the facts live in the engine modules, and nothing runs. A copy written by the
     # campaign would leave `bedload report` of a plain run directory without them.
     ("bedload.report.sections.equivalence", "bedload.engines"),
+    # The codes' names, their order and their colours are the registry's (bedload.engines),
+    # declared once for every output; importing the registry imports no engine.
+    ("bedload.report.figures", "bedload.engines"),
+    ("bedload.report.sections.performance", "bedload.engines"),
 }
 
 

@@ -4,8 +4,9 @@ scenes, measured in one `bedload bench --json` run, and where the campaign's tim
 
 from __future__ import annotations
 
+from ...engines import NATIVE
 from ..cases import groups
-from ..figures import CODES, embed, panels, style
+from ..figures import embed, panels, rank, style
 from ..page import Missing, Section, Table, num
 
 ANCHOR = "performance"
@@ -41,7 +42,7 @@ def build(inputs) -> Section:
 
 def _bench(records) -> list:
     by_case = groups(records, lambda r: (r["case"], r["n"]))
-    native = {key: min((r["ns_per_particle_step"] for r in rs if r["code"] == "native"
+    native = {key: min((r["ns_per_particle_step"] for r in rs if r["code"] == NATIVE
                         and r["threads"] == 1), default=None) for key, rs in by_case.items()}
     rows = [[r["case"], r["n"], r["code"], r["threads"], r["steps"], num(r["wall_s"], 3),
              num(r["ns_per_particle_step"], 3),
@@ -53,7 +54,7 @@ def _bench(records) -> list:
     fig, (ax,) = panels(1, width=max(5.0, 0.9 * len(timed) + 2.0), height=3.6)
     labels = [f"{case}\n({n})" for (case, n), _ in timed]
     variants = sorted({(r["code"], r["threads"]) for _, rs in timed for r in rs},
-                      key=lambda v: (CODES.index(v[0]) if v[0] in CODES else 9, v[1]))
+                      key=lambda v: (rank(v[0]), v[1]))
     width = 0.8 / max(len(variants), 1)
     for k, (code, threads) in enumerate(variants):
         xs, ys = [], []
