@@ -31,7 +31,7 @@ dt of Table 1's at DT, so every contact keeps its ~500 steps.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -39,13 +39,13 @@ import pandas as pd
 from .. import engines
 from ..analysis.figures import subplots
 from ..constants import A3
-from ..engines import NATIVE
 from ..scene import Scene
 from ..stability import contact_duration, restitution
 from .figures import code_style
 from .setup import TABLE1, physics
 from .impact_theory import (Pair, normal_force, oscillator, peak_force, rebound,
                             rebound_angle, sliding_threshold)
+from .tolerances import Tolerances
 
 NUMBER = 1
 NAME = "impacts"
@@ -59,6 +59,8 @@ GOLDEN = math.pi * (3.0 - math.sqrt(5.0))  # rad between the lines of centres of
 PHASES = (0.125, 0.375, 0.625, 0.875)  # where in its step a normal impact touches
 E_SWEEP = (0.1, 0.3, 0.5, 0.7, 0.9, 0.99)  # restitution of the fixed unit, "paper" rule
 E_SWEEP_QUICK = (0.1, 0.5, 0.99)
+RULES = ("clip", "paper")  # each restitution of the sweep has a scene of each rule
+HALF = "@half-dt"  # a case's run at half its step is named NAME@half-dt
 SLIDE_MARGIN = 1.05  # a unit is tested as sliding from this factor above the threshold
 HEAVY = 1000.0  # the free target far heavier than the grain, in grain masses
 MU_LOW = 0.1  # a low friction widens the range of gross sliding, as in Chung & Ooi's tests
@@ -74,6 +76,32 @@ class Unit:
     w_g: float = 0.0  # rad/s, spins of grain and target
     w_b: float = 0.0
     phase: float = 0.5
+
+
+@dataclass(frozen=True)
+class Case:
+    """A scene of the suite, by the name a user selects it by: its units, the scene at
+    the suite's step and its twin at half the step (None with quick) for the time-step
+    error. `borrows`: {code: the name of the case whose runs that code is measured from},
+    for a code whose own normal rule is not this scene's: the two scenes differ in that
+    rule alone, which a code that has no other rule does not read, so the other case's
+    runs are this one's. `batch`: the case holds the tangential units, whose sticking
+    range is judged too."""
+
+    name: str
+    units: tuple
+    scene: Scene
+    twin: Scene | None
+    borrows: dict = field(default_factory=dict)
+    batch: bool = False
+
+    @property
+    def twin_name(self) -> str:
+        return self.name + HALF
+
+    def codes(self, codes) -> tuple:
+        """The codes of `codes` that run this case's own scene."""
+        return tuple(c for c in codes if c not in self.borrows)
 
 
 def batches(base: Scene | None) -> list[tuple]:
@@ -318,7 +346,7 @@ def t_touch(unit: Unit, scene: Scene) -> float:
 
 
 # -- comparisons ------------------------------------------------------------------------
-def _compare_normal(ctx, scene, unit, m, code, history: bool, note: str = ""):
+def _compare_normal(found, scene, unit, m, code, history: bool, note: str = ""):
     c = scene.contact
     m_star = target_pair(unit.target, scene, scene.inertia).m_star
     omega, zeta, _ = oscillator(c.kn, c.eta_n, m_star)
@@ -332,17 +360,17 @@ def _compare_normal(ctx, scene, unit, m, code, history: bool, note: str = ""):
         # against the scene's law, the difference of the two rules' closed forms is the
         # bound of row no_tension (bedload.crosscheck.tolerances: value "case")
         gap = (lambda value: {"no_tension": value}) if law == "scene" else (lambda value: None)
-        ctx.compare("impacts.restitution", quantity="restitution", value=m["vn1"] / m["vn0"],
-                    reference=restitution(zeta, rule), scale=step_error(scene, m_star),
-                    case_bounds=gap(abs(restitution(zeta, own_rule_) - restitution(zeta, rule))),
-                    **common)
-        ctx.compare("impacts.contact_duration", quantity="contact duration",
-                    value=m["t_part"] - t_touch(unit, scene), reference=t_c, unit="s",
-                    scale=omega_dt, case_bounds=gap(abs(t_own / t_c - 1.0)), **common)
+        found.compare("impacts.restitution", quantity="restitution", value=m["vn1"] / m["vn0"],
+                      reference=restitution(zeta, rule), scale=step_error(scene, m_star),
+                      case_bounds=gap(abs(restitution(zeta, own_rule_) - restitution(zeta, rule))),
+                      **common)
+        found.compare("impacts.contact_duration", quantity="contact duration",
+                      value=m["t_part"] - t_touch(unit, scene), reference=t_c, unit="s",
+                      scale=omega_dt, case_bounds=gap(abs(t_own / t_c - 1.0)), **common)
         if history:
             f_peak = peak_force(c.kn, c.eta_n, m_star, unit.vn)
-            ctx.compare("impacts.peak_force", quantity="peak force", value=m["peak"],
-                        reference=f_peak, unit="N", scale=omega_dt, **common)
+            found.compare("impacts.peak_force", quantity="peak force", value=m["peak"],
+                          reference=f_peak, unit="N", scale=omega_dt, **common)
             error, shift = history_error(m["times"] - t_touch(unit, scene), m["force"],
                                          c.kn, c.eta_n, m_star, unit.vn, rule, t_c,
                                          scene.time.dt)
@@ -351,11 +379,11 @@ def _compare_normal(ctx, scene, unit, m, code, history: bool, note: str = ""):
                 (normal_force(t, c.kn, c.eta_n, m_star, unit.vn, own_rule_, t_own)
                  - normal_force(t, c.kn, c.eta_n, m_star, unit.vn, rule, t_c)) ** 2)) \
                 / f_peak
-            ctx.compare("impacts.force_history", quantity="force history (rms / peak)",
-                        value=error, reference=0.0,
-                        scale=history_scale(c.eta_n, zeta, unit.vn, rule, f_peak, omega_dt),
-                        alignment_dt=shift / scene.time.dt, case_bounds=gap(rules_gap),
-                        **common)
+            found.compare("impacts.force_history", quantity="force history (rms / peak)",
+                          value=error, reference=0.0,
+                          scale=history_scale(c.eta_n, zeta, unit.vn, rule, f_peak, omega_dt),
+                          alignment_dt=shift / scene.time.dt, case_bounds=gap(rules_gap),
+                          **common)
 
 
 def history_scale(eta_n: float, zeta: float, vn: float, rule: str, f_peak: float,
@@ -383,7 +411,7 @@ def history_error(t, force, kn, eta_n, m_star, vn, rule, t_c, dt) -> tuple[float
     return best
 
 
-def _compare_tangential(ctx, scene, unit, m, code):
+def _compare_tangential(found, scene, unit, m, code):
     """The friction impulse against its Coulomb bound; in gross sliding (and with no
     slip at all) tangential restitution, spin and the rebound angle of the contact point,
     each judged by the error of the change it undergoes. Against the scene's law the
@@ -403,8 +431,8 @@ def _compare_tangential(ctx, scene, unit, m, code):
         if s0 == 0.0:  # the contact points move together: nothing may change
             for quantity, value in (("tangential velocity change / vn", m["vt1"] - m["vt0"]),
                                     ("spin change R / vn", radius * (m["w_g1"] - unit.w_g))):
-                ctx.compare("impacts.no_slip", quantity=quantity, value=value / unit.vn,
-                            reference=0.0, law=law, **common)
+                found.compare("impacts.no_slip", quantity=quantity, value=value / unit.vn,
+                              reference=0.0, law=law, **common)
             continue
         if abs(s0) < SLIDE_MARGIN * threshold * unit.vn:
             continue  # sticking: no closed form (see _sticking)
@@ -432,30 +460,30 @@ def _compare_tangential(ctx, scene, unit, m, code):
         scale = dict(scale=sliding_error(scene, pair.m_star, m["turn"]))
         if unit.vt:
             norm = ex["vt"] / vt - 1.0
-            ctx.compare("impacts.sliding", quantity="tangential restitution e_t",
-                        value=m["vt1"] / vt, reference=ex["vt"] / vt, norm=norm, law=law,
-                        case_bounds=gaps(lambda x: x["vt"] / vt, norm), **scale, **common)
+            found.compare("impacts.sliding", quantity="tangential restitution e_t",
+                          value=m["vt1"] / vt, reference=ex["vt"] / vt, norm=norm, law=law,
+                          case_bounds=gaps(lambda x: x["vt"] / vt, norm), **scale, **common)
         else:
             norm = ex["vt"] / vn
-            ctx.compare("impacts.sliding", quantity="tangential velocity / vn",
-                        value=m["vt1"] / vn, reference=ex["vt"] / vn, norm=norm, law=law,
-                        case_bounds=gaps(lambda x: x["vt"] / vn, norm), **scale, **common)
+            found.compare("impacts.sliding", quantity="tangential velocity / vn",
+                          value=m["vt1"] / vn, reference=ex["vt"] / vn, norm=norm, law=law,
+                          case_bounds=gaps(lambda x: x["vt"] / vn, norm), **scale, **common)
         norm = radius * (ex["w_g"] - unit.w_g) / vn
-        ctx.compare("impacts.sliding", quantity="rebound spin R w' / vn",
-                    value=radius * m["w_g1"] / vn, reference=radius * ex["w_g"] / vn,
-                    norm=norm, law=law, case_bounds=gaps(lambda x: radius * x["w_g"] / vn,
-                                                         norm), **scale, **common)
+        found.compare("impacts.sliding", quantity="rebound spin R w' / vn",
+                      value=radius * m["w_g1"] / vn, reference=radius * ex["w_g"] / vn,
+                      norm=norm, law=law, case_bounds=gaps(lambda x: radius * x["w_g"] / vn,
+                                                           norm), **scale, **common)
         # the angle's error follows from those of the slip and of the rebound speed
         s0 = vt - pair.radius * (unit.w_g + unit.w_b)
         d_slip = scale["scale"] * abs(ex["slip"] - s0)
         d_vn = step_error(scene, pair.m_star) * vn
         spread = math.degrees((abs(ex["vn"]) * d_slip + abs(ex["slip"]) * d_vn)
                               / (ex["slip"] ** 2 + ex["vn"] ** 2))
-        ctx.compare("impacts.rebound_angle", quantity="rebound angle of the contact point",
-                    value=rebound_angle(m["slip1"], m["vn1"]),
-                    reference=rebound_angle(ex["slip"], ex["vn"]), scale=spread, unit="deg",
-                    law=law, case_bounds=gaps(lambda x: rebound_angle(x["slip"], x["vn"]),
-                                              1.0), **common)
+        found.compare("impacts.rebound_angle", quantity="rebound angle of the contact point",
+                      value=rebound_angle(m["slip1"], m["vn1"]),
+                      reference=rebound_angle(ex["slip"], ex["vn"]), scale=spread, unit="deg",
+                      law=law, case_bounds=gaps(lambda x: rebound_angle(x["slip"], x["vn"]),
+                                                1.0), **common)
 
 
 def impulse_ratio(m: dict, pair: Pair, mu: float) -> float:
@@ -464,18 +492,18 @@ def impulse_ratio(m: dict, pair: Pair, mu: float) -> float:
     return abs(m["vt1"] - m["vt0"]) * pair.m_star / (mu * jn)
 
 
-def _sticking(ctx, scene, units, measured, code, step_deg):
+def _sticking(found, scene, units, measured, code, step_deg):
     """The sticking range of the oblique sweep: each sticking impact's impulse ratio, and
     the angle from which every impact of the sweep slides (|J_t| reaches mu J_n), which
     lies at most one step of the sweep above the predicted threshold tan theta = s0/vn
     (below it, the tangential spring's rebound may still give |J_t| = mu J_n)."""
-    tol = ctx.tolerances["impacts.sliding"]
+    tol = found.tolerances["impacts.sliding"]
     c = scene.contact
     pair = target_pair("fixed", scene, engines.inertia(code, scene))
     e = restitution(_zeta(scene, pair.m_star), engines.normal_rule(code, scene))
     threshold = threshold_or_none(pair, scene, e)
     if threshold is None:
-        ctx.gap("oblique", f"the sliding impacts, {code}, mu = {c.mu:g}", NO_THRESHOLD)
+        found.gap("oblique", f"the sliding impacts, {code}, mu = {c.mu:g}", NO_THRESHOLD)
         return
     if not any(u.test == "oblique" for u in units):
         return  # no friction: no oblique sweep (bedload.crosscheck.impacts._units)
@@ -484,22 +512,22 @@ def _sticking(ctx, scene, units, measured, code, step_deg):
              for u, m in zip(units, measured) if u.test == "oblique" and m is not None]
     for angle, ratio, _ in sweep:
         if math.tan(math.radians(angle)) < SLIDE_MARGIN * threshold:
-            ctx.report(test="oblique", case=f"{angle:g}deg", quantity="|J_t| / (mu J_n), "
-                       "sticking", code=code, scene=scene, value=ratio, k2=pair.k2, mu=c.mu)
+            found.report(test="oblique", case=f"{angle:g}deg", quantity="|J_t| / (mu J_n), "
+                         "sticking", code=code, scene=scene, value=ratio, k2=pair.k2, mu=c.mu)
     first = None
     for angle, ratio, limit in reversed(sweep):
         if abs(ratio - 1.0) > limit:
             break
         first = angle
     if first is None:
-        ctx.gap("oblique", f"sliding threshold, {code}, mu = {c.mu:g}",
-                "no angle of the sweep reached gross sliding")
+        found.gap("oblique", f"sliding threshold, {code}, mu = {c.mu:g}",
+                  "no angle of the sweep reached gross sliding")
         return
     predicted = math.degrees(math.atan(threshold))
-    ctx.compare("impacts.sliding_threshold", test="oblique", case=f"mu={c.mu:g}",
-                quantity="first angle of gross sliding", code=code, scene=scene,
-                value=first, reference=predicted + step_deg, unit="deg", law="own",
-                k2=pair.k2, mu=c.mu, predicted=predicted)
+    found.compare("impacts.sliding_threshold", test="oblique", case=f"mu={c.mu:g}",
+                  quantity="first angle of gross sliding", code=code, scene=scene,
+                  value=first, reference=predicted + step_deg, unit="deg", law="own",
+                  k2=pair.k2, mu=c.mu, predicted=predicted)
 
 
 # -- the suite ----------------------------------------------------------------------------
@@ -515,67 +543,73 @@ def _eta_for(e_target: float, scene: Scene) -> float:
 
 
 def scenes(quick: bool, base: Scene | None = None) -> dict:
-    """{name: (scene, units, codes-or-None)} of the setup (`base`, None: Table 1): None
-    runs every code; a "paper" sweep scene runs natively only (the engines' input is the
-    "clip" scene's). Without `quick`, each scene has a twin at dt/2 ("NAME@half-dt") for
-    the time-step error."""
-    out = {}
+    """{name: Case} of the setup (`base`, None: Table 1): the batches, and the restitution
+    sweep with a scene of each normal rule per restitution, which a code of another rule
+    than a scene's borrows from the scene of its own."""
     d = physics(base).particles.diameter
     step = impact_dt(base)
-    for dt in (step,) if quick else (step, 0.5 * step):
-        tag = "" if dt == step else HALF
-        for name, mu, sweep in batches(base):
-            units = _units(quick, sweep, d, friction=mu > 0)
-            out[name + tag] = (base_scene(units, dt, mu=mu, base=base), units, None)
-        units = _restitution_units(quick)
-        probe = base_scene(units, dt, base=base)
-        for e in (E_SWEEP_QUICK if quick else E_SWEEP):
-            eta = _eta_for(e, probe)
-            for rule in ("clip", "paper"):
-                scene = base_scene(units, dt, eta_n=eta, rule=rule, base=base)
-                out[f"restitution-e{e:g}-{rule}{tag}"] = (
-                    scene, units, None if rule == "clip" else (NATIVE,))
+
+    def twin(units, **keys):
+        return None if quick else base_scene(units, 0.5 * step, base=base, **keys)
+
+    out = {}
+    for name, mu, sweep in batches(base):
+        units = tuple(_units(quick, sweep, d, friction=mu > 0))
+        out[name] = Case(name, units, base_scene(units, step, mu=mu, base=base),
+                         twin(units, mu=mu), batch=True)
+    units = tuple(_restitution_units(quick))
+    probe = base_scene(units, step, base=base)
+    for e in (E_SWEEP_QUICK if quick else E_SWEEP):
+        eta = _eta_for(e, probe)
+        for rule in RULES:
+            scene = base_scene(units, step, eta_n=eta, rule=rule, base=base)
+            borrows = {code: f"restitution-e{e:g}-{own}" for code in engines.NAMES
+                       if (own := engines.normal_rule(code, scene)) != rule}
+            out[f"restitution-e{e:g}-{rule}"] = Case(
+                f"restitution-e{e:g}-{rule}", units, scene, twin(units, eta_n=eta, rule=rule),
+                borrows)
     return out
 
 
-HALF = "@half-dt"
+@dataclass
+class Findings:
+    """What the comparison of one case's runs finds, in order, before it is kept: the
+    comparisons (a tolerance's name and Context.compare's keywords), the values reported
+    beside them and the gaps. The comparisons at half the step are not kept: their signed
+    errors give those at the step their time-step error."""
 
+    tolerances: Tolerances
+    entries: list = field(default_factory=list)
 
-class _Values:
-    """Stands in for the Context while the dt/2 twin is compared: keeps each signed
-    error (against the twin's own exact result: the start gap, and so the line of
-    centres at the touch, changes with dt)."""
-
-    def __init__(self, ctx):
-        self.tolerances, self.codes, self.quick = ctx.tolerances, ctx.codes, ctx.quick
-        self.values = {}
-
-    def compare(self, tolerance, **kw):
-        self.values[_key(kw)] = _deviation(self.tolerances[tolerance], kw)
+    def compare(self, tolerance: str, **kw):
+        self.entries.append(("compare", tolerance, kw))
 
     def report(self, **kw):
-        pass
+        self.entries.append(("report", None, kw))
 
-    def gap(self, *args):
-        pass
+    def gap(self, test: str, what: str, why: str):
+        self.entries.append(("gap", None, dict(test=test, what=what, why=why)))
 
+    def deviations(self) -> dict:
+        """{comparison: its signed error}: against its own exact result, since the start
+        gap, and so the line of centres at the touch, changes with dt."""
+        return {_key(kw): _deviation(self.tolerances[tol], kw)
+                for kind, tol, kw in self.entries if kind == "compare"}
 
-class _WithDtError:
-    """The Context, with each comparison given the time-step error 2 |err(dt) -
-    err(dt/2)| (first order in dt, as the touch within a step makes it) from the twin's
-    signed errors."""
-
-    def __init__(self, ctx, twin: dict):
-        self._ctx, self._twin = ctx, twin
-
-    def __getattr__(self, name):
-        return getattr(self._ctx, name)
-
-    def compare(self, tolerance, **kw):
-        half = self._twin.get(_key(kw))
-        if half is not None:
-            kw["dt_error"] = 2.0 * abs(_deviation(self._ctx.tolerances[tolerance], kw) - half)
-        return self._ctx.compare(tolerance, **kw)
+    def keep(self, ctx, half: dict):
+        """Record every finding in `ctx`, each comparison with the time-step error 2
+        |err(dt) - err(dt/2)| (first order in dt, as the touch within a step makes it)
+        where `half`, the deviations at dt/2, has it."""
+        for kind, tol, kw in self.entries:
+            if kind == "report":
+                ctx.report(**kw)
+            elif kind == "gap":
+                ctx.gap(**kw)
+            else:
+                if _key(kw) in half:
+                    kw["dt_error"] = 2.0 * abs(_deviation(self.tolerances[tol], kw)
+                                               - half[_key(kw)])
+                ctx.compare(tol, **kw)
 
 
 def _key(kw):
@@ -588,38 +622,38 @@ def _deviation(tol, kw) -> float:
 
 def run(ctx, cases=None):
     every = scenes(ctx.quick, ctx.base)
-    wanted = set(cases or [n for n in every if not n.endswith(HALF)])
-    wanted |= {n.replace("-paper", "-clip") for n in wanted}  # the engines' runs of it
-    wanted |= {n + HALF for n in wanted if n + HALF in every}
-    plan_ = {n: v for n, v in every.items() if n in wanted}
-    jobs = []
-    for name, (scene, units, codes) in plan_.items():
-        jobs += ctx.jobs(name, scene, codes)
+    wanted = set(cases or every)
+    wanted |= {lender for name in wanted for lender in every[name].borrows.values()}
+    chosen = [case for name, case in every.items() if name in wanted]
+    jobs = [job for case in chosen
+            for job in ctx.jobs(case.name, case.scene, case.codes(ctx.codes))]
+    jobs += [job for case in chosen if case.twin is not None
+             for job in ctx.jobs(case.twin_name, case.twin, case.codes(ctx.codes))]
     outcomes = ctx.run(jobs)
     rows = []
-    for name in [n for n in plan_ if not n.endswith(HALF)]:
-        twin = _Values(ctx)
-        if name + HALF in plan_:
-            _compare_scene(twin, name + HALF, plan_, outcomes, [])
-        _compare_scene(_WithDtError(ctx, twin.values), name, plan_, outcomes, rows)
+    for case in chosen:
+        half = {}
+        if case.twin is not None:
+            half = _compare_case(ctx, case, every, outcomes, [], at_half=True).deviations()
+        _compare_case(ctx, case, every, outcomes, rows).keep(ctx, half)
     main = batches(ctx.base)[0]
-    if main[0] in plan_:
-        _heavy_gap(ctx, plan_[main[0]][0])
+    if main[0] in wanted:
+        _heavy_gap(ctx, every[main[0]].scene)
     if len(batches(ctx.base)) == 1:
         ctx.gap("oblique", f"the sweep at mu = {MU_LOW:g}", f"the setup's own friction, "
                 f"mu = {main[1]:g}, is no higher: its batch is the low-friction sweep")
     table = pd.DataFrame(rows)
     ctx.table("impacts", table)
-    _figures(ctx, plan_, outcomes, table)
+    _figures(ctx, {case.name: case for case in chosen}, outcomes, table)
 
 
-def _figures(ctx, plan_, outcomes, table: pd.DataFrame):
+def _figures(ctx, chosen: dict, outcomes, table: pd.DataFrame):
     """Force-time history of the normal impacts, restitution against zeta, and the
     oblique sweeps (e_t, rebound spin, rebound angle) against the exact sliding curves."""
     names = [name for name, _, _ in batches(ctx.base)]
     main = names[0]
-    if main in plan_:
-        scene, units, _ = plan_[main]
+    if main in chosen:
+        scene, units = chosen[main].scene, chosen[main].units
         c = scene.contact
         fig, axes = subplots(1, 2, figsize=(10, 3.8))
         for ax, target in zip(axes, ("fixed", "pair")):
@@ -677,9 +711,9 @@ def _figures(ctx, plan_, outcomes, table: pd.DataFrame):
         ctx.figure(fig, "restitution")
 
     for name in reversed(names):
-        if name not in plan_ or table.empty:
+        if name not in chosen or table.empty:
             continue
-        scene, units, _ = plan_[name]
+        scene = chosen[name].scene
         d = scene.particles.diameter
         rows = table[(table["scene"] == name) & (table["test"] == "oblique")]
         if rows.empty:
@@ -731,34 +765,38 @@ def _figures(ctx, plan_, outcomes, table: pd.DataFrame):
         fig.tight_layout()
         ctx.figure(fig, f"oblique_mu{c.mu:g}")
 
-def _compare_scene(ctx, name, plan_, outcomes, rows):
-    scene, units, _ = plan_[name]
+
+def _compare_case(ctx, case: Case, every: dict, outcomes, rows, at_half: bool = False):
+    """The Findings of each code's run of `case` (`at_half`: of its twin), from the run
+    of the case it borrows where it does; the measured units go to `rows`."""
+    found = Findings(ctx.tolerances)
+    scene = case.twin if at_half else case.scene
     for code in ctx.codes:
-        # an engine's run of a "paper" sweep scene is the "clip" scene's run
-        key = (name, code) if (name, code) in outcomes else \
-            (name.replace("-paper", "-clip"), code)
-        outcome = outcomes[key]
+        source = every[case.borrows[code]] if code in case.borrows else case
+        outcome = outcomes[source.twin_name if at_half else source.name, code]
         if not outcome.finished:
-            ctx.gap("impacts", f"{name} in {code}", f"the run {outcome.status}: "
-                    f"{outcome.error}")
+            found.gap("impacts", f"{case.name} in {code}", f"the run {outcome.status}: "
+                      f"{outcome.error}")
             continue
-        measured = measure(outcome.result, units)
-        note = "" if key[0] == name else "the engine's run of the clip scene (its input " \
-            "is the same: the engines have no other rule)"
-        for unit, m in zip(units, measured):
+        measured = measure(outcome.result, case.units)
+        note = "" if source is case else f"the engine's run of the " \
+            f"{source.scene.contact.normal_rule} scene (its input is the same: the engines " \
+            f"have no other rule)"
+        for unit, m in zip(case.units, measured):
             if m is None:
-                ctx.gap(unit.test, f"{unit.case} in {code} ({name})",
-                        "the unit did not touch or had not parted by the end")
+                found.gap(unit.test, f"{unit.case} in {code} ({case.name})",
+                          "the unit did not touch or had not parted by the end")
                 continue
-            rows.append(dict(scene=name, code=code, test=unit.test, case=unit.case,
+            rows.append(dict(scene=case.name, code=code, test=unit.test, case=unit.case,
                              target=unit.target, **{k: v for k, v in m.items()
                                                     if k not in ("force", "times")}))
             if unit.test in ("normal", "restitution"):
-                _compare_normal(ctx, scene, unit, m, code, unit.test == "normal", note)
+                _compare_normal(found, scene, unit, m, code, unit.test == "normal", note)
             else:
-                _compare_tangential(ctx, scene, unit, m, code)
-        if name.startswith("batch"):
-            _sticking(ctx, scene, units, measured, code, 10 if ctx.quick else 5)
+                _compare_tangential(found, scene, unit, m, code)
+        if case.batch:
+            _sticking(found, scene, case.units, measured, code, 10 if ctx.quick else 5)
+    return found
 
 
 def _heavy_gap(ctx, scene):
@@ -780,4 +818,4 @@ def _heavy_gap(ctx, scene):
 
 
 def cases(quick: bool = False, base: Scene | None = None) -> list[str]:
-    return [n for n in scenes(quick, base) if not n.endswith(HALF)]
+    return list(scenes(quick, base))

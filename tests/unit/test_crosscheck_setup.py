@@ -39,7 +39,7 @@ def test_the_paper_steps_are_the_suites_own():
 def test_the_impacts_follow_the_scene():
     plan = impacts.scenes(True, GRAINS)
     assert [n for n, _, _ in impacts.batches(GRAINS)] == ["batch-mu0.3", "batch-mu0.1"]
-    scene, units, _ = plan["batch-mu0.3"]
+    scene, units = plan["batch-mu0.3"].scene, plan["batch-mu0.3"].units
     c = scene.contact
     assert (scene.particles.diameter, scene.particles.density) == (0.002, 2500.0)
     assert (c.kn, c.ks, c.eta_n, c.eta_s, c.mu) == (2e6, 2.5e5, 1.0, 0.5, 0.3)
@@ -55,7 +55,7 @@ def test_the_impacts_follow_the_scene():
     assert [n for n, _, _ in impacts.batches(GRAINS.replace(**{"contact.mu": 0.1}))] == \
         ["batch-mu0.1"]
     frictionless = impacts.scenes(True, GRAINS.replace(**{"contact.mu": 0.0}))
-    assert {u.test for u in frictionless["batch-mu0"][1]} == {"normal", "counter-rotating"}
+    assert {u.test for u in frictionless["batch-mu0"].units} == {"normal", "counter-rotating"}
 
 
 def test_the_beds_are_the_scenes_at_its_step():
