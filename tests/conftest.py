@@ -1,4 +1,4 @@
-"""Fixtures shared by every kind of test; helper functions live in helpers.py."""
+"""Fixtures shared by every kind of test; the functions they share live in support/."""
 
 from __future__ import annotations
 

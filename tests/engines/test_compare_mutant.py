@@ -34,7 +34,7 @@ from bedload.crosscheck.compare_runs import differing_keys
 from bedload.crosscheck.mutants import BY_NAME, mutate
 from bedload.crosscheck.variants import engine_equivalent
 from bedload.results import open_result
-from helpers import need
+from support.engines import need
 
 pytestmark = pytest.mark.engine
 

@@ -14,7 +14,7 @@ import pytest
 from bedload.crosscheck.runner import SUITE_MODULES
 from bedload.crosscheck.tolerances import ROWS
 from bedload.formats import CROSSCHECK_SCHEMA, STATUSES
-from helpers import need
+from support.engines import need
 
 pytestmark = pytest.mark.engine
 

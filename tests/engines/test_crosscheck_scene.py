@@ -44,7 +44,7 @@ from bedload import engines, load_scene
 from bedload.constants import A3
 from bedload.crosscheck.runner import SUITE_MODULES
 from bedload.stability import contact_duration, restitution
-from helpers import need
+from support.engines import need
 
 pytestmark = pytest.mark.engine
 

@@ -11,7 +11,9 @@ import pandas as pd
 import pytest
 
 import bedload
-from helpers import ENGINES, need, small_bed
+from bedload.engines import EXTERNAL
+from support.engines import need
+from support.scenes import small_bed
 
 pytestmark = pytest.mark.engine
 
@@ -33,7 +35,7 @@ def native(tmp_path_factory):
     return analyze(result.dir, root / "analysis")
 
 
-@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("engine", EXTERNAL)
 def test_analyze_reads_an_engine_result_unchanged(engine, native, tmp_path):
     need(engine)
     result = bedload.run(small_bed(**SCENE), engine=engine, out=tmp_path / "run")

@@ -11,7 +11,7 @@ import pytest
 from bedload.crosscheck.context import Job, execute
 from bedload.crosscheck.evidence import classify
 from bedload.crosscheck.stiffness import Column, map_scene, time_limit
-from helpers import need
+from support.engines import need
 
 pytestmark = pytest.mark.engine
 

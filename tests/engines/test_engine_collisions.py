@@ -17,8 +17,8 @@ import pytest
 
 import bedload
 from bedload.stability import restitution
-from helpers import D, explicit_scene
-from helpers import need
+from support.scenes import D, explicit_scene
+from support.engines import need
 
 pytestmark = pytest.mark.engine
 

@@ -22,8 +22,10 @@ import numpy as np
 import pytest
 
 import bedload
+from bedload.engines import EXTERNAL
 from bedload.scene import Body
-from helpers import ENGINES, need, small_bed
+from support.engines import need
+from support.scenes import small_bed
 
 pytestmark = pytest.mark.engine
 
@@ -96,7 +98,7 @@ def test_the_bed_keeps_changing_its_contacts(native):
     assert spring_ended.sum(axis=1).max() <= 4  # a pair or two
 
 
-@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("engine", EXTERNAL)
 def test_counts_equal_the_native_model(engine, packed, native, tmp_path):
     need(engine)
     reference, spring_ended = native

@@ -14,7 +14,8 @@ import pytest
 import bedload
 from bedload.engines import liggghts, yade
 from bedload.errors import BedloadError, EngineError
-from helpers import D, explicit_scene, need
+from support.engines import need
+from support.scenes import D, explicit_scene
 
 ENGINE_ENV = {"yade": "BEDLOAD_YADE_PYTHON", "liggghts": "BEDLOAD_LIGGGHTS"}
 

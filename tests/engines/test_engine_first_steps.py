@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 import bedload
-from helpers import D, explicit_scene, need
+from support.engines import need
+from support.scenes import D, explicit_scene
 
 pytestmark = pytest.mark.engine
 

@@ -12,7 +12,8 @@ import sys
 import pytest
 
 import bedload
-from helpers import need, small_bed
+from support.engines import need
+from support.scenes import small_bed
 from safety.sockets import descendants, listeners_of, watch
 
 pytestmark = pytest.mark.engine

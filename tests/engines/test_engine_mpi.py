@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import bedload
-from helpers import need, small_bed
+from support.engines import need
+from support.scenes import small_bed
 
 pytestmark = pytest.mark.engine
 

@@ -18,7 +18,8 @@ import pytest
 import bedload
 from bedload.engines import fluidfix, liggghts
 from bedload.flow import FlowTable, U_E
-from helpers import need, small_bed
+from support.engines import need
+from support.scenes import small_bed
 
 pytestmark = pytest.mark.engine
 

@@ -11,7 +11,9 @@ import pytest
 
 import bedload
 from bedload.build import surface_origin
-from helpers import ENGINES, need, small_bed
+from bedload.engines import EXTERNAL
+from support.engines import need
+from support.scenes import small_bed
 
 pytestmark = pytest.mark.engine
 
@@ -24,7 +26,7 @@ def native(tmp_path_factory):
     return bedload.run(small_bed(**SHARED_LAW), out=tmp_path_factory.mktemp("native") / "run")
 
 
-@pytest.fixture(scope="module", params=ENGINES)
+@pytest.fixture(scope="module", params=EXTERNAL)
 def result(request, tmp_path_factory):
     need(request.param)
     out = tmp_path_factory.mktemp(request.param) / "run"
@@ -67,7 +69,7 @@ def test_packing_follows_the_native_model(result, native):
 def test_run_directory_keeps_input_log_and_meta(result):
     meta = result.meta
     assert meta["status"] == "finished"
-    assert meta["engine"] in ENGINES and meta["engine_version"]
+    assert meta["engine"] in EXTERNAL and meta["engine_version"]
     assert meta["wall_time_s"] > 0 and meta["steps"] == 15000
     for name in meta["inputs"] + [meta["log"], "scene.toml", "frames.dump"]:
         assert (result.dir / name).is_file(), name

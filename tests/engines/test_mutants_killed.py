@@ -9,7 +9,7 @@ import pytest
 
 from bedload.crosscheck.mutants import BY_NAME
 from bedload.crosscheck.runner import crosscheck
-from helpers import need
+from support.engines import need
 
 pytestmark = pytest.mark.engine
 

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from bedload.sweep import sweep
-from helpers import need
+from support.engines import need
 
 pytestmark = pytest.mark.engine
 

@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-from synthetic import D, scene, times, tracks, write_result
+from support.synthetic import D, scene, times, tracks, write_result
 
 
 def bedload(*args):

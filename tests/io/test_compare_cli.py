@@ -19,7 +19,7 @@ import pytest
 
 import bedload
 from bedload import Scene
-from helpers import doubled_velocities
+from support.results import doubled_velocities
 
 BED = {"fluid.shields": 1.5, "bed.layers": 3, "time.dt": 2e-6, "time.packing": 0.3,
        "time.duration": 2.0, "output.collisions": True}

@@ -12,7 +12,7 @@ import pytest
 
 import bedload
 from bedload.errors import RunDirError
-from helpers import shipped
+from support.scenes import shipped
 
 
 

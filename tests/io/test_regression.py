@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import shipped
+from support.scenes import shipped
 
 STORED = Path(__file__).resolve().parents[1] / "data" / "regression_paper_tau1.50.npz"
 STREAMS = ("frames", "contacts", "energy")

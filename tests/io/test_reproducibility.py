@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from helpers import D, explicit_scene, paper_scene
+from support.scenes import D, explicit_scene, paper_scene
 
 
 def grains_on_a_rough_bed(seed):

@@ -9,7 +9,7 @@ import bedload
 from bedload.errors import RunDirError
 from bedload.native.run import NativeModel
 from bedload.results import CONTACT_COLUMNS, FRAME_COLUMNS, SPRING_COLUMNS, ResultWriter
-from helpers import shipped
+from support.scenes import shipped
 
 
 

@@ -12,11 +12,11 @@ import pytest
 
 import bedload
 from bedload.analysis import analyze, write
+from bedload.campaign.check import sections_of
 from bedload.constants import HEX_LAYER
 from bedload.report.build import build_report
 from bedload.report.cases import variant_of
-from report_helpers import sections_of
-from synthetic import COLUMNS, D, scene, times, tracks, write_result
+from support.synthetic import COLUMNS, D, scene, times, tracks, write_result
 
 ROWS = 4
 

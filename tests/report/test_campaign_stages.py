@@ -7,7 +7,7 @@ from __future__ import annotations
 from bedload.data import scene_path
 from bedload.campaign.stages import _forced, bedload_command
 from bedload.scene import load_scene
-from helpers import need
+from support.engines import need
 
 
 def test_a_failed_command_leaves_the_earlier_output(tmp_path):

@@ -16,10 +16,10 @@ import pytest
 
 import bedload
 from bedload import Scene
+from bedload.campaign.check import sections_of
 from bedload.crosscheck import compare_runs
 from bedload.report.build import build_report
-from helpers import doubled_velocities
-from report_helpers import sections_of
+from support.results import doubled_velocities
 
 BED = {"fluid.shields": 1.5, "bed.layers": 3, "time.dt": 2e-6, "time.packing": 0.3,
        "time.duration": 1.0, "output.collisions": True}

@@ -21,13 +21,13 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
-from bedload.campaign.check import check  # noqa: E402
+from bedload.campaign.check import check, sections_of  # noqa: E402
 from bedload.campaign.stages import load_campaign  # noqa: E402
 from bedload.cli import main  # noqa: E402
 from bedload.formats import CROSSCHECK_SCHEMA as SCHEMA  # noqa: E402
 from bedload.report.build import build_report  # noqa: E402
 from bedload.report.sections import ANCHORS, ORDER  # noqa: E402
-from report_helpers import chromium, need_browser, open_page, sections_of  # noqa: E402
+from support.browser import chromium, need_browser, open_page  # noqa: E402
 
 
 @pytest.fixture(scope="module")

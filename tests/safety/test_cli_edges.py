@@ -10,7 +10,7 @@ import pytest
 
 import bedload
 from bedload.errors import BedloadError
-from helpers import small_bed
+from support.scenes import small_bed
 from safety.hostile import bedload as cli, full_disk, one_line_error, read_only
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import bedload
-from helpers import shipped, small_bed
+from support.scenes import shipped, small_bed
 from safety.hostile import bedload as cli, one_line_error
 
 # more than FLUSH_FRAMES frames: the run writes checkpoints as it goes

@@ -14,7 +14,8 @@ import sys
 import pytest
 
 import bedload
-from helpers import need, small_bed
+from support.engines import need
+from support.scenes import small_bed
 from safety.hostile import bedload as cli
 from safety.sockets import descendants, exposed, listeners_of, watch
 

@@ -12,7 +12,7 @@ import pytest
 import bedload
 from bedload.errors import BlowUpError
 from bedload.native.run import NativeModel
-from helpers import explicit_scene
+from support.scenes import explicit_scene
 from safety.hostile import bedload as cli, no_escape, one_line_error
 
 PAIR = [dict(x=0.01, y=0.01, vx=0.1), dict(x=0.02, y=0.01)]

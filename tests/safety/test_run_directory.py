@@ -16,7 +16,7 @@ import pytest
 import bedload
 from bedload.errors import RunDirError
 from bedload.results import ResultWriter
-from helpers import shipped
+from support.scenes import shipped
 from safety.hostile import bedload as cli, one_line_error
 
 

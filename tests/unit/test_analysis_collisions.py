@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from bedload.analysis import analyze
-from synthetic import D, FRAME, scene, times, tracks, write_result
+from support.synthetic import D, FRAME, scene, times, tracks, write_result
 
 
 def moving_pair(t):

@@ -6,7 +6,7 @@ import numpy as np
 
 from bedload.analysis import analyze
 from bedload.analysis.modes import RESTING, SALTATION, SHEET, SUSPENSION, TRANSITION
-from synthetic import D, FRAME, scene, times, tracks, write_result
+from support.synthetic import D, FRAME, scene, times, tracks, write_result
 
 G_EFF = 9.81 * 1.65 / 3.15  # submerged weight over the grain's inertia with added mass
 

@@ -8,7 +8,7 @@ import pytest
 
 from bedload.analysis import analyze
 from bedload.analysis.transport import q_scale
-from synthetic import COLUMNS, D, scene, times, tracks, write_result
+from support.synthetic import COLUMNS, D, scene, times, tracks, write_result
 
 ROWS = np.arange(-6, 10)  # lattice rows at y/d = k + 0.25: every second 0.5 d bin holds one
 

@@ -9,7 +9,7 @@ from bedload.analysis.sampling import Sample
 from bedload.analysis.transport import transport
 from bedload.analysis.window import SPIN_UP_S, window
 from bedload.errors import AnalysisError
-from synthetic import D, scene, times, tracks, write_result
+from support.synthetic import D, scene, times, tracks, write_result
 
 
 def exact_q_star(sc, speed, grains=1):

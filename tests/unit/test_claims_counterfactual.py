@@ -314,7 +314,7 @@ def test_exchanges_and_snapshots_from_grain_tracks(tmp_path):
     Grain 4 flies at y/d = 25 in 30 % of the frames, at 2 otherwise: the typical
     snapshot's highest grain is at 2 (the window's highest, the mutant, at 25)."""
     from bedload.analysis import analyze
-    from synthetic import D, scene, times, tracks, write_result
+    from support.synthetic import D, scene, times, tracks, write_result
     t = times(1.0)
     n = t.size
     y = np.zeros((5, n))

@@ -9,7 +9,7 @@ import pytest
 
 from bedload.closed_forms import (drag_coefficients, gross_sliding, relaxed_slip,
                                   settling_velocity, sliding_threshold, terminal_velocity)
-from helpers import paper_scene
+from support.scenes import paper_scene
 
 M = 2.06e-4  # kg, a Table 1 grain with added mass
 

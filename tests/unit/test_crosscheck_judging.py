@@ -16,7 +16,7 @@ from bedload.crosscheck.tolerances import (ROWS, RowBound, Tolerance, ToleranceE
                                           judge, load)
 from bedload.crosscheck.variants import ENGINE_EQUIVALENT, engine_equivalent
 from bedload.engines import equivalence
-from crosscheck_helpers import fake_result
+from support.crosscheck import fake_result
 
 
 def test_every_shipped_tolerance_has_a_reason_and_real_rows():

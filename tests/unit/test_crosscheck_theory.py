@@ -12,7 +12,7 @@ import pytest
 from bedload.crosscheck.impact_theory import (Pair, normal_force, peak_force, rebound,
                                               rebound_angle, sliding_threshold, t_release)
 from bedload.stability import contact_duration, restitution
-from crosscheck_helpers import integrate_impact
+from support.crosscheck import integrate_impact
 
 KN, M = 9.45e6, 1.7e-4  # N/m, kg
 V = 0.2  # m/s

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from bedload.crosscheck import mutants
-from helpers import explicit_scene, small_bed
+from support.scenes import explicit_scene, small_bed
 
 
 def test_a_mutant_changes_the_engine_scene_only():

@@ -14,7 +14,7 @@ import bedload
 from bedload.errors import SceneError
 from bedload.keys import reference
 from bedload.scene import SECTIONS, Body, Scene
-from helpers import shipped
+from support.scenes import shipped
 
 
 def test_reference_scene_loads_with_paper_constants():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import bedload.stability  # noqa: F401 (the module; the package exports its function)
-from helpers import D, explicit_scene, shipped
+from support.scenes import D, explicit_scene, shipped
 
 st = sys.modules["bedload.stability"]
 

@@ -11,7 +11,7 @@ import pytest
 from bedload.analysis import analyze, write
 from bedload.analysis.stats import seed_mean
 from bedload.sweep import ONE_SEED, aggregate
-from synthetic import D, scene, times, tracks, write_result
+from support.synthetic import D, scene, times, tracks, write_result
 
 
 def test_the_error_of_a_seed_mean_is_the_larger_of_blocks_and_spread():

@@ -16,7 +16,7 @@ import pytest
 import bedload
 from bedload import engines
 from bedload.build import initial_bodies
-from helpers import D, explicit_scene
+from support.scenes import D, explicit_scene
 
 BLOCK = re.compile(r"^\s*# \[block\] (\w+)", re.M)
 ALL_BLOCKS = {"particles", "periodic", "contact", "friction", "planar", "fixed", "gravity",
@@ -198,7 +198,7 @@ def test_unknown_engine_is_one_clear_error(tmp_path):
 
 
 # the developers' briefing and paths outside the repository: never named in what a user gets
-OUTSIDE = re.compile(r"DESIGN\.md|ENGINES\.md|STYLE\.md|\.\./|/work/|shared/")
+OUTSIDE = re.compile(r"DESIGN\.md|EXTERNAL\.md|STYLE\.md|\.\./|/work/|shared/")
 
 
 @pytest.mark.parametrize("engine", engines.EXTERNAL)

@@ -26,7 +26,7 @@ from bedload.analysis.loads import load_on_fixed_row
 from bedload.errors import BlowUpError, UnstableError
 from bedload.native import kernel
 from bedload.stability import describe, stability, verdict
-from helpers import D, G, explicit_scene, paper_scene
+from support.scenes import D, G, explicit_scene, paper_scene
 
 A3 = math.pi / 6.0
 STILL = {"fluid.shields": 0.0, "turbulence.enabled": False}

@@ -25,7 +25,7 @@ from bedload.analysis import bed
 from bedload.build import deposition_column, initial_bodies
 from bedload.constants import DEPOSITION_SETTLE
 from bedload.geometry import close_pairs
-from helpers import D, paper_scene
+from support.scenes import D, paper_scene
 
 STILL = {"fluid.shields": 0.0, "turbulence.enabled": False, "time.duration": 0.0,
          "output.every": 1e-3}

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from helpers import D, explicit_scene
+from support.scenes import D, explicit_scene
 
 DT = 2e-7
 V = 0.2  # m/s, the approach speed

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from helpers import D, explicit_scene, shipped
+from support.scenes import D, explicit_scene, shipped
 
 
 def _box(rng):

@@ -25,7 +25,9 @@ import numpy as np
 import pytest
 
 from bedload.stability import contact_duration, restitution
-from helpers import D, explicit_scene, frames_of, order_of
+from support.formulas import order_of
+from support.results import frames_of
+from support.scenes import D, explicit_scene
 
 DTS = (4e-7, 2e-7, 1e-7)  # s; Table 1 contacts last about 1e-5 s
 PHASES = (np.arange(8) + 0.5) / 8  # where in a step the surfaces first touch

@@ -15,7 +15,9 @@ import math
 import numpy as np
 import pytest
 
-from helpers import D, G, disk_mean, explicit_scene, frames_of, log_law, paper_scene
+from support.formulas import disk_mean, log_law
+from support.results import frames_of
+from support.scenes import D, G, explicit_scene, paper_scene
 
 from bedload.closed_forms import drag_coefficients, settling_velocity, terminal_velocity
 from bedload.flow import U_E, FlowTable

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from helpers import D, explicit_scene
+from support.scenes import D, explicit_scene
 
 W = 0.05  # m
 DT = 1e-7

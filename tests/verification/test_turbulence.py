@@ -18,7 +18,8 @@ import math
 import numpy as np
 import pytest
 
-from helpers import D, disk_mean, explicit_scene, log_law
+from support.formulas import disk_mean, log_law
+from support.scenes import D, explicit_scene
 
 U_STAR = 0.2
 DEPTH = 0.2

@@ -1,10 +1,8 @@
-"""Helpers of the report's tests: what a report page holds, section by section (the
-parser of bedload.campaign.check, which reads a campaign's page the same way), and a
-real headless browser (Debian's chromium driven by chromium-driver through selenium)
-that opens a page and says what it saw.
+"""The report's tests' real headless browser (Debian's chromium driven by
+chromium-driver through selenium), which opens a page and says what it saw.
 
 With CI=true a missing browser, driver or selenium FAILS the test, since `make test`
-installs them (as `helpers.need` does for the engines); elsewhere the test skips.
+installs them (as `support.engines.need` does for the engines); elsewhere the test skips.
 """
 
 from __future__ import annotations
@@ -16,8 +14,6 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
-
-from bedload.campaign.check import sections_of  # noqa: F401  (the tests read pages with it)
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMEDRIVER = "/usr/bin/chromedriver"

@@ -1,4 +1,4 @@
-"""Helpers of the cross-check's tests: an independent integration of a two-grain impact
+"""For the cross-check's tests: an independent integration of a two-grain impact
 (to check the closed forms of bedload.crosscheck.impact_theory against), and stand-ins
 for a run's result (to check the classification of suite 5)."""
 
