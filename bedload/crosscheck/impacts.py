@@ -563,12 +563,16 @@ def scenes(quick: bool, base: Scene | None = None) -> dict:
         eta = _eta_for(e, probe)
         for rule in RULES:
             scene = base_scene(units, step, eta_n=eta, rule=rule, base=base)
-            borrows = {code: f"restitution-e{e:g}-{own}" for code in engines.NAMES
+            borrows = {code: _restitution_name(e, own) for code in engines.NAMES
                        if (own := engines.normal_rule(code, scene)) != rule}
-            out[f"restitution-e{e:g}-{rule}"] = Case(
-                f"restitution-e{e:g}-{rule}", units, scene, twin(units, eta_n=eta, rule=rule),
+            out[_restitution_name(e, rule)] = Case(
+                _restitution_name(e, rule), units, scene, twin(units, eta_n=eta, rule=rule),
                 borrows)
     return out
+
+
+def _restitution_name(e: float, rule: str) -> str:
+    return f"restitution-e{e:g}-{rule}"
 
 
 @dataclass
