@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from bedload.crosscheck.sheared import cap_binding
-from helpers import D, explicit_scene
+from support.scenes import D, explicit_scene
 
 DT = 2e-7
 V = 0.2  # m/s, the approach speed

@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-from helpers import order_of
+from support.formulas import order_of
 
 from bedload.native import fluid_column as fc
 
