@@ -362,7 +362,7 @@ def stage_threshold(config, out: Path, progress):
     common = {k: t[k] for k in ("seeds", "duration", "jobs", "packing") if k in t}
     beds = t.get("bed", [{"name": "lattice", "set": {}}])
     tables = [dict(common, name=f"{_slug(b['name'])}/tau{tau:.3f}", cases=[t["case"]],
-                   engines=["native"], set={**b.get("set", {}), "fluid.shields": tau})
+                   engines=[NATIVE], set={**b.get("set", {}), "fluid.shields": tau})
               for b in beds for tau in t["shields"]]
     status, note, commands = _sweeps(tables, out, "threshold", config, progress)
     (out / "threshold").mkdir(parents=True, exist_ok=True)
