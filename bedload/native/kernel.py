@@ -37,12 +37,13 @@ compute anyway and returned as a status code with the culprit grain.
 """
 
 import math
-import types
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
+from ..flow import GAMMA, RENEWAL, ROOT_1MG2, SU_PHI, SV_PHI, U_E
 from .cache import lock_numba_cache
+from .jit import inline, kernel, stepping, stepping_parallel, twin
 from .neighbours import build_pairs
 from .rng import normal_pair
 from .structures import Work
@@ -54,8 +55,9 @@ OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
 # caps are counted: the cap held e_n, held e_s, the contact begins, it reaches a cap for
 # the first time
 IN_CONTACT, IMPACT, HELD_N, HELD_S, STARTED, REACHED = 1, 2, 4, 8, 16, 32
-# the columns of the cap tally (per grain i of its pairs; structures.py)
+# the columns of the cap tally (per grain i of its pairs; structures.py), by name
 TALLY = ("contact_steps", "held_n_steps", "held_s_steps", "contacts", "contacts_capped")
+CONTACT_STEPS, HELD_N_STEPS, HELD_S_STEPS, CONTACTS, CONTACTS_CAPPED = range(len(TALLY))
 # Indices are unsigned in the stepping loops: a signed index costs a wrap-around test
 # (a negative index counts from the end) at every array access. Unsigned arithmetic
 # needs unsigned constants: Numba turns uint64 + int64 into a float.
@@ -66,7 +68,7 @@ STATUS = {NAN: "a non-finite position or velocity", OVERLAP: "an overlap beyond 
           ENERGY: "mechanical energy growing without a source"}
 
 
-@njit(cache=True)
+@kernel
 def _flow_row(s, nrow):
     """Row index and weight of elevation s (in table steps) for linear interpolation."""
     if s <= 0.0:
@@ -77,8 +79,8 @@ def _flow_row(s, nrow):
     return k, s - k
 
 
-@njit(cache=True)
-def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, law, cap_n, friction,
+@kernel
+def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, law, friction, cap_n,
                  cap_s):
     """Springs and forces of a pair in contact (eqs. 5-13): (e_n, e_s, f_n, f_s, held).
     dv = v_i - v_j; e_n, e_s are the springs of the last step; `held` has HELD_N, HELD_S
@@ -118,7 +120,7 @@ def _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, law, cap_n,
     return e_n, e_s, f_n, f_s, held
 
 
-@njit(cache=True)
+@kernel
 def _overlap_culprit(x, y, pi, pj, m, width, d):
     """The grain of the deepest overlap and its depth (searched once the bound is past)."""
     dx = x[pj[:m]] - x[pi[:m]]
@@ -128,7 +130,7 @@ def _overlap_culprit(x, y, pi, pj, m, width, d):
     return pi[p], overlap[p]
 
 
-@njit(cache=True)
+@kernel
 def _motion_culprit(status, y, vx, vy, invm):
     """The grain behind a NaN, speed or floor status and its value."""
     v2 = vx * vx + vy * vy
@@ -142,7 +144,7 @@ def _motion_culprit(status, y, vx, vy, invm):
     return i, y[i]
 
 
-@njit(cache=True, inline="always")  # in the stepping loops, as if written there
+@inline
 def _separation(x, y, i, j, width):
     """dx, dy from i to j (minimum image across the seam) and the squared distance."""
     dx = x[j] - x[i]
@@ -154,7 +156,7 @@ def _separation(x, y, i, j, width):
     return dx, dy, dx * dx + dy * dy
 
 
-@njit(cache=True, inline="always")  # in the stepping loops, as if written there
+@inline
 def _apart(p, dist2, collisions, apart, act, en, es):
     """A listed pair whose surfaces are apart: the joint opens and its history is
     dropped; past the collision gap, its next contact is an impact."""
@@ -166,22 +168,22 @@ def _apart(p, dist2, collisions, apart, act, en, es):
         es[p] = 0.0
 
 
-@njit(cache=True)
-def _contact(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, was_apart, law, cap_n,
-             friction, cap_s):
+@kernel
+def _contact(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s, active, was_apart, law, friction,
+             cap_n, cap_s):
     """The contact law of a pair in contact (_contact_law: e_n, e_s, f_n, f_s), then the
     force (fx, fy) on i (j gets the opposite), the torque -r f_s both grains get,
     whether an impact begins (the pair had been apart by the collision gap), and the
     caps' flags. Scalars in and out, the caller keeping the pair's history: a helper
     given the pair arrays made the serial step far slower (docs/model.md, "Speed")."""
     e_n, e_s, f_n, f_s, held = _contact_law(overlap, nx, ny, dvx, dvy, w_sum, e_n, e_s,
-                                            active, law, cap_n, friction, cap_s)
+                                            active, law, friction, cap_n, cap_s)
     # -f_n n - f_s t with t = (-n_y, n_x)
     return (e_n, e_s, f_n, f_s, -f_n * nx + f_s * ny, -f_n * ny - f_s * nx,
             -0.5 * law.d * f_s, active == 0 and was_apart != 0, held)
 
 
-@njit(cache=True, inline="always")  # in the stepping loops, as if written there
+@inline
 def _cap_flags(active, held):
     """The pair's `active` after a contact step and the step's flags for the tally: a
     pair whose contact has reached a cap is active = 2 until the contact ends, so each
@@ -192,21 +194,44 @@ def _cap_flags(active, held):
     return (2 if held != 0 or active == 2 else 1), flags
 
 
-@njit(cache=True, inline="always")  # in the stepping loops, as if written there
+@inline
 def _count(tally, i, flags):
     """A contact step of grain i's pair in the cap tally (columns TALLY)."""
-    tally[i, 0] += 1
-    tally[i, 1] += (flags & HELD_N) != 0
-    tally[i, 2] += (flags & HELD_S) != 0
-    tally[i, 3] += (flags & STARTED) != 0
-    tally[i, 4] += (flags & REACHED) != 0
+    tally[i, CONTACT_STEPS] += 1
+    tally[i, HELD_N_STEPS] += (flags & HELD_N) != 0
+    tally[i, HELD_S_STEPS] += (flags & HELD_S) != 0
+    tally[i, CONTACTS] += (flags & STARTED) != 0
+    tally[i, CONTACTS_CAPPED] += (flags & REACHED) != 0
 
 
 def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally, weight, fluid,
            turb, collisions, bounds):
     """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
     value, rebuild due). `work` (structures.Work) holds the blocks the pair list is cut
-    into (one in the serial build) and the pairs between them."""
+    into (one in the serial build) and the pairs between them.
+
+    Legend of the arrays, by the local names the loops use (structures.py):
+        x, y, vx, vy, w        grains.x, y, vx, vy, omega: position, half-step velocity, spin
+        img, xr, yr            grains.image, x_ref, y_ref: seam crossings, the last build's
+                               position
+        invm, invI             grains.inv_mass, inv_inertia (zero: a fixed grain)
+        touched, fdx, fdy      grains.touched, fdx, fdy: what a frame records
+        pi, pj                 pairs.i, j, read as unsigned
+        en, es, act, apart     pairs.e_n, e_s, active, apart: each pair's history
+        fno, fso               pairs.f_n, f_s: the forces of the step that ends the call
+        gnx, gny, gov, live    work.nx, ny, overlap, live: a block's contacts of the step
+        frc                    work.forces: each grain's contact force (x, y, torque)
+        g_start, p_start       work.grain_start, pair_start: each block's first grain, pair
+        cross, cross_first     work.cross, cross_first: the pairs between two blocks
+        into_start, into       work.into_start, into: those whose j each block holds
+        xf, xflag              work.cross_forces (x, y, torque on i), cross_flags
+        starts                 collisions.count: the impacts each grain began
+        tally                  the cap tally (columns TALLY)
+        deepest_of             each block's deepest overlap of the step
+        flow                   fluid.table: the flow table (columns bedload.flow.U_E, ...)
+        xi, zeta, t_next,      turb.xi, zeta, t_next, counter: each grain's draw (eq. 16),
+        counter                when it renews, how many it has drawn
+    """
     # locals, not attributes, in the loops: names the parallel loops capture once
     x, y, vx, vy, w = grains.x, grains.y, grains.vx, grains.vy, grains.omega
     img, invm, invI = grains.image, grains.inv_mass, grains.inv_inertia
@@ -232,9 +257,10 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
     deepest_of = np.zeros(nblocks)  # each block's deepest overlap (a reduction by hand:
     # Numba's parallel reductions cannot follow a value out of an inner loop)
     if fluid is not None:
-        table, y_lo, inv_dy, c_quad, c_lin, y0 = fluid
+        flow, y_lo, inv_dy, y0 = fluid.table, fluid.y_lo, fluid.inv_dy, fluid.y0
+        c_quad, c_lin = fluid.c_quad, fluid.c_lin
     if turb is not None:
-        xi, zeta, t_next, counter, key = turb
+        xi, zeta, t_next, counter, key = turb.xi, turb.zeta, turb.t_next, turb.counter, turb.key
     for step in range(n_steps):
         t = t0 + step * dt
         last = step == n_steps - 1
@@ -257,7 +283,7 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
                 worst = max(worst, overlap)
                 e_n, e_s, f_n, f_s, xf[k, 0], xf[k, 1], xf[k, 2], impact, held = _contact(
                     overlap, dx * inv, dy * inv, vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j],
-                    en[p], es[p], act[p], apart[p], law, cap_n, friction, cap_s)
+                    en[p], es[p], act[p], apart[p], law, friction, cap_n, cap_s)
                 flag = IN_CONTACT
                 now = 1
                 if tally is not None:  # counted by the block of i (pass 2)
@@ -337,7 +363,7 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
                 deepest = max(deepest, overlap)
                 e_n, e_s, f_n, f_s, fxp, fyp, tqp, impact, held = _contact(
                     overlap, gnx[q], gny[q], vx[i] - vx[j], vy[i] - vy[j], w[i] + w[j],
-                    en[e], es[e], act[e], apart[e], law, cap_n, friction, cap_s)
+                    en[e], es[e], act[e], apart[e], law, friction, cap_n, cap_s)
                 now = 1
                 if tally is not None:
                     now, flags = _cap_flags(act[e], held)
@@ -368,9 +394,9 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
             for i in prange(n):
                 if invm[i] == 0.0:
                     continue
-                k, f = _flow_row((y[i] - y0 - y_lo) * inv_dy, table.shape[0])
+                k, f = _flow_row((y[i] - y0 - y_lo) * inv_dy, flow.shape[0])
                 g = 1.0 - f
-                ux = g * table[k, 0] + f * table[k + 1, 0]
+                ux = g * flow[k, U_E] + f * flow[k + 1, U_E]
                 uy = 0.0
                 if turb is not None:
                     if t >= t_next[i]:
@@ -378,12 +404,12 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
                         xi[i] = a
                         zeta[i] = b
                         counter[i] += 1
-                        t_next[i] = t + g * table[k, 5] + f * table[k + 1, 5]
-                    gam = g * table[k, 3] + f * table[k + 1, 3]
-                    root = g * table[k, 4] + f * table[k + 1, 4]
-                    ux += (g * table[k, 1] + f * table[k + 1, 1]) * xi[i]
-                    uy = (g * table[k, 2] + f * table[k + 1, 2]) * (-gam * xi[i]
-                                                                   + root * zeta[i])
+                        t_next[i] = t + g * flow[k, RENEWAL] + f * flow[k + 1, RENEWAL]
+                    gam = g * flow[k, GAMMA] + f * flow[k + 1, GAMMA]
+                    root = g * flow[k, ROOT_1MG2] + f * flow[k + 1, ROOT_1MG2]
+                    ux += (g * flow[k, SU_PHI] + f * flow[k + 1, SU_PHI]) * xi[i]
+                    uy = (g * flow[k, SV_PHI] + f * flow[k + 1, SV_PHI]) * (-gam * xi[i]
+                                                                           + root * zeta[i])
                 urx = ux - vx[i]
                 ury = uy - vy[i]
                 c = c_quad * math.sqrt(urx * urx + ury * ury) + c_lin
@@ -437,7 +463,7 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
     return OK, n_steps, -1, 0.0, False
 
 
-@njit(cache=True)
+@kernel
 def work_arrays(pairs, n, blocks):
     """The structures.Work `_steps` works in for one pair list of n grains, cut into
     `blocks` blocks of consecutive grains with about as many pairs each (the list holds
@@ -513,21 +539,7 @@ def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, tally, wei
             return OK, done, -1, 0.0, pairs, rebuilds
 
 
-def _twin(func, name, **replaced):
-    """The same code under another name, with some of its globals replaced (the
-    functions it calls): Numba's on-disk cache is keyed by the function's name, and the
-    serial and parallel builds must not share an entry."""
-    twin = types.FunctionType(func.__code__, {**func.__globals__, **replaced}, name,
-                              func.__defaults__, func.__closure__)
-    twin.__qualname__ = name
-    return twin
-
-
-# error_model="numpy": a division by zero gives inf or NaN instead of raising, which costs
-# a test per division; the NaN bound of pass 4 catches what follows from one
-steps_parallel = njit(cache=True, parallel=True, error_model="numpy")(
-    _twin(_steps, "_steps_parallel"))
-_steps = njit(cache=True, error_model="numpy")(_steps)  # the serial build
-advance = njit(cache=True)(_advance)
-advance_parallel = njit(cache=True)(_twin(_advance, "_advance_parallel",
-                                          _steps=steps_parallel))
+steps_parallel = stepping_parallel(twin(_steps, "_steps_parallel"))
+_steps = stepping(_steps)  # the serial build
+advance = kernel(_advance)
+advance_parallel = kernel(twin(_advance, "_advance_parallel", _steps=steps_parallel))

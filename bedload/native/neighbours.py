@@ -11,9 +11,9 @@ listed pair at every step, half the bytes of 64-bit ones (2^31 grains would take
 """
 
 import numpy as np
-from numba import njit
 
 from .cache import lock_numba_cache
+from .jit import kernel
 from .structures import Pairs
 
 lock_numba_cache()  # before any kernel of this module is compiled or loaded (cache.py)
@@ -27,7 +27,7 @@ def empty_pairs() -> Pairs:
     return Pairs(i, i, f, f, np.zeros(0, np.uint8), f, f, np.zeros(0, np.uint8))
 
 
-@njit(cache=True)
+@kernel
 def _fill(x, y, inv_mass, width, cutoff, pi, pj):
     """List the pairs into pi, pj; returns their number, or -1 when more than fit.
     Nothing is reassigned inside the loops, so they carry no reference counting."""
@@ -78,7 +78,7 @@ def _fill(x, y, inv_mass, width, cutoff, pi, pj):
     return npairs
 
 
-@njit(cache=True)
+@kernel
 def build_pairs(x, y, inv_mass, width, cutoff, old):
     """New pair list (structures.Pairs) carrying the histories of `old`. The arrays hold
     exactly the pairs (a 2-D grain has at most a handful within the cut-off, so the
@@ -99,7 +99,7 @@ def build_pairs(x, y, inv_mass, width, cutoff, old):
     return new
 
 
-@njit(cache=True)
+@kernel
 def _carry_history(n, old, new):
     """Copy the springs, forces and flags of every pair of `old` that is in contact, or
     has not been apart since, to the same pair (i, j) of `new`."""

@@ -10,29 +10,30 @@ the standard way to turn a counter into 64 well-distributed bits.
 
 import math
 
-from numba import njit, uint64
+from numba import uint64
 
 from ..draws import GOLDEN, MIX_1, MIX_2, STREAM
 from .cache import lock_numba_cache
+from .jit import kernel
 
 lock_numba_cache()  # before any kernel of this module is compiled or loaded (cache.py)
 
 
-@njit(cache=True)
+@kernel
 def _mix(z):
     z = (z ^ (z >> uint64(30))) * uint64(MIX_1)
     z = (z ^ (z >> uint64(27))) * uint64(MIX_2)
     return z ^ (z >> uint64(31))
 
 
-@njit(cache=True)
+@kernel
 def _uniform(key, grain, k):
     """A double in (0, 1) from the top 53 bits of mix(key + grain STREAM + k GOLDEN)."""
     z = _mix(key + uint64(grain) * uint64(STREAM) + uint64(k) * uint64(GOLDEN))
     return ((z >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
 
 
-@njit(cache=True)
+@kernel
 def normal_pair(key, grain, counter):
     """Draw `counter` of `grain`: two independent standard normals (Box-Muller)."""
     radius = math.sqrt(-2.0 * math.log(_uniform(key, grain, 2 * counter)))

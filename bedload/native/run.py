@@ -25,13 +25,9 @@ from ..results import (CHECKPOINT, FLUSH_FRAMES, ResultWriter, energy_columns, o
 from ..scene import Scene
 from ..stability import blow_up_bounds, describe, require_stable, verdict
 from . import kernel
+from .jit import use_threads
 from .neighbours import build_pairs, empty_pairs
 from .structures import Bounds, Collisions, Fluid, Friction, Grains, Law, Pairs, Turbulence
-
-# OpenMP first: with the TBB build these machines carry, a second thread gained almost
-# nothing on a bed of thousands of grains; with OpenMP it nearly halves the time there
-# (README, "Speed")
-numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
 FLUSH_SECONDS = 2.0  # wall seconds between chunks (and checkpoints) at most
 
@@ -84,7 +80,7 @@ class NativeModel:
         self.threads = threads
         self._advance = kernel.advance
         if threads > 1:
-            numba.set_num_threads(threads)
+            use_threads(threads)
             self._advance = kernel.advance_parallel
 
     @property

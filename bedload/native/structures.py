@@ -1,10 +1,10 @@
 """The named structures the kernel takes, one per concern (Numba compiles named tuples
 of arrays and scalars in nopython mode, and caches them).
 
-A block a scene switches off is not a structure with empty fields but None in its
-place (friction, the caps, the weight, the fluid, the turbulence): Numba prunes the
-`is None` branches at compile time, so the machine code that runs the scene does not
-contain the block.
+A block a scene switches off is not a structure with empty fields but
+None in its place (friction, the caps, the weight, the fluid, the turbulence, the
+collision count): Numba prunes the `is None` branches at compile time, so the machine
+code that runs the scene does not contain the block.
 
 Legend of the short names left (paper notation where the paper has one):
     i, j         the grains of a pair, i < j; n points from i to j, t = (-n_y, n_x)
@@ -52,8 +52,12 @@ Turbulence = namedtuple("Turbulence", "xi zeta t_next counter key")
 # apart by more than a gap, as the square of the centre distance `reach2` that marks
 # it (output.collisions; None where a scene does not count)
 Collisions = namedtuple("Collisions", "count reach2")
-# the cap tally is no structure but an (n, 5) int64 array, None where the scene has no
-# caps: per grain i of its pairs, the contact steps, the steps a cap held e_n, those it
-# held e_s, the contacts begun and those that reached a cap (columns kernel.TALLY)
+# The caps are no structure but three arguments side by side, each None where the scene
+# has none (Numba prunes a branch on an argument that is None, never on a None field of
+# a tuple): cap_n and cap_s, the largest e_n and |e_s| (contact.en_max, es_max), and the
+# cap tally, an (n, 5) int64 array, with either cap: per grain i of its pairs, the
+# contact steps, the steps a cap held e_n, those it held e_s, the contacts begun and
+# those that reached a cap (columns kernel.TALLY). The weight, the submerged weight of a
+# grain (eq. 2), is a number, None without gravity.
 # the blow-up bounds: deepest overlap (m), squared speed (m2/s2), lowest elevation (m)
 Bounds = namedtuple("Bounds", "overlap speed2 floor")

@@ -133,3 +133,22 @@ def test_the_package_patches_nothing_until_a_kernel_module_loads():
     for module in ("bedload.native.kernel", "bedload.native.neighbours",
                    "bedload.native.rng"):
         assert _locked_after(module) == "True", module
+
+
+def test_the_serial_and_threaded_builds_have_cache_entries_of_their_own():
+    """Both builds of the stepping loops are compiled from one source (jit.twin); Numba
+    keys its on-disk cache by the function's name, so each is saved and loaded under its
+    own index, and the threaded one alone is compiled parallel."""
+    from numba.core.caching import FunctionCache
+
+    from bedload.native import kernel
+
+    for serial, threaded in ((kernel._steps, kernel.steps_parallel),
+                             (kernel.advance, kernel.advance_parallel)):
+        assert isinstance(serial._cache, FunctionCache)
+        assert isinstance(threaded._cache, FunctionCache)
+        names = [d._cache._cache_file._index_name for d in (serial, threaded)]
+        assert names[0] != names[1], names
+        assert threaded.py_func.__code__ is serial.py_func.__code__
+    assert kernel.steps_parallel.targetoptions.get("parallel") is True
+    assert not kernel._steps.targetoptions.get("parallel", False)
