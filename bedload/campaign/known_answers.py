@@ -24,7 +24,7 @@ import numpy as np
 from ..analysis.loads import load_on_fixed_row
 from ..closed_forms import (drag_coefficients, gross_sliding, relaxed_slip,
                             settling_velocity, terminal_velocity)
-from ..engines.common import plan
+from ..engines.plan import plan
 from ..flow import U_E, FlowTable
 from ..scene import Scene
 from ..stability import contact_duration, restitution

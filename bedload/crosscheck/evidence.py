@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from ..data import crosscheck_allowed_failures
+from ..schedule import schedule
 from ..stability import blow_up_bounds
 
 KINDS = ("finished", "blew-up", "failed", "timed-out", "refused")
@@ -180,18 +181,8 @@ def _contacts(result):
 
 
 def expected_frames(scene) -> int:
-    """How many frames a run of `scene` saves: every output.every from the start of each
-    stage and at its end, the stage boundary once (bedload.engines.common.frame_steps)."""
-    dt = scene.time.dt
-    every = max(1, round(scene.output.every / dt))
-    n_pack = round(scene.time.packing / dt) if not scene.explicit and \
-        scene.time.packing > 0 else 0
-    n_shear = round(scene.time.duration / dt)
-    steps = set()
-    for start, n in ((0, n_pack), (n_pack, n_shear)):
-        steps.update(start + k for k in range(0, n, every))
-        steps.add(start + n)
-    return len(steps)
+    """How many frames a run of `scene` saves (bedload.schedule)."""
+    return len(schedule(scene).frame_steps())
 
 
 def missing_frames(scene, result) -> str:

@@ -46,7 +46,7 @@ def run(scene, engine: str = "native", out=None, force: bool = False,
 def generate(scene, engine: str, out_dir) -> list:
     """Write the engine's input for `scene` into out_dir (nothing is run); returns the
     paths written."""
-    from .common import plan
+    from .plan import plan
     return _external(engine).render_inputs(plan(scene), out_dir)
 
 
@@ -59,7 +59,7 @@ def equivalence(engine: str, scene=None, **options) -> dict:
 
 def explain(engine: str, scene=None, **options) -> str:
     """The equivalence table of `engine` as text (resolved for `scene` if given)."""
-    from .common import explain as format_table
+    from .tables import explain as format_table
     module = _external(engine)
     title = module.TITLE + "".join(f", {k} {v}" for k, v in sorted(options.items()))
     return format_table(module.equivalence(scene, **options), title)

@@ -22,11 +22,17 @@ from pathlib import Path
 
 import numpy as np
 
-from . import common
-from . import fluidfix
-from ..flow import GAMMA, RENEWAL, ROOT_1MG2, SU_PHI, SV_PHI, U_E
-from ..constants import A3
+from ..constants import A3, SKIN
 from ..draws import seed_key
+from ..errors import EngineError
+from ..flow import GAMMA, RENEWAL, ROOT_1MG2, SU_PHI, SV_PHI, U_E
+from . import fluidfix
+from .common import run_engine
+from .dumps import CONTACTS_DUMP, FRAMES_DUMP, ORIGIN_FILE
+from .tables import resolved_table
+from .plan import Plan, plan
+from .process import engine_environment, log_tail, require
+from .render import FLOW_FILE, header, render, write_flow_table, write_input
 
 NAME = "liggghts"
 TITLE = "LIGGGHTS"
@@ -181,7 +187,7 @@ def run(scene, out, force=False, overwrite=False, progress=False, mpi: int = 1,
         timeout: float | None = None, route: str = "fix"):
     """The LIGGGHTS engine's run (bedload.engines.run); LIGGGHTS writes its log. An
     unknown route is refused by `command`, before the run directory is made."""
-    return common.run_engine(sys.modules[__name__], scene, out, force=force,
+    return run_engine(sys.modules[__name__], scene, out, force=force,
                              overwrite=overwrite, parallel=mpi, timeout=timeout, route=route)
 
 
@@ -190,9 +196,9 @@ def equivalence(scene=None, route: str = "fix") -> dict:
     row."""
     _check_route(route)
     base = EQUIVALENCE if route == "fix" else {**EQUIVALENCE, **DECK_ROWS}
-    table = common.resolved_table(base, scene)
+    table = resolved_table(base, scene)
     if scene is not None:
-        p = common.plan(scene)
+        p = plan(scene)
         ratio = inertia(p) / scene.inertia
         table["inertia"] = dict(
             treatment="exact" if abs(ratio - 1.0) < 1e-12 else "approximated",
@@ -229,7 +235,7 @@ def fit_hinges(y: np.ndarray, f: np.ndarray, atol: float, rtol: float = RTOL) ->
         if excess[worst] <= 1.0:
             break
         if len(idx) >= MAX_KNOTS:
-            raise common.EngineError(f"the flow table needs more than {MAX_KNOTS} knots "
+            raise EngineError(f"the flow table needs more than {MAX_KNOTS} knots "
                                      f"for a LIGGGHTS fit")
         idx = sorted(idx + [worst])
     ky, kf = y[idx], f[idx]
@@ -239,14 +245,14 @@ def fit_hinges(y: np.ndarray, f: np.ndarray, atol: float, rtol: float = RTOL) ->
     return Fit(float(kf[0]), terms, len(idx), float(np.abs(approx - f).max()))
 
 
-def flow_fits(p: common.Plan) -> dict:
+def flow_fits(p: Plan) -> dict:
     """Fits of the flow table's columns, in the flow elevation y - y0; the renewal time
     in steps, capped beyond the run (an infinite time never renews)."""
     table, y = p.flow.table, p.flow.y
     u_scale = ATOL_VELOCITY * max(p.flow.u_star, 1e-12)
     fits = dict(ue=fit_hinges(y, table[:, U_E], u_scale))
-    if p.blocks["turbulence"]:
-        renewal = np.minimum(table[:, RENEWAL] / p.scene.time.dt, p.n_total + 1.0)
+    if p.blocks.turbulence:
+        renewal = np.minimum(table[:, RENEWAL] / p.scene.time.dt, p.schedule.n_total + 1.0)
         fits.update(su=fit_hinges(y, table[:, SU_PHI], u_scale),
                     sv=fit_hinges(y, table[:, SV_PHI], u_scale),
                     gamma=fit_hinges(y, table[:, GAMMA], ATOL_PLAIN),
@@ -255,11 +261,11 @@ def flow_fits(p: common.Plan) -> dict:
     return fits
 
 
-def turb_stride(p: common.Plan) -> int:
+def turb_stride(p: Plan) -> int:
     """Steps between updates of the turbulence: TURB_SAMPLING of the shortest renewal
     time in the table (a draw is held that long anyway)."""
     steps = TURB_SAMPLING * float(p.flow.table[:, RENEWAL].min()) / p.scene.time.dt
-    return int(max(1.0, min(float(max(p.n_total, 1)), steps)))  # inf: still water
+    return int(max(1.0, min(float(max(p.schedule.n_total, 1)), steps)))  # inf: still water
 
 
 def prime_seed(seed: int) -> int:
@@ -273,7 +279,7 @@ def prime_seed(seed: int) -> int:
 
 def _check_route(route: str):
     if route not in ROUTES:
-        raise common.EngineError(f"liggghts route '{route}' is unknown (choose "
+        raise EngineError(f"liggghts route '{route}' is unknown (choose "
                                  f"{' or '.join(ROUTES)})")
 
 
@@ -285,15 +291,15 @@ def command(ranks: int, route: str = "fix"):
     if route == "fix":
         argv = [str(fluidfix.launcher())]
     else:
-        argv = [common.require(os.environ.get("BEDLOAD_LIGGGHTS", BINARY), PACKAGE, "LIGGGHTS")]
+        argv = [require(os.environ.get("BEDLOAD_LIGGGHTS", BINARY), PACKAGE, "LIGGGHTS")]
     stdbuf = shutil.which("stdbuf")
     if stdbuf:
         argv = [stdbuf, "-o0", "-e0"] + argv
     if ranks > 1:
-        mpirun = common.require(MPIRUN, "openmpi-bin", "mpirun")
+        mpirun = require(MPIRUN, "openmpi-bin", "mpirun")
         flags = ["--oversubscribe"] + (["--allow-run-as-root"] if os.geteuid() == 0 else [])
         argv = [mpirun, "-np", str(ranks)] + flags + argv
-    return argv, common.engine_environment(OMP_NUM_THREADS="1")
+    return argv, engine_environment(OMP_NUM_THREADS="1")
 
 
 def arguments(inputs: list[Path], route: str = "fix") -> list[str]:
@@ -301,38 +307,38 @@ def arguments(inputs: list[Path], route: str = "fix") -> list[str]:
     return ["-in", deck, "-log", "none", "-echo", "screen"]
 
 
-def render_inputs(p: common.Plan, out_dir) -> list[Path]:
+def render_inputs(p: Plan, out_dir) -> list[Path]:
     """The plain deck, the data file of the initial bodies, the deck of the fix route with
     the launcher's source and, with a fluid, the flow table the fix reads."""
-    context = dict(plan=p, blocks=p.blocks, skin=common.SKIN, data_file=DATA,
-                   frames_dump=common.FRAMES_DUMP, contacts_dump=common.CONTACTS_DUMP,
-                   origin_file=common.ORIGIN_FILE, prime_seed=prime_seed(p.scene.run.seed),
+    context = dict(plan=p, blocks=p.blocks, skin=SKIN, data_file=DATA,
+                   frames_dump=FRAMES_DUMP, contacts_dump=CONTACTS_DUMP,
+                   origin_file=ORIGIN_FILE, prime_seed=prime_seed(p.scene.run.seed),
                    fits=flow_fits(p) if p.flow is not None else {},
-                   turb_stride=turb_stride(p) if p.blocks["turbulence"] else None,
-                   flow_file=common.FLOW_FILE, plain_deck=DECK,
+                   turb_stride=turb_stride(p) if p.blocks.turbulence else None,
+                   flow_file=FLOW_FILE, plain_deck=DECK,
                    launcher_source=fluidfix.SOURCE,
                    turbulence_key=int(seed_key(p.scene.run.seed)))
-    paths = common.render(NAME, {DECK: "in.liggghts.j2", DATA: "bodies.data.j2"},
+    paths = render(NAME, {DECK: "in.liggghts.j2", DATA: "bodies.data.j2"},
                           dict(context, route="deck", deck=DECK), out_dir)
-    paths += common.render(NAME, {FIX_DECK: "in.liggghts.j2"},
+    paths += render(NAME, {FIX_DECK: "in.liggghts.j2"},
                            dict(context, route="fix", deck=FIX_DECK), out_dir)
     source = Path(out_dir) / fluidfix.SOURCE
-    common.write_input(source, common.header(NAME, p.scene).replace("# ", "// ")
+    write_input(source, header(NAME, p.scene).replace("# ", "// ")
                        + fluidfix.source_text())
     paths.append(source)
     if p.flow is not None:
-        paths.append(common.write_flow_table(p, out_dir, NAME))
+        paths.append(write_flow_table(p, out_dir, NAME))
     return paths
 
 
 def version(log: Path) -> str:
     match = re.search(r"LIGGGHTS \(Version ([^,)]+)", log.read_text(errors="replace"))
     if match is None:
-        raise common.EngineError(f"LIGGGHTS did not report its version in {log}:\n"
-                                 f"{common.log_tail(log)}")
+        raise EngineError(f"LIGGGHTS did not report its version in {log}:\n"
+                                 f"{log_tail(log)}")
     return match.group(1)
 
 
-def inertia(p: common.Plan) -> float:
+def inertia(p: Plan) -> float:
     """nve/sphere's 2/5 m r^2 with the data-file density (sigma + C_M rho)."""
     return 0.4 * p.density * A3 * p.d ** 3 * (0.5 * p.d) ** 2

@@ -13,9 +13,16 @@ import re
 import sys
 from pathlib import Path
 
-from . import common
 from .. import draws
+from ..constants import SKIN
+from ..errors import EngineError
 from ..stability import blow_up_bounds
+from .common import run_engine
+from .dumps import CONTACTS_DUMP, FRAMES_DUMP, ORIGIN_FILE
+from .tables import resolved_table
+from .plan import Plan
+from .process import engine_environment, log_tail, require
+from .render import FLOW_FILE, render, write_flow_table
 
 NAME = "yade"
 TITLE = "YADE"
@@ -110,7 +117,7 @@ OPTIONS = {"threads": "OpenMP threads of YADE (OMP_NUM_THREADS)",
 def run(scene, out, force=False, overwrite=False, progress=False, threads: int = 1,
         timeout: float | None = None):
     """The YADE engine's run (bedload.engines.run); YADE writes its log, no progress bar."""
-    return common.run_engine(sys.modules[__name__], scene, out, force=force,
+    return run_engine(sys.modules[__name__], scene, out, force=force,
                              overwrite=overwrite, parallel=threads, timeout=timeout)
 
 
@@ -118,9 +125,9 @@ def equivalence(scene=None, **given) -> dict:
     """The equivalence table, resolved for `scene` where its options decide a row (YADE
     has no option that decides one)."""
     if given:
-        raise common.EngineError(f"yade takes no option {', '.join(sorted(given))} for its "
+        raise EngineError(f"yade takes no option {', '.join(sorted(given))} for its "
                                  f"equivalence table")
-    return common.resolved_table(EQUIVALENCE, scene)
+    return resolved_table(EQUIVALENCE, scene)
 
 
 def library_dirs() -> list[str]:
@@ -129,30 +136,30 @@ def library_dirs() -> list[str]:
 
 def command(threads: int):
     """Argument vector and environment; an EngineError where yade is not installed."""
-    python = common.require(os.environ.get("BEDLOAD_YADE_PYTHON", PYTHON), "python3",
+    python = require(os.environ.get("BEDLOAD_YADE_PYTHON", PYTHON), "python3",
                             "Debian's python3 (it runs YADE)")
     if not library_dirs():
-        raise common.EngineError(f"YADE is not installed (no {LIBRARY_GLOB}); install the "
+        raise EngineError(f"YADE is not installed (no {LIBRARY_GLOB}); install the "
                                  f"Debian package '{PACKAGE}' (apt-get install {PACKAGE})")
     # -I: the run directory is not on sys.path (a module planted there would shadow one
     # the script imports), nor the user's site-packages or PYTHON* variables
-    return [python, "-I", "-u"], common.engine_environment(OMP_NUM_THREADS=str(threads))
+    return [python, "-I", "-u"], engine_environment(OMP_NUM_THREADS=str(threads))
 
 
 def arguments(inputs: list[Path]) -> list[str]:
     return [inputs[0].name]
 
 
-def render_inputs(p: common.Plan, out_dir) -> list[Path]:
+def render_inputs(p: Plan, out_dir) -> list[Path]:
     """The script and, with a fluid, the flow table it interpolates."""
-    context = dict(plan=p, blocks=p.blocks, skin=common.SKIN, frames_dump=common.FRAMES_DUMP,
-                   contacts_dump=common.CONTACTS_DUMP, origin_file=common.ORIGIN_FILE,
-                   flow_file=common.FLOW_FILE,
+    context = dict(plan=p, blocks=p.blocks, skin=SKIN, frames_dump=FRAMES_DUMP,
+                   contacts_dump=CONTACTS_DUMP, origin_file=ORIGIN_FILE,
+                   flow_file=FLOW_FILE,
                    turbulence_key=int(draws.seed_key(p.scene.run.seed)),
                    draws=draws, speed2_limit=blow_up_bounds(p.scene).speed2)
-    paths = common.render(NAME, {SCRIPT: "script.py.j2"}, context, out_dir)
+    paths = render(NAME, {SCRIPT: "script.py.j2"}, context, out_dir)
     if p.flow is not None:
-        paths.append(common.write_flow_table(p, out_dir, NAME))
+        paths.append(write_flow_table(p, out_dir, NAME))
     return paths
 
 
@@ -160,10 +167,10 @@ def version(log: Path) -> str:
     match = re.search(r"bedload-engine-version: yade (\S+) threads (\d+)",
                       log.read_text(errors="replace"))
     if match is None:
-        raise common.EngineError(f"YADE did not report its version in {log}:\n"
-                                 f"{common.log_tail(log)}")
+        raise EngineError(f"YADE did not report its version in {log}:\n"
+                                 f"{log_tail(log)}")
     return f"yade {match.group(1)} ({match.group(2)} threads)"
 
 
-def inertia(p: common.Plan) -> float:
+def inertia(p: Plan) -> float:
     return p.scene.inertia

@@ -1,8 +1,5 @@
-"""Drives the native kernel: packing stage, sheared stage, frames written as it goes.
-
-Time in results is t = 0 at the start of the sheared run; the packing frames have
-t in [-time.packing, 0]. Explicit-body scenes have no packing stage.
-"""
+"""Drives the native kernel through the stages of the run's schedule (bedload.schedule),
+writing frames as it goes."""
 
 from __future__ import annotations
 
@@ -15,6 +12,7 @@ import numba
 import numpy as np
 
 from .._version import __version__
+from ..blocks import physics_blocks
 from ..build import Bodies, initial_bodies, surface_origin
 from ..constants import A2, ENERGY_SLACK, SETTLED_SLACK, SETTLED_SPEED, SETTLED_TIME, SKIN
 from ..draws import seed_key
@@ -23,6 +21,7 @@ from ..flow import FlowTable
 from ..results import (CHECKPOINT, FLUSH_FRAMES, ResultWriter, energy_columns, open_result,
                        packing_record)
 from ..scene import Scene
+from ..schedule import schedule
 from ..stability import blow_up_bounds, describe, require_stable, verdict
 from . import kernel
 from .jit import use_threads
@@ -58,22 +57,23 @@ class NativeModel:
         self.law = Law(d=d, kn=c.kn, eta_n=c.eta_n, dt=self.dt, width=self.width,
                        skin=SKIN * d, clip=c.normal_rule == "clip")
         # the blocks: None where the scene switches them off (absent from the kernel)
-        self.friction = Friction(c.ks, c.eta_s, c.mu) if scene.friction_on else None
-        self.cap_n = scene.cap_n
-        self.cap_s = scene.cap_s if scene.friction_on else None
+        self.blocks = on = physics_blocks(scene)
+        self.friction = Friction(c.ks, c.eta_s, c.mu) if on.friction else None
+        self.cap_n = scene.cap_n if on.cap_n else None
+        self.cap_s = scene.cap_s if on.cap_s else None
         self.tally = None  # the cap tally of the stage (structures.py), with caps only
-        if self.cap_n is not None or self.cap_s is not None:
+        if on.caps:
             self.tally = np.zeros((n, len(kernel.TALLY)), np.int64)
-        self.weight = scene.weight if scene.run.gravity > 0 else None
+        self.weight = scene.weight if on.gravity else None
         self.y_origin = scene.fluid.origin if scene.explicit else None
         self.turb = None
-        if scene.turbulence_on:
+        if on.turbulence:
             self.turb = Turbulence(xi=np.zeros(n), zeta=np.zeros(n), t_next=np.full(n, -np.inf),
                                    counter=np.zeros(n, np.int64),
                                    key=np.uint64(seed_key(scene.run.seed)))
         # impacts per grain since the last frame, counted where a scene asks
         self.collisions = None
-        if scene.output.collisions:
+        if on.collisions:
             reach = d * (1.0 + scene.output.collision_gap)
             self.collisions = Collisions(np.zeros(n, np.int64), reach * reach)
         self.bounds = self._bounds()
@@ -95,7 +95,7 @@ class NativeModel:
     def fluid_block(self, still: bool):
         """The fluid structure (drag and flow table); None when the scene has no fluid."""
         s = self.scene
-        if not s.fluid_on:
+        if not self.blocks.fluid:
             return None
         table = FlowTable(s, still=still)
         area = 0.5 * s.fluid.density * A2 * self.d**2
@@ -193,7 +193,7 @@ class NativeModel:
                     x_unwrapped=g.x + g.image * self.width, y=g.y.copy(),
                     vx=g.vx.copy(), vy=g.vy.copy(), omega=g.omega.copy(),
                     fixed=self.fixed.copy(), ncontact=ncontact, touched=g.touched.copy())
-        if self.scene.fluid_on:
+        if self.blocks.fluid:
             cols.update(fdx=g.fdx.copy(), fdy=g.fdy.copy())
         if self.collisions is not None:
             cols["collisions"] = self.collisions.count.copy()
@@ -303,7 +303,7 @@ def check_checkpoint(saved: dict, model: NativeModel, stages, path):
         if v < 0:
             bad(name, "is negative")
     stage = int(saved["stage"])
-    if stage >= len(stages) or int(saved["done"]) > stages[stage][2]:
+    if stage >= len(stages) or int(saved["done"]) > stages[stage].steps:
         bad("stage, done", f"= ({stage}, {int(saved['done'])}) are past this scene's stages")
     bounds = entry("bounds", (3,))
     finite("bounds", bounds, allow=("-inf",))
@@ -404,16 +404,6 @@ def _blow_up_message(scene, t, status, culprit, value):
             f"{cause}")
 
 
-def stages_of(scene: Scene):
-    """(name, t_start, steps) of each stage: packing (bed scenes), then the sheared run."""
-    dt = scene.time.dt
-    stages = []
-    if not scene.explicit and scene.time.packing > 0:
-        stages.append(("packing", -scene.time.packing, round(scene.time.packing / dt)))
-    stages.append(("sheared", 0.0, round(scene.time.duration / dt)))
-    return stages
-
-
 NAME = "native"
 OPTIONS = {"threads": "OpenMP threads of the kernel (results bit-identical to one thread)",
            "resume": "continue the stopped run in `out` from its last checkpoint"}
@@ -454,15 +444,15 @@ class _Driver:
 
     def __init__(self, scene, model, writer, progress, interrupts):
         self.scene, self.model, self.writer, self.interrupts = scene, model, writer, interrupts
-        self.every = max(1, round(scene.output.every / scene.time.dt))
-        self.stages = stages_of(scene)
+        self.schedule = schedule(scene)
+        self.stages = self.schedule.stages
         self.position = (0, 0)  # (stage index, steps done in it)
         self.guard = None
         self.wall_before = 0.0
         self.compile_s = 0.0  # of wall: the kernels compiled or loaded from the cache
         if writer.resumed is not None:
             self._restore(writer.resumed)
-        self.bar = _progress_bar(sum(s[2] for s in self.stages), progress)
+        self.bar = _progress_bar(self.schedule.n_total, progress)
         self.frames_buffered = 0
         self.last_flush = wallclock.perf_counter()
 
@@ -501,40 +491,40 @@ class _Driver:
         return self.wall_before + wallclock.perf_counter() - self.started
 
     def run(self):
-        scene, model, writer = self.scene, self.model, self.writer
+        scene, model, writer, sched = self.scene, self.model, self.writer, self.schedule
         self.started = wallclock.perf_counter()
-        dt = scene.time.dt
         first_stage, done = self.position
         if writer.resumed is None:
-            self.record(self.stages[0][1])
+            self.record(sched.time(self.stages[0], 0))
         for index in range(first_stage, len(self.stages)):
-            name, t_start, n_total = self.stages[index]
-            still = name == "packing"
+            stage = self.stages[index]
+            still = stage.still
             if not still and model.y_origin is None:
                 model.y_origin = surface_origin(model.grains.y, model.fixed, scene)
                 writer.write_meta(y_origin=model.y_origin)
             fluid = model.fluid_block(still)
-            turb = None if still else model.turb
+            turb = model.turb if model.blocks.at(stage).turbulence else None
             if index != first_stage or writer.resumed is None:
                 done = 0
                 if model.tally is not None:
                     model.tally[:] = 0
-                self.guard = EnergyGuard(model, t_start) if still or not scene.flow_on else None
+                self.guard = EnergyGuard(model, stage.t_start) if still or not scene.flow_on \
+                    else None
             # no steps: the stage's kernel compiled or loaded from the cache, timed apart,
             # so that a first run's speed is the stepping's
             clock = wallclock.perf_counter()
-            model.advance(0, t_start + done * dt, fluid, turb)
+            model.advance(0, sched.time(stage, done), fluid, turb)
             compiled = wallclock.perf_counter() - clock
             self.compile_s += compiled
             stage_clock, stage_from = wallclock.perf_counter(), done
-            while done < n_total:
-                status, ran, culprit, value = model.advance(
-                    min(self.every, n_total - done), t_start + done * dt, fluid, turb)
+            for chunk in sched.chunks(stage, done):
+                status, ran, culprit, value = model.advance(chunk, sched.time(stage, done),
+                                                            fluid, turb)
                 done += ran
                 self.position = (index, done)
                 if self.bar is not None:
                     self.bar.update(ran)
-                t = t_start + done * dt
+                t = sched.time(stage, done)
                 if status == kernel.OK:
                     culprit = model.non_finite()
                     if culprit is not None:
@@ -553,7 +543,7 @@ class _Driver:
                     self._close("interrupted")
                     raise InterruptedRun(f"interrupted at t = {t:.6g} s; continue with "
                                          f"bedload run --resume {writer.dir}")
-            self._time_stage(name, done - stage_from, wallclock.perf_counter() - stage_clock,
+            self._time_stage(stage.name, done - stage_from, wallclock.perf_counter() - stage_clock,
                              compiled)
             if still:
                 writer.write_meta(packing=packing_record(scene.time.packing,

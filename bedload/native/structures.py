@@ -1,7 +1,7 @@
 """The named structures the kernel takes, one per concern (Numba compiles named tuples
 of arrays and scalars in nopython mode, and caches them).
 
-A block a scene switches off is not a structure with empty fields but
+A block a scene switches off (bedload.blocks) is not a structure with empty fields but
 None in its place (friction, the caps, the weight, the fluid, the turbulence, the
 collision count): Numba prunes the `is None` branches at compile time, so the machine
 code that runs the scene does not contain the block.

@@ -10,7 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from bedload.analysis.transport import crossing_series
-from bedload.engines.common import IMAGE_PERIOD, Reader
+from bedload.engines.dumps import IMAGE_PERIOD, Reader
 
 WIDTH = 0.5
 
@@ -24,7 +24,7 @@ def _snapshot(x, ix):
 
 def test_unwrapped_x_goes_on_through_the_image_wrap():
     plan = SimpleNamespace(bodies=[dict(fixed=False), dict(fixed=False)], width=WIDTH,
-                           blocks=dict(fluid=False))
+                           blocks=SimpleNamespace(fluid=False))
     reader = Reader(plan, inertia=1.0)
     # grain 0 runs forward through ix = 511 -> -512 and on, grain 1 backward through
     # -512 -> 511; each frame moves them 0.4 of a width

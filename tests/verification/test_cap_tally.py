@@ -84,12 +84,13 @@ def test_no_caps_no_tally(run_scene):
 
 def test_a_checkpoint_with_a_negative_tally_is_refused():
     from bedload.errors import RunDirError
-    from bedload.native.run import NativeModel, check_checkpoint, stages_of
+    from bedload.native.run import NativeModel, check_checkpoint
+    from bedload.schedule import schedule
     scene = explicit_scene([dict(x=0.01, y=0.01), dict(x=0.02, y=0.01)])
     model = NativeModel(scene)
     saved = dict(model.state(), stage=np.int64(0), done=np.int64(0),
                  energy_guard=np.full(6, np.nan), wall=np.float64(0.0))
-    check_checkpoint(saved, model, stages_of(scene), "ckpt")
+    check_checkpoint(saved, model, schedule(scene).stages, "ckpt")
     saved["cap_tally"] = -np.ones_like(model.tally)
     with pytest.raises(RunDirError, match="cap_tally is negative"):
-        check_checkpoint(saved, model, stages_of(scene), "ckpt")
+        check_checkpoint(saved, model, schedule(scene).stages, "ckpt")
