@@ -24,6 +24,7 @@ from ..analysis.loads import load_on_fixed_row
 from ..closed_forms import (drag_coefficients, gross_sliding, relaxed_slip,
                             settling_velocity, terminal_velocity)
 from ..engines import inertia, normal_rule, velocity_shift
+from ..engines.plan import plan
 from ..flow import U_E, FlowTable
 from ..scene import Scene
 from ..stability import contact_duration, restitution

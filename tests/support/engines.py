@@ -9,7 +9,7 @@ import shutil
 
 import pytest
 
-from bedload.engines import common, fluidfix, liggghts, yade
+from bedload.engines import fluidfix, liggghts, process, yade
 from bedload.errors import EngineError
 
 
@@ -21,7 +21,7 @@ def missing(name: str) -> str | None:
         if name == yade.NAME:
             yade.command(1)
         else:
-            common.require(liggghts.BINARY, liggghts.PACKAGE, "LIGGGHTS")
+            process.require(liggghts.BINARY, liggghts.PACKAGE, "LIGGGHTS")
             fluidfix.launcher(build=False)
     except EngineError as exc:
         return str(exc)
