@@ -9,7 +9,7 @@ import bedload
 from bedload.blocks import KERNEL, kernels, physics_blocks
 from bedload.engines.plan import plan
 from bedload.schedule import schedule
-from helpers import explicit_scene
+from support.scenes import explicit_scene
 
 
 def test_the_paper_has_every_block_but_the_counts_and_packs_without_turbulence():

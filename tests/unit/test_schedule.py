@@ -6,7 +6,7 @@ from __future__ import annotations
 import bedload
 from bedload.engines.plan import plan
 from bedload.schedule import PACKING, SHEARED, schedule
-from helpers import explicit_scene
+from support.scenes import explicit_scene
 
 
 def bed(**dotted):
