@@ -32,7 +32,6 @@ from ..build import tiled
 from ..scene import Scene
 from . import figures
 from .context import Job
-from .packing import ROW_SPLIT
 from .packing import skip as no_packing
 from .setup import step_gap, still_bed, within_limits
 from .tolerances import NATIVE
@@ -49,6 +48,7 @@ FULL = dict(layers=14, packing=0.3, relax=0.01)
 QUICK = dict(layers=4, packing=0.25, relax=0.004)
 QUANTILES = (0.1, 0.25, 0.5, 0.75, 0.9)
 ROW_GAP = 0.4  # d: a gap this large between sorted centre elevations starts a new row
+ROW_SPLIT = 0.25  # d: contacts whose centres differ less than this in y lie within a row
 
 
 def packing_scene(quick: bool, base: Scene | None = None) -> Scene:

@@ -1,38 +1,46 @@
-"""Suite 2, packing stability: the paper's bed packed in still water from the same
-initial lattice and seed in every code (bedload.build.initial_bodies gives every code
-the same bodies), then left alone for a quiet interval with no flow.
+"""Suite 2, packing stability: a bed packed in still water from the same initial grains
+and seed in every code (bedload.build.initial_bodies gives every code the same bodies),
+then left alone for a quiet interval with no flow.
+
+The beds (preparations()): the setup's own ("bed-<law>", under the engine-equivalent law
+and, full configuration, the model's) and, for the paper's setup in the full
+configuration, the disordered bed: a deposition on a fixed row raised at random by
+multiples of d/12 ("deposition-engine-equivalent", under the engines' law alone; it
+packs for Scene.deposition_packing rounded up to PACKING_STEP). With `--scene` the
+setup's own bed is the scene's, packed as the scene prepares it.
 
 Per code: the kinetic-energy history (result.energy), the time to rest (the last frame
 with a loose grain faster than bedload.constants.REST_SPEED), the maximum and mean speed
 of the loose grains over the quiet interval, their drift over it, the solid fraction of
-the packed bed and its mean coordination number (ncontact of the loose grains). The
-quiet interval is the "sheared" stage of a scene with tau* = 0, so no flow acts.
+the packed bed (grain area between the fixed row's centre line and the top layer's mean
+centre), and the bed's measures at the end of the packing (bedload.analysis.bed: mean
+|psi_6|, coordination number, bulk solid fraction, surface roughness, mean exposure of
+the surface grains). The quiet interval is the "sheared" stage of a scene with tau* = 0,
+so no flow acts.
 
 What is judged against what:
 * the settled bed is at rest in every code: speeds below REST_SPEED, a drift below
   REST_SPEED times the quiet interval, at rest before the packing ends (bounds);
-* the packing's geometry: a 5-wide periodic bed packs as a hexagonal crystal, so the
-  solid fraction agrees between codes to the bed's elastic compression, and the
-  contacts between rows (each grain rests on two) count exactly 4 - 2 columns / N per
-  grain;
-* the path to rest (time to rest, the decay of the kinetic energy, the coordination
-  number, which counts the weak contacts within a row that a row of columns grains in a
-  width of columns diameters may or may not close): the packing is chaotic, so the
-  round-off by which the engines' total normal spring differs from the incremental one
-  grows through the first collisions into a different path. A path is one sample of the
-  bed's statistics, so each engine's value is judged against the spread of an ensemble of
-  native packings under the engines' law (ENSEMBLE seeds, the first the engines' own;
-  the native run of the engine-equivalent case is its first member): within four of the
-  ensemble's standard deviations of its mean, times sqrt(1 + 1/K) for the engine's own
-  sample. Halving the friction coefficient moves none of these beyond that spread (the
-  mutant friction-halved passes this suite: `bedload crosscheck --mutants
-  friction-halved`): the impact suite is the one that tests friction.
-
-Run for both laws (bedload.crosscheck.variants): the engine-equivalent one and (full
-configuration) the model's.
+* a crystal (a lattice on a level fixed row): its solid fraction agrees with the native
+  model's to the bed's elastic compression, as two beds of one structure do;
+* the path to rest (time to rest, the decay of the kinetic energy) and the bed's
+  measures (ENSEMBLE_QUANTITIES): the packing is chaotic, so the round-off by which the
+  engines' total normal spring differs from the incremental one grows through the first
+  collisions into a different path, and the coordination number counts the weak
+  contacts within a row that a row of columns grains in a width of columns diameters may
+  or may not close; a disordered bed is one draw of its structure. A path and a bed are
+  one sample of the bed's statistics, so each engine's value is judged against the spread
+  of an ensemble of native packings of its preparation under the engines' law (ENSEMBLE
+  seeds, the first the engines' own; the native run of the engine-equivalent case is its
+  first member): within four of the ensemble's standard deviations of its mean, the
+  spread floored at the quantity's resolution, times sqrt(1 + 1/K) for the engine's own
+  sample (judge_ensemble). Halving the friction coefficient moves none of these beyond
+  that spread on the quick bed (the mutant friction-halved passes this suite: `bedload
+  crosscheck --mutants friction-halved`): the impact suite is the one that tests
+  friction.
 
 The bed is the setup's (bedload.crosscheck.setup): the paper's at DT, or a user scene's
-(its grains, contacts, columns, jitter and fixed row; its layers up to the
+(its grains, contacts, columns, preparation and fixed row; its layers up to the
 configuration's) at the scene's own time step, in its fluid at rest (dry where it has
 none). A scene of explicit bodies has no bed to pack, and one without gravity none that
 packs: the suite is skipped for them (skip).
@@ -45,15 +53,16 @@ import math
 import numpy as np
 import pandas as pd
 
+from ..analysis.bed import measure_result
 from ..constants import REST_SPEED
 from ..scene import Scene
 from . import figures
-from .setup import step_gap, still_bed, within_limits
+from .setup import physics, step_gap, still_bed, within_limits
 from .variants import engine_equivalent, variant
 
 NUMBER = 2
 NAME = "packing"
-TITLE = "Packing stability (same lattice and seed, still water, then a quiet interval)"
+TITLE = "Packing stability (same grains and seed, still water, then a quiet interval)"
 
 DT = 2e-6  # s: half the bed's critical step with Table 1 (bedload check: 3.65e-6 s)
 FULL = dict(layers=14, packing=0.3, quiet=0.05, variants=("engine-equivalent", "model"))
@@ -61,16 +70,39 @@ QUICK = dict(layers=4, packing=0.25, quiet=0.02, variants=("engine-equivalent",)
 EVERY = 1e-3  # s between frames
 ENSEMBLE = 6  # native packings from seeds seed, seed + 1, ...: the spread of a path
 DECAY = 1e-3  # the kinetic energy's decay is timed to this fraction of its peak
-ROW_SPLIT = 0.25  # d: contacts whose centres differ less than this in y lie within a row
+# the disordered bed of the paper's setup: a deposition on random fixed heights (mean
+# |psi_6| 0.58-0.85 for seeds 1-3, docs/model.md "Bed and packing")
+DEPOSITION = {"bed.preparation": "deposition", "bed.fixed_heights": "random",
+              "bed.jitter": None}
+PACKING_STEP = 0.1  # s: a deposition packs for Scene.deposition_packing rounded up to this
 
 
-def bed_scene(quick: bool, base: Scene | None = None) -> Scene:
-    """The setup's bed (the paper's: Table 1, 5 columns) packed in still water: tau* = 0,
-    no turbulence; the quiet interval is its sheared stage."""
+def preparations(quick: bool, base: Scene | None = None) -> dict:
+    """{prefix of the scenes' names: (bed keys, laws)}: the setup's own bed ("bed") under
+    the configuration's laws and, for the paper's setup in the full configuration, the
+    disordered deposition under the engines' law alone (one case and its ensemble)."""
     cfg = QUICK if quick else FULL
-    return within_limits(still_bed(base, cfg["layers"], DT, **{
-        "time.packing": cfg["packing"], "time.duration": cfg["quiet"],
-        "output.every": EVERY, "output.contacts": True}), base)
+    beds = {"bed": ({}, cfg["variants"])}
+    if base is None and not quick:
+        beds["deposition"] = (DEPOSITION, ("engine-equivalent",))
+    return beds
+
+
+def bed_scene(quick: bool, base: Scene | None = None, preparation: dict | None = None) -> Scene:
+    """The setup's bed (the paper's: Table 1, 5 columns) with the bed keys `preparation`,
+    packed in still water: tau* = 0, no turbulence; the quiet interval is its sheared
+    stage. A deposition packs at least Scene.deposition_packing, rounded up."""
+    cfg = QUICK if quick else FULL
+    keys = {"time.packing": cfg["packing"], "time.duration": cfg["quiet"],
+            "output.every": EVERY, "output.contacts": True, **(preparation or {})}
+    if keys.get("bed.preparation", physics(base).bed.preparation) == "deposition":
+        # a deposition is refused a packing shorter than it needs, which depends on the
+        # grains and layers alone: read it off the same bed prepared as a lattice
+        lattice = still_bed(base, cfg["layers"], DT, **dict(
+            keys, **{"bed.preparation": "lattice", "bed.jitter": None}))
+        need = math.ceil(lattice.deposition_packing / PACKING_STEP)
+        keys["time.packing"] = max(cfg["packing"], round(need * PACKING_STEP, 9))
+    return within_limits(still_bed(base, cfg["layers"], DT, **keys), base)
 
 
 def skip(base: Scene) -> str:
@@ -83,21 +115,27 @@ def skip(base: Scene) -> str:
 
 
 def scenes(quick: bool, base: Scene | None = None) -> dict:
-    bed = bed_scene(quick, base)
-    return {f"bed-{v}": variant(bed, v) for v in (QUICK if quick else FULL)["variants"]}
+    out = {}
+    for prefix, (keys, laws) in preparations(quick, base).items():
+        bed = bed_scene(quick, base, keys)
+        out.update({f"{prefix}-{v}": variant(bed, v) for v in laws})
+    return out
 
 
 def cases(quick: bool = False, base: Scene | None = None) -> list[str]:
     return list(scenes(quick, base))
 
 
-def ensemble(quick: bool, base: Scene | None = None) -> dict:
-    """{name: scene} of the native ensemble the engines' paths are judged against: the bed
-    under the engine-equivalent law (the law the engines integrate) from ENSEMBLE seeds,
-    the first the engines' own."""
-    base = engine_equivalent(bed_scene(quick, base))
-    return {f"ensemble@seed{base.run.seed + k}": base.replace(**{"run.seed": base.run.seed + k})
-            for k in range(ENSEMBLE)}
+def ensembles(quick: bool, base: Scene | None = None) -> dict:
+    """{prefix: {name: scene}}: per preparation, the native ensemble the engines' paths and
+    beds are judged against: the bed under the engine-equivalent law (the law the engines
+    integrate) from ENSEMBLE seeds, the first the engines' own."""
+    out = {}
+    for prefix, (keys, _) in preparations(quick, base).items():
+        bed = engine_equivalent(bed_scene(quick, base, keys))
+        out[prefix] = {f"{prefix}-ensemble@seed{bed.run.seed + k}":
+                       bed.replace(**{"run.seed": bed.run.seed + k}) for k in range(ENSEMBLE)}
+    return out
 
 
 def band_area(yc, radius: float, lo: float, hi: float):
@@ -138,22 +176,16 @@ def compression(scene: Scene) -> float:
     return 0.5 * overlap / (math.sqrt(3.0) / 2.0 * scene.particles.diameter)
 
 
-def lattice_coordination(scene: Scene) -> float:
-    """Contacts between rows per loose grain in the hexagonal packing: every loose grain
-    rests on two below; the first row's lower contacts are with fixed grains, counted
-    once."""
-    n, cols = scene.n_loose, scene.bed.columns
-    return (4.0 * n - 2.0 * cols) / n
+def shortening(scene: Scene) -> float:
+    """The bed's elastic shortening under its weight, in d: the mean strain over the
+    height of its layers, the most the weight moves a surface grain."""
+    return compression(scene) * scene.bed.layers * math.sqrt(3.0) / 2.0
 
 
-def between_rows(contacts: pd.DataFrame, frame: pd.DataFrame, scene: Scene) -> float:
-    """Contacts between rows per loose grain (a contact with a fixed grain counts once)."""
-    y = frame.set_index("id")["y"]
-    fixed = frame.set_index("id")["fixed"]
-    dy = (y.loc[contacts["i"]].to_numpy() - y.loc[contacts["j"]].to_numpy())
-    rows = contacts[np.abs(dy) > ROW_SPLIT * scene.particles.diameter]
-    count = (~fixed.loc[rows["i"]].to_numpy()).sum() + (~fixed.loc[rows["j"]].to_numpy()).sum()
-    return float(count / scene.n_loose)
+def crystal(scene: Scene) -> bool:
+    """Whether the bed packs as a hexagonal crystal: a lattice on a level fixed row (or
+    none) does (docs/model.md, "Bed and packing")."""
+    return scene.bed.preparation == "lattice" and scene.fixed_lift == 0.0
 
 
 def measures(result, scene: Scene) -> dict:
@@ -167,15 +199,14 @@ def measures(result, scene: Scene) -> dict:
     dx = by_id["x_unwrapped"].last() - by_id["x_unwrapped"].first()
     dy = by_id["y"].last() - by_id["y"].first()
     packed = f[f["t"] == 0.0]
-    loose = packed[~packed["fixed"]]
-    contacts = result.contacts
+    bed = measure_result(result).record
     return dict(t_rest=t_rest + scene.time.packing, t_decay=decay_time(e) + scene.time.packing,
                 vmax_quiet=float(speed.max()),
                 vmean_quiet=float(speed.mean()), drift=float(np.hypot(dx, dy).max()),
                 solid_fraction=solid_fraction(packed, scene),
-                coordination=float(loose["ncontact"].mean()),
-                between_rows=between_rows(contacts[contacts["t"] == 0.0], packed, scene),
-                coordination_quiet=float(quiet["ncontact"].mean()))
+                coordination_quiet=float(quiet["ncontact"].mean()),
+                crystalline_fraction=bed["crystalline_fraction"],
+                **{key: bed[key] for key, *_ in BED})
 
 
 def time_to_rest(energy: pd.DataFrame, every: float) -> float:
@@ -194,52 +225,80 @@ def decay_time(energy: pd.DataFrame) -> float:
     return float(t[peak + below[0]]) if len(below) else float(t[-1])
 
 
-# the path's quantities: (key, tolerance, label, case, unit, resolution(scene)): the
-# resolution (a frame, one contact) floors the ensemble's spread, which can be zero
+# the quantities judged against the native ensemble: (key, tolerance, label, case, unit,
+# resolution(scene)); the resolution floors the ensemble's spread, which can be zero (every
+# seed packs the same crystal)
 PATH = (("t_rest", "packing.time_to_rest", "time to rest", "packing", "s",
-         lambda scene: EVERY),
+         lambda scene: EVERY),  # a frame
         ("t_decay", "packing.ke_decay", f"kinetic energy down to {DECAY:g} of its peak",
-         "packing", "s", lambda scene: EVERY),
-        ("coordination", "packing.coordination", "mean coordination number", "packed", "",
-         lambda scene: 2.0 / scene.n_loose))
+         "packing", "s", lambda scene: EVERY))
+# the bed's measures (bedload.analysis.bed) at the end of the packing
+BED = (("psi6_mean", "packing.psi6", "mean |psi_6| of the loose grains", "packed", "",
+        lambda scene: 1.0 / scene.n_loose),  # one grain's order, from none to a crystal's
+       ("coordination", "packing.coordination", "mean coordination number", "packed", "",
+        lambda scene: 2.0 / scene.n_loose),  # one contact, counted by both its grains
+       # the elastic compression, by which two beds of one structure differ
+       ("solid_fraction_bulk", "packing.bulk_fraction", "bulk solid fraction", "packed", "",
+        lambda scene: compression(scene) * hexagonal_fraction(scene)),
+       ("roughness_d", "packing.roughness", "surface roughness", "packed", "d", shortening),
+       # the exposed fraction's steepest slope (a chord d over the disk's pi d^2 / 4) times
+       # the most the weight moves a surface grain
+       ("exposure_mean", "packing.exposure", "mean exposed fraction of the surface grains",
+        "packed", "", lambda scene: 4.0 / math.pi * shortening(scene)))
+ENSEMBLE_QUANTITIES = PATH + BED
 
 
 def run(ctx, cases=None):
     plan = {n: s for n, s in scenes(ctx.quick, ctx.base).items() if not cases or n in cases}
     step_gap(ctx, bed_scene(ctx.quick, ctx.base))
     # a member that a case of the plan already runs natively (the engine-equivalent bed,
-    # seed 1) is read from that run, not run twice
+    # seed 1) is read from that run, not run twice; a preparation none of whose cases is
+    # planned runs no ensemble
     planned = {s.hash: n for n, s in plan.items()}
-    members_plan = {planned.get(s.hash, n): s for n, s in ensemble(ctx.quick, ctx.base).items()}
+    members_plan = {prefix: {planned.get(s.hash, n): s for n, s in ens.items()}
+                    for prefix, ens in ensembles(ctx.quick, ctx.base).items()
+                    if any(preparation_of(n) == prefix for n in plan)}
     jobs = [j for n, s in plan.items() for j in ctx.jobs(n, s)]
-    jobs += [j for n, s in members_plan.items() if n not in plan
+    jobs += [j for ens in members_plan.values() for n, s in ens.items() if n not in plan
              for j in ctx.jobs(n, s, ("native",))]
     outcomes = ctx.run(jobs)
-    rows, energies, members = [], {}, []
-    for name, scene in members_plan.items():
-        if name in plan:  # the case's own native run, recorded with the case below
-            o = outcomes[name, "native"]
-            if o.finished:
-                members.append(measures(o.result, scene))
-            continue
-        for _, o in ctx.finished(outcomes, name):
-            members.append(measures(o.result, scene))
-            rows.append(dict(scene=name, code="native", seed=scene.run.seed, **members[-1]))
+    rows, energies, members = [], {}, {}
+    for prefix, ens in members_plan.items():
+        members[prefix] = []
+        for name, scene in ens.items():
+            if name in plan:  # the case's own native run, recorded with the case below
+                o = outcomes[name, "native"]
+                if o.finished:
+                    members[prefix].append(measures(o.result, scene))
+                continue
+            for _, o in ctx.finished(outcomes, name):
+                members[prefix].append(measures(o.result, scene))
+                rows.append(row(name, "native", scene, members[prefix][-1]))
     for name, scene in plan.items():
         values = {}
         for code, o in ctx.finished(outcomes, name):
             values[code] = measures(o.result, scene)
             energies[name, code] = o.result.energy
-            rows.append(dict(scene=name, code=code, seed=scene.run.seed, **values[code]))
-        _compare(ctx, name, scene, values, pd.DataFrame(members))
+            rows.append(row(name, code, scene, values[code]))
+        _compare(ctx, name, scene, values, pd.DataFrame(members[preparation_of(name)]))
     ctx.table("packing", pd.DataFrame(rows))
     figures.packing(ctx, plan, energies)
 
 
+def preparation_of(name: str) -> str:
+    """The prefix of a case's or member's name: its preparation (a key of preparations())."""
+    return name.split("-", 1)[0]
+
+
+def row(name: str, code: str, scene: Scene, values: dict) -> dict:
+    """One run's line of the suite's table."""
+    return dict(scene=name, code=code, seed=scene.run.seed,
+                preparation=scene.bed.preparation, fixed_heights=scene.bed.fixed_heights,
+                **values)
+
+
 def _compare(ctx, name, scene, values, members: pd.DataFrame):
     quiet = scene.time.duration
-    hex_phi = hexagonal_fraction(scene)
-    strain = compression(scene)
     for code, v in values.items():
         common = dict(test=name, case="quiet interval", code=code, scene=scene)
         ctx.compare("packing.at_rest", quantity="max speed of the settled bed",
@@ -252,27 +311,36 @@ def _compare(ctx, name, scene, values, members: pd.DataFrame):
                     value=v["t_rest"],
                     reference=scene.time.packing, unit="s",
                     **dict(common, case="packing"))
-        ctx.report(quantity="solid fraction against the hexagonal packing",
-                   value=v["solid_fraction"], reference=hex_phi,
-                   reference_kind="hexagonal lattice", **dict(common, case="packed"))
-        ctx.compare("packing.lattice_contacts", quantity="contacts between rows per grain",
-                    value=v["between_rows"], reference=lattice_coordination(scene),
-                    reference_kind="hexagonal lattice", scale=1.0 / scene.n_loose,
-                    **dict(common, case="packed"))
         if code == "native" or "native" not in values:
             continue
-        common = dict(test=name, code=code, scene=scene)
-        ctx.compare("packing.solid_fraction", quantity="solid fraction", case="packed",
-                    value=v["solid_fraction"], reference=values["native"]["solid_fraction"],
-                    scale=strain * hex_phi, reference_kind="native", **common)
-        if len(members) < 3:
-            ctx.gap(name, f"{code}'s path to rest", f"{len(members)} native packings "
-                    f"finished: no spread to judge a path against")
-            continue
-        for key, tolerance, label, case, unit, resolution in PATH:
-            spread = max(float(members[key].std(ddof=1)), resolution(scene)) * \
-                math.sqrt(1.0 + 1.0 / len(members))
-            ctx.compare(tolerance, quantity=label, case=case, value=v[key],
-                        reference=float(members[key].mean()), norm=spread,
-                        reference_kind=f"native ensemble of {len(members)}", unit=unit,
-                        note=f"ensemble sd {members[key].std(ddof=1):.3g}", **common)
+        if crystal(scene):
+            ctx.compare("packing.solid_fraction", quantity="solid fraction", case="packed",
+                        value=v["solid_fraction"],
+                        reference=values["native"]["solid_fraction"],
+                        scale=compression(scene) * hexagonal_fraction(scene),
+                        reference_kind="native", test=name, code=code, scene=scene)
+        for quantity in ENSEMBLE_QUANTITIES:
+            judge_ensemble(ctx, name, scene, code, v, members, quantity)
+
+
+def judge_ensemble(ctx, name: str, scene: Scene, code: str, values: dict,
+                   members: pd.DataFrame, quantity: tuple):
+    """Judge `code`'s value of one of ENSEMBLE_QUANTITIES against the native ensemble
+    `members` (one row a packing): |x - mean| over the ensemble's standard deviation,
+    floored at the quantity's resolution, times sqrt(1 + 1/K). A measure the bed does not
+    have (no bulk in a bed too thin; no psi_6 in a strip too narrow) is a gap."""
+    key, tolerance, label, case, unit, resolution = quantity
+    if values.get(key) is None:
+        ctx.gap(name, f"{code}'s {label}", "this bed does not have it (bedload.analysis.bed)")
+        return None
+    sample = members[key].dropna().astype(float) if key in members else pd.Series(dtype=float)
+    if len(sample) < 3:
+        ctx.gap(name, f"{code}'s {label}", f"{len(sample)} native packings measured it: no "
+                f"spread to judge it against")
+        return None
+    sd = float(sample.std(ddof=1))
+    spread = max(sd, resolution(scene)) * math.sqrt(1.0 + 1.0 / len(sample))
+    return ctx.compare(tolerance, quantity=label, case=case, value=values[key],
+                       reference=float(sample.mean()), norm=spread,
+                       reference_kind=f"native ensemble of {len(sample)}", unit=unit,
+                       note=f"ensemble sd {sd:.3g}", test=name, code=code, scene=scene)

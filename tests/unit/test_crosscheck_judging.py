@@ -221,8 +221,6 @@ def test_the_hexagonal_bed_measures_as_the_lattice():
     # the ideal 2-D packing fraction pi / (2 sqrt 3) less the top row's missing grain
     phi = packing.hexagonal_fraction(scene)
     assert 0.85 < phi < math.pi / (2 * math.sqrt(3))
-    n, cols = scene.n_loose, scene.bed.columns
-    assert packing.lattice_coordination(scene) == pytest.approx(4 - 2 * cols / n)
 
 
 def test_plane_forces_carry_the_weight_above():
@@ -256,27 +254,76 @@ def _packing_ctx(tmp_path):
     return ctx
 
 
-def _path_status(tmp_path, t_rest_yade):
-    """The verdict of YADE's time to rest against six native packings (t_rest 0.14 s, sd
-    0.01 s)."""
+def _judged(tmp_path, quantity, yade, members):
+    """The record of YADE's value `yade` of `quantity` (a key of ENSEMBLE_QUANTITIES)
+    judged in the suite's comparison against the native packings `members`."""
     scene = engine_equivalent(packing.bed_scene(True))
     base = dict(vmax_quiet=1e-9, vmean_quiet=1e-10, drift=1e-15, t_rest=0.14, t_decay=-0.2,
                 solid_fraction=packing.hexagonal_fraction(scene), coordination=4.8,
-                between_rows=packing.lattice_coordination(scene))
-    members = pd.DataFrame([dict(base, t_rest=0.14 + 0.01 * k) for k in (-1.5, -1, 0, 0, 1, 1.5)])
+                psi6_mean=1.0, solid_fraction_bulk=0.905, roughness_d=0.346,
+                exposure_mean=0.6)
+    ensemble = pd.DataFrame([dict(base, **{quantity: m}) for m in members])
     ctx = _packing_ctx(tmp_path)
-    packing._compare(ctx, "bed", scene, {"native": base, "yade": dict(base, t_rest=t_rest_yade)},
-                     members)
-    rec, = [r for r in ctx.records if r["tolerance_name"] == "packing.time_to_rest"]
+    packing._compare(ctx, "bed", scene, {"native": base, "yade": dict(base, **{quantity: yade})},
+                     ensemble)
+    tolerance = next(q[1] for q in packing.ENSEMBLE_QUANTITIES if q[0] == quantity)
+    rec, = [r for r in ctx.records if r["tolerance_name"] == tolerance]
     return rec
 
 
 def test_a_path_is_judged_against_the_ensembles_spread(tmp_path):
     """Two ensemble sd from the mean passes; eight fails (the mutant: the old tolerance
-    of one frame reported either, and failed neither)."""
-    assert _path_status(tmp_path / "a", 0.16)["status"] == "pass"
-    far = _path_status(tmp_path / "b", 0.22)
+    of one frame reported either, and failed neither). Six native packings: t_rest 0.14 s,
+    sd 0.01 s."""
+    members = [0.14 + 0.01 * k for k in (-1.5, -1, 0, 0, 1, 1.5)]
+    assert _judged(tmp_path / "a", "t_rest", 0.16, members)["status"] == "pass"
+    far = _judged(tmp_path / "b", "t_rest", 0.22, members)
     assert far["status"] == "fail" and far["reference_kind"] == "native ensemble of 6"
+
+
+# synthetic disordered ensembles (members, the control: a bed the ensemble could have
+# drawn, within about one spread; the mutant: a crystal's value, five spreads or more off)
+DISORDERED = dict(psi6_mean=([0.70, 0.66, 0.74, 0.68, 0.72, 0.70], 0.73, 1.0),
+                  solid_fraction_bulk=([0.865, 0.87, 0.86, 0.875, 0.862, 0.868], 0.868, 0.905),
+                  roughness_d=([0.70, 0.72, 0.65, 0.75, 0.68, 0.74], 0.73, 0.346),
+                  exposure_mean=([0.55, 0.60, 0.50, 0.58, 0.52, 0.57], 0.56, 0.9),
+                  coordination=([4.55, 4.6, 4.5, 4.7, 4.52, 4.65], 4.6, 5.1))
+
+
+@pytest.mark.parametrize("quantity", sorted(DISORDERED))
+def test_a_wrong_engine_bed_fails_against_the_ensemble(tmp_path, quantity):
+    members, inside, wrong = DISORDERED[quantity]
+    assert _judged(tmp_path / "control", quantity, inside, members)["status"] == "pass"
+    mutant = _judged(tmp_path / "mutant", quantity, wrong, members)
+    assert mutant["status"] == "fail" and mutant["error"] > 4.0
+
+
+def test_a_crystals_measures_are_judged_to_their_resolution(tmp_path):
+    """Every seed of a lattice packs the same crystal: the ensemble's spread is zero and
+    the quantity's resolution floors it. One grain out of order passes |psi_6| (1/N), a
+    third of the bed does not; the bulk fraction passes within the bed's compression and
+    fails a defect's ~1/N."""
+    scene = engine_equivalent(packing.bed_scene(True))
+    n = scene.n_loose
+    assert _judged(tmp_path / "a", "psi6_mean", 1.0 - 1.0 / n, [1.0] * 6)["status"] == "pass"
+    assert _judged(tmp_path / "b", "psi6_mean", 0.7, [1.0] * 6)["status"] == "fail"
+    phi = 0.905
+    floor = packing.compression(scene) * packing.hexagonal_fraction(scene)
+    assert _judged(tmp_path / "c", "solid_fraction_bulk", phi + floor, [phi] * 6)["status"] \
+        == "pass"
+    assert _judged(tmp_path / "d", "solid_fraction_bulk", phi - 1.0 / n, [phi] * 6)["status"] \
+        == "fail"
+
+
+def test_a_measure_the_bed_lacks_is_a_gap(tmp_path):
+    """A bed too thin for a bulk has no bulk fraction (None): a gap, no verdict."""
+    scene = engine_equivalent(packing.bed_scene(True))
+    ctx = _packing_ctx(tmp_path)
+    members = pd.DataFrame(dict(solid_fraction_bulk=[None] * 6))
+    quantity = next(q for q in packing.BED if q[0] == "solid_fraction_bulk")
+    assert packing.judge_ensemble(ctx, "bed", scene, "yade", dict(solid_fraction_bulk=None),
+                                  members, quantity) is None
+    assert not ctx.records and "does not have it" in ctx.gaps[0]["why"]
 
 
 def test_a_run_that_did_not_finish_fails_its_suite(tmp_path):

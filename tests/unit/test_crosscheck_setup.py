@@ -68,6 +68,40 @@ def test_the_beds_are_the_scenes_at_its_step():
     assert sheared.flow(sheared.case_scene(True, GRAINS)) == "tau* = 0.8"
 
 
+def test_the_paper_packs_the_disordered_bed_in_the_full_configuration_only():
+    """The lattice's scenes are the ones the suite has always run (their hashes name the
+    results); the full configuration adds the deposition on random fixed heights under
+    the engines' law, with its own ensemble; --quick keeps the lattice alone."""
+    quick, full = packing.scenes(True), packing.scenes(False)
+    assert list(quick) == ["bed-engine-equivalent"]
+    assert list(full) == ["bed-engine-equivalent", "bed-model", "deposition-engine-equivalent"]
+    assert (quick["bed-engine-equivalent"].hash, full["bed-engine-equivalent"].hash,
+            full["bed-model"].hash) == ("586ac63dd9f60f9c", "3032bfbe0ebcec49",
+                                        "f51006b291984b14")
+    rained = full["deposition-engine-equivalent"]
+    assert (rained.bed.preparation, rained.bed.fixed_heights) == ("deposition", "random")
+    assert rained == engine_equivalent(rained) and rained.bed.layers == 14
+    # Scene.deposition_packing (0.974 s) rounded up
+    assert rained.time.packing == 1.0 >= rained.deposition_packing
+    assert set(packing.ensembles(True)) == {"bed"}
+    members = packing.ensembles(False)["deposition"]
+    assert len(members) == packing.ENSEMBLE and next(iter(members.values())) == rained
+    assert {s.bed.preparation for s in members.values()} == {"deposition"}
+
+
+def test_a_scenes_bed_packs_as_the_scene_prepares_it():
+    """A user's deposition is packed as a deposition, long enough for its layers; a user's
+    scene adds no other preparation."""
+    rained = GRAINS.replace(**{"bed.preparation": "deposition", "bed.jitter": None,
+                               "time.packing": 2.0})
+    plan = packing.scenes(True, rained)
+    assert list(plan) == ["bed-engine-equivalent"]
+    bed = plan["bed-engine-equivalent"]
+    assert bed.bed.preparation == "deposition" and bed.bed.layers == 3
+    assert packing.QUICK["packing"] < bed.deposition_packing <= bed.time.packing
+    assert list(packing.scenes(False, GRAINS)) == ["bed-engine-equivalent", "bed-model"]
+
+
 def test_a_step_past_a_laws_limit_is_lowered():
     """Table 1's ks / kn with these grains: the engine-equivalent law (sphere inertia)
     limits the bed's step to 1.0e-6 s, below the scene's 1.2e-6 s, which the model's
