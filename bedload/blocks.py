@@ -14,7 +14,8 @@ from .scene import Scene
 from .schedule import Stage, schedule
 
 # the blocks the native kernel takes as None where a scene leaves them out
-KERNEL = ("friction", "cap_n", "cap_s", "gravity", "fluid", "turbulence", "collisions")
+KERNEL = ("friction", "cap_n", "cap_s", "gravity", "fluid", "turbulence", "collisions",
+          "two_way")
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,9 @@ class PhysicsBlocks:
     origin: bool  # the flow origin is found on the packed bed (a bed in a fluid)
     collisions: bool  # the impacts each grain begins are counted (output.collisions)
     contacts: bool  # the contacts are saved at every frame (output.contacts)
+    # the fluid column of two-way coupling (fluid.coupling; bedload.native.coupling), in
+    # the sheared run only: the packing settles in still water, one-way
+    two_way: bool = False
 
     @property
     def caps(self) -> bool:
@@ -39,7 +43,7 @@ class PhysicsBlocks:
 
     def at(self, stage: Stage) -> "PhysicsBlocks":
         """The blocks of one stage: the packing settles in still water, no turbulence."""
-        return replace(self, turbulence=False) if stage.still else self
+        return replace(self, turbulence=False, two_way=False) if stage.still else self
 
     def kernel(self) -> tuple[str, ...]:
         """The blocks of KERNEL these hold: what one kernel specialisation is compiled
@@ -55,7 +59,8 @@ def physics_blocks(scene: Scene) -> PhysicsBlocks:
         fluid=scene.fluid_on, added_mass=scene.fluid_on, turbulence=scene.turbulence_on,
         fixed=fixed, packing=schedule(scene).n_pack > 0,
         origin=scene.fluid_on and not scene.explicit, collisions=scene.output.collisions,
-        contacts=scene.output.contacts)
+        contacts=scene.output.contacts,
+        two_way=scene.fluid_on and scene.fluid.coupling == "two-way")
 
 
 def kernels(scene: Scene) -> list[tuple[str, ...]]:

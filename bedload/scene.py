@@ -126,7 +126,7 @@ class Contact:
 class Fluid:
     """The fluid: drag, buoyancy and added mass (eqs. 1, 2, 4) in a log-law flow (one-way
     coupling, the paper's), or in a 1-D fluid column over the bed that loses to the grains
-    the momentum it gives them (two-way; docs/coupling.md: not yet run by any engine)."""
+    the momentum it gives them (two-way; docs/coupling.md: the native model only)."""
     enabled: bool = key(True, "", "fluid forces at all; false: no drag, buoyancy, added mass")
     density: float = key(1000.0, "kg/m3", "fluid density rho", low=0.1, high=1.0e5)
     viscosity: float = key(1.0e-6, "m2/s", "kinematic viscosity nu (eq. 4)", **NON_NEGATIVE,
@@ -153,8 +153,9 @@ class Fluid:
     coupling: str = key("one-way", "", "\"one-way\": the log law, which never feels the grains "
                         "(the paper's model); \"two-way\": a 1-D fluid column from the fixed "
                         "row's centre plane (no slip) to fluid.depth above the packed surface, "
-                        "which gives up the momentum the grains take (docs/coupling.md; no "
-                        "engine runs it yet: a run is refused)", choices=("one-way", "two-way"))
+                        "which gives up the momentum the grains take (docs/coupling.md; the "
+                        "native model only: YADE and LIGGGHTS refuse it)",
+                        choices=("one-way", "two-way"))
     coupling_interval: float = key(1.0e-4, "s", "two-way: time between the column's implicit "
                                    "steps, over which the grains' impulse is accumulated",
                                    **POSITIVE, high=1.0)
@@ -605,14 +606,16 @@ class Scene:
             raise SceneError("scene key 'fluid.slope': drives nothing with run.gravity = 0 "
                              "(u* = sqrt(g h S) = 0); give fluid.slope = 0 for still water")
 
-    def check_runnable(self):
-        """What no engine runs yet is refused before a run, in one line (rather than run
-        as something else): two-way coupling, whose fluid column (bedload.native.
-        fluid_column) is not yet wired into the native kernel, YADE or LIGGGHTS."""
-        if self.fluid.enabled and self.fluid.coupling == "two-way":
-            raise SceneError("scene key 'fluid.coupling': \"two-way\" is not run by any "
-                             "engine yet (docs/coupling.md, \"Not done yet\"); use "
-                             "\"one-way\"")
+    def check_runnable(self, two_way: bool = False):
+        """What an engine does not run yet is refused before a run, in one line (rather
+        than run as something else): two-way coupling, unless the engine says it carries
+        the fluid column (`two_way`: the native model, bedload.native.coupling; not yet
+        YADE's HydroForceEngine rendering nor the LIGGGHTS fix, nor an input that
+        `bedload generate` writes for them)."""
+        if self.fluid.enabled and self.fluid.coupling == "two-way" and not two_way:
+            raise SceneError("scene key 'fluid.coupling': \"two-way\" is run by the native "
+                             "model only (YADE and LIGGGHTS: docs/coupling.md, \"Not done "
+                             "yet\"); run it natively or use \"one-way\"")
 
     def _check_deposition(self):
         if self.run.gravity == 0:

@@ -255,13 +255,13 @@ def describe(worst) -> str:
     return f"dt_crit = {worst['dt_crit']:.3g} s ({worst['kind']} {worst['mode']} mode)"
 
 
-def require_stable(scene: Scene, force: bool = False) -> bool:
-    """What every engine does before a run: refuse what no engine runs yet (
+def require_stable(scene: Scene, force: bool = False, two_way: bool = False) -> bool:
+    """What every engine does before a run: refuse what it does not run yet (
     Scene.check_runnable), and a dt past the limit unless forced. Returns True where the
-    run goes ahead forced past the limit."""
+    run goes ahead forced past the limit. `two_way`: the engine runs a two-way scene."""
     from .errors import UnstableError
 
-    scene.check_runnable()
+    scene.check_runnable(two_way)
     ok, worst = verdict(scene)
     if not ok and not force:
         raise UnstableError(f"time.dt = {scene.time.dt:g} s is past {describe(worst)}; use a "

@@ -8,7 +8,10 @@ block is an argument that is either its structure (or value) or None. Numba comp
 `is None` branches at compile time, so a block a scene switches off is not in the
 machine code that runs it: no drag in a packing-only scene, no
 tangential spring without friction, no cap test without caps, no weight without
-gravity. A fixed grain is data, not code: its inverse mass and inertia are zero.
+gravity, no fluid column in a one-way scene (`column`: two-way coupling, whose grains
+take the column's sampled velocity in place of the flow table's U_e and add their drag
+impulse up for it; bedload.native.coupling). A fixed grain is data, not code: its
+inverse mass and inertia are zero.
 
 A step is four loops:
 1. per pair: the separation (normal, overlap);
@@ -205,7 +208,7 @@ def _count(tally, i, flags):
 
 
 def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally, weight, fluid,
-           turb, collisions, bounds):
+           turb, collisions, bounds, column):
     """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
     value, rebuild due). `work` (structures.Work) holds the blocks the pair list is cut
     into (one in the serial build) and the pairs between them.
@@ -231,6 +234,7 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
         flow                   fluid.table: the flow table (columns bedload.flow.U_E, ...)
         xi, zeta, t_next,      turb.xi, zeta, t_next, counter: each grain's draw (eq. 16),
         counter                when it renews, how many it has drawn
+        c_ue, c_scale, c_imp   column.ue, scale, impulse: two-way coupling (coupling.py)
     """
     # locals, not attributes, in the loops: names the parallel loops capture once
     x, y, vx, vy, w = grains.x, grains.y, grains.vx, grains.vy, grains.omega
@@ -261,6 +265,8 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
         c_quad, c_lin = fluid.c_quad, fluid.c_lin
     if turb is not None:
         xi, zeta, t_next, counter, key = turb.xi, turb.zeta, turb.t_next, turb.counter, turb.key
+    if column is not None:
+        c_ue, c_scale, c_imp, c_gx = column.ue, column.scale, column.impulse, column.gx
     for step in range(n_steps):
         t = t0 + step * dt
         last = step == n_steps - 1
@@ -396,7 +402,10 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
                     continue
                 k, f = _flow_row((y[i] - y0 - y_lo) * inv_dy, flow.shape[0])
                 g = 1.0 - f
-                ux = g * flow[k, U_E] + f * flow[k + 1, U_E]
+                if column is not None:
+                    ux = c_ue[i]  # the column's, sampled at the interval's start
+                else:
+                    ux = g * flow[k, U_E] + f * flow[k + 1, U_E]
                 uy = 0.0
                 if turb is not None:
                     if t >= t_next[i]:
@@ -407,14 +416,20 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
                         t_next[i] = t + g * flow[k, RENEWAL] + f * flow[k + 1, RENEWAL]
                     gam = g * flow[k, GAMMA] + f * flow[k + 1, GAMMA]
                     root = g * flow[k, ROOT_1MG2] + f * flow[k + 1, ROOT_1MG2]
-                    ux += (g * flow[k, SU_PHI] + f * flow[k + 1, SU_PHI]) * xi[i]
-                    uy = (g * flow[k, SV_PHI] + f * flow[k + 1, SV_PHI]) * (-gam * xi[i]
-                                                                           + root * zeta[i])
+                    su = g * flow[k, SU_PHI] + f * flow[k + 1, SU_PHI]
+                    sv = g * flow[k, SV_PHI] + f * flow[k + 1, SV_PHI]
+                    if column is not None:  # the local friction velocity's scale
+                        su *= c_scale[i]
+                        sv *= c_scale[i]
+                    ux += su * xi[i]
+                    uy = sv * (-gam * xi[i] + root * zeta[i])
                 urx = ux - vx[i]
                 ury = uy - vy[i]
                 c = c_quad * math.sqrt(urx * urx + ury * ury) + c_lin
                 fdx[i] = c * urx
                 fdy[i] = c * ury
+                if column is not None:
+                    c_imp[i] += fdx[i] * dt
         # -- 4, per grain: the sums of pass 2 (cleared for the next step), the update,
         # the bounds
         v2sum = 0.0
@@ -435,6 +450,8 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
                 fy += fdy[i]
             if weight is not None:
                 fy -= weight
+            if column is not None:
+                fx += c_gx
             vx[i] += fx * invm[i] * dt
             vy[i] += fy * invm[i] * dt
             w[i] += tq * invI[i] * dt
@@ -513,11 +530,12 @@ def work_arrays(pairs, n, blocks):
 
 
 def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, tally, weight, fluid,
-             turb, collisions, bounds, blocks):
+             turb, collisions, bounds, blocks, column=None):
     """Advance n_steps. Returns (status, steps done, culprit grain, value, pairs,
     rebuilds); the pair list is rebuilt between `_steps` calls once some grain has moved
     half the skin, and f_n, f_s of the pairs hold the forces of the last step. `blocks`:
-    how many blocks passes 1 and 2 are cut into (one per thread)."""
+    how many blocks passes 1 and 2 are cut into (one per thread). `column`: the two-way
+    coupling's structures.Column, None (or left out) in a one-way scene."""
     n = grains.x.size
     rebuilds = 0
     done = 0
@@ -525,7 +543,7 @@ def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, tally, wei
         status, ran, culprit, value, rebuild = _steps(
             n_steps - done, t0 + done * law.dt, grains, pairs,
             work_arrays(pairs, n, blocks), law, friction,
-            cap_n, cap_s, tally, weight, fluid, turb, collisions, bounds)
+            cap_n, cap_s, tally, weight, fluid, turb, collisions, bounds, column)
         done += ran
         if not rebuild:
             return status, done, culprit, value, pairs, rebuilds

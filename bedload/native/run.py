@@ -3,6 +3,7 @@ writing frames as it goes."""
 
 from __future__ import annotations
 
+import math
 import signal
 import sys
 import threading
@@ -65,6 +66,11 @@ class NativeModel:
         if on.caps:
             self.tally = np.zeros((n, len(kernel.TALLY)), np.int64)
         self.weight = scene.weight if on.gravity else None
+        if on.two_way and scene.fluid.drive == "slope" and self.weight is not None:
+            # the bed is tilted by asin S: the submerged weight across it is cos(theta)
+            # of the whole; along it, gravity on the grains (coupling.TwoWay's gx)
+            self.weight *= math.sqrt(1.0 - scene.fluid.slope**2)
+        self.two_way = None  # the fluid column (coupling.TwoWay), from the sheared run on
         self.y_origin = scene.fluid.origin if scene.explicit else None
         self.turb = None
         if on.turbulence:
@@ -103,11 +109,13 @@ class NativeModel:
                      c_quad=area * s.fluid.cd_inf, c_lin=area * 24.0 * s.fluid.viscosity / self.d,
                      y0=0.0 if self.y_origin is None else self.y_origin)
 
-    def advance(self, n_steps, t0, fluid, turb):
+    def advance(self, n_steps, t0, fluid, turb, column=None):
+        """n_steps of the kernel; `column`: the two-way block (structures.Column), None
+        in a one-way scene or stage."""
         status, done, culprit, value, self.pairs, rebuilds = self._advance(
             n_steps, t0, self.grains, self.pairs, self.law, self.friction, self.cap_n,
             self.cap_s, self.tally, self.weight, fluid, turb, self.collisions, self.bounds,
-            self.threads)
+            self.threads, column)
         self.steps += done
         self.rebuilds += rebuilds
         return status, done, culprit, value
@@ -125,6 +133,8 @@ class NativeModel:
             out["collisions"] = self.collisions.count
         if self.tally is not None:
             out["cap_tally"] = self.tally
+        if self.two_way is not None:
+            out.update(self.two_way.state())
         return out
 
     def restore(self, saved: dict) -> dict:
@@ -147,7 +157,16 @@ class NativeModel:
             self.collisions.count[:] = saved.pop("collisions")
         if self.tally is not None:
             self.tally[:] = saved.pop("cap_tally")
+        if "column_u" in saved:
+            self.start_two_way()
+            self.two_way.restore(saved)
         return saved
+
+    def start_two_way(self):
+        """The fluid column of a two-way scene, at the start of its sheared run."""
+        from .coupling import TwoWay
+        if self.two_way is None:
+            self.two_way = TwoWay(self.scene, self.grains, self.fixed, self.y_origin)
 
     def non_finite(self):
         """None where every force, spring, velocity, position and the kinetic energy are
@@ -412,7 +431,7 @@ OPTIONS = {"threads": "OpenMP threads of the kernel (results bit-identical to on
 def run(scene: Scene, out, force=False, overwrite=False, progress=False, resume=False,
         threads: int = 1):
     """The native engine's run (bedload.engines.run)."""
-    forced = require_stable(scene, force)
+    forced = require_stable(scene, force, two_way=True)  # the fluid column: coupling.py
     if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
         raise BedloadError(f"threads = {threads}: this machine offers 1 to "
                            f"{numba.config.NUMBA_NUM_THREADS}")
@@ -504,6 +523,10 @@ class _Driver:
                 writer.write_meta(y_origin=model.y_origin)
             fluid = model.fluid_block(still)
             turb = model.turb if model.blocks.at(stage).turbulence else None
+            coupled = None  # the fluid column's coupling.TwoWay in a two-way stage
+            if model.blocks.at(stage).two_way:
+                model.start_two_way()
+                coupled = model.two_way
             if index != first_stage or writer.resumed is None:
                 done = 0
                 if model.tally is not None:
@@ -513,13 +536,18 @@ class _Driver:
             # no steps: the stage's kernel compiled or loaded from the cache, timed apart,
             # so that a first run's speed is the stepping's
             clock = wallclock.perf_counter()
-            model.advance(0, sched.time(stage, done), fluid, turb)
+            model.advance(0, sched.time(stage, done), fluid, turb,
+                          None if coupled is None else coupled.block)
             compiled = wallclock.perf_counter() - clock
             self.compile_s += compiled
             stage_clock, stage_from = wallclock.perf_counter(), done
             for chunk in sched.chunks(stage, done):
-                status, ran, culprit, value = model.advance(chunk, sched.time(stage, done),
-                                                            fluid, turb)
+                if coupled is None:
+                    status, ran, culprit, value = model.advance(
+                        chunk, sched.time(stage, done), fluid, turb)
+                else:
+                    status, ran, culprit, value = coupled.advance(
+                        model, chunk, sched.time(stage, done), fluid, turb)
                 done += ran
                 self.position = (index, done)
                 if self.bar is not None:
@@ -549,6 +577,8 @@ class _Driver:
                 writer.write_meta(packing=packing_record(scene.time.packing,
                                                          model.energy_columns(0.0)))
         stepping = self.wall() - self.compile_s
+        if model.two_way is not None:
+            writer.write_meta(two_way=model.two_way.record())
         self._close("finished", rebuilds=model.rebuilds,
                     ns_per_particle_step=1e9 * stepping / max(1, model.steps * model.n))
 

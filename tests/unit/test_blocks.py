@@ -15,7 +15,7 @@ from support.scenes import explicit_scene
 def test_the_paper_has_every_block_but_the_counts_and_packs_without_turbulence():
     scene = bedload.Scene()
     b = physics_blocks(scene)
-    assert b.kernel() == tuple(k for k in KERNEL if k != "collisions")
+    assert b.kernel() == tuple(k for k in KERNEL if k not in ("collisions", "two_way"))
     packing, sheared = schedule(scene).stages
     assert not b.at(packing).turbulence and b.at(sheared).turbulence
     assert kernels(scene) == [b.at(packing).kernel(), b.kernel()]

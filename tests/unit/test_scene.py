@@ -231,27 +231,30 @@ def test_a_slope_sets_the_shear_velocity():
                          "run": {"gravity": 0.0}})
 
 
-def test_a_two_way_scene_is_refused_by_every_run_in_one_line(tmp_path):
-    """Until the fluid column is wired into an engine, `bedload run` and `bedload
-    generate` refuse a two-way scene in one line, before writing anything (never running
-    it one-way); `bedload check` still reports its time step."""
+def test_a_two_way_scene_is_refused_by_the_engines_in_one_line(tmp_path):
+    """The native model runs a two-way scene (tests/verification/test_two_way.py); YADE
+    and LIGGGHTS do not carry the column yet, so `bedload run --engine yade` and `bedload
+    generate` refuse it in one line, before writing anything (never running it
+    one-way); `bedload check` still reports its time step."""
     path = Scene.from_dict({"fluid": TWO_WAY, "time": {"duration": 0.01}}).save(
         tmp_path / "two_way.toml")
-    for argv in (["run", str(path), "--out", str(tmp_path / "run")],
+    refusal = ("bedload: error: scene key 'fluid.coupling': \"two-way\" is run by the native "
+               "model only (YADE and LIGGGHTS: docs/coupling.md, \"Not done yet\"); run it "
+               "natively or use \"one-way\"")
+    for argv in (["run", str(path), "--engine", "yade", "--out", str(tmp_path / "run")],
                  ["generate", str(path), "--engine", "yade", "--out", str(tmp_path / "gen")]):
         done = subprocess.run([sys.executable, "-m", "bedload.cli", *argv],
                               capture_output=True, text=True)
         assert done.returncode != 0 and done.stdout == "", argv
-        assert done.stderr.strip().splitlines() == [
-            "bedload: error: scene key 'fluid.coupling': \"two-way\" is not run by any engine yet "
-            "(docs/coupling.md, \"Not done yet\"); use \"one-way\""], argv
+        assert done.stderr.strip().splitlines() == [refusal], argv
     assert not (tmp_path / "run").exists() and not (tmp_path / "gen").exists()
     check = subprocess.run([sys.executable, "-m", "bedload.cli", "check", str(path)],
                            capture_output=True, text=True)
     assert check.returncode == 0 and check.stdout.splitlines()[-1].startswith("stable: ")
-    for engine in ("native", "yade", "liggghts"):
-        with pytest.raises(SceneError, match="is not run by any engine yet"):
+    for engine in ("yade", "liggghts"):
+        with pytest.raises(SceneError, match="is run by the native model only"):
             bedload.run(bedload.load_scene(path), engine=engine, out=tmp_path / engine)
+    bedload.load_scene(path).check_runnable(two_way=True)  # the native model's: no refusal
 
 
 def test_replace_with_none_restores_the_default():
