@@ -350,6 +350,11 @@ def check_checkpoint(saved: dict, model: NativeModel, stages, path):
     if model.tally is not None:
         if (entry("cap_tally", model.tally.shape, "iu") < 0).any():
             bad("cap_tally", "is negative")
+    for name in sorted(k for k in saved if k.startswith("column_")):  # the fluid column's
+        a = entry(name, kinds="fiu")
+        finite(name, a)
+        if name == "column_into" and not 0 <= int(a) < 10**9:
+            bad(name, "is out of range")
 
 
 class EnergyGuard:

@@ -198,3 +198,29 @@ def test_a_one_way_scene_compiles_no_coupling(monkeypatch, tmp_path):
     assert set(record["budget"]) >= {"drive", "wall", "grains", "change", "residual"}
     assert len(record["profile"]["u"]) == record["n_cells"]
     assert record["drag_centroid_origin"] == pytest.approx(0.012, abs=1e-4)
+
+
+def test_an_interrupted_two_way_run_resumes_bit_identically(monkeypatch, tmp_path):
+    """The checkpoint holds the column (its velocity, the interval under way, the
+    budget): a run stopped mid-interval and resumed ends as the one never stopped."""
+    from bedload.errors import InterruptedRun
+    from bedload.native import run as native_run
+    loose = [dict(x=k * D, y=1.37 * D) for k in range(5)] + [dict(x=0.01, y=2.5 * D)]
+    scene = explicit_scene(FIXED_ROW + loose, **{**BASE, "run.gravity": 9.81, "time.dt": 2e-6,
+                                                 "time.duration": 2e-3,
+                                                 "output.every": 3.1e-4})
+    full = bedload.run(scene, out=tmp_path / "full", force=True)
+    real = native_run._Driver.record
+
+    def record(self, t):
+        real(self, t)
+        if self.model.steps == 465:  # three frames of 155 steps: mid-interval (50 steps)
+            self.interrupts.caught = True
+
+    monkeypatch.setattr(native_run._Driver, "record", record)
+    with pytest.raises(InterruptedRun):
+        bedload.run(scene, out=tmp_path / "cut", force=True)
+    monkeypatch.setattr(native_run._Driver, "record", real)
+    resumed = bedload.run(scene, out=tmp_path / "cut", force=True, resume=True)
+    assert resumed.frames.equals(full.frames)
+    assert resumed.meta["two_way"] == full.meta["two_way"]
