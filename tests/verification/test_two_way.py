@@ -224,3 +224,27 @@ def test_an_interrupted_two_way_run_resumes_bit_identically(monkeypatch, tmp_pat
     resumed = bedload.run(scene, out=tmp_path / "cut", force=True, resume=True)
     assert resumed.frames.equals(full.frames)
     assert resumed.meta["two_way"] == full.meta["two_way"]
+
+
+def test_the_slope_drive_tilts_gravity_on_the_grains():
+    """fluid.drive = "slope": the column is driven by rho eps g S, and a free grain (no
+    contact in the run) takes gravity along the slope, its whole weight sigma A3 d^3 g S,
+    beside the fluid's impulse, and its submerged weight times cos(theta) across it."""
+    S, g = 0.01, 9.81
+    dotted = {k: v for k, v in BASE.items() if k != "fluid.shear_velocity"}
+    scene = explicit_scene(FIXED_ROW + [dict(x=0.01, y=0.012)],
+                           **{**dotted, "fluid.drive": "slope", "fluid.slope": S,
+                              "run.gravity": g})
+    model = NativeModel(scene)
+    model.start_two_way()
+    two_way = _run(model, 1000)
+    t = 1000 * scene.time.dt
+    m_s = scene.particles.density * A3 * D**3
+    b = two_way.record()["budget"]
+    assert two_way.tau_top == 0.0 and two_way.accel == pytest.approx(g * S, rel=1e-15)
+    assert abs(b["residual"]) < 1e-13 * two_way.momentum_scale
+    gained = m_s * model.grains.vx[-1] / two_way.area
+    assert gained == pytest.approx(b["grains"] + m_s * g * S * t / two_way.area, rel=1e-9)
+    # across the bed: the kernel's weight (the vertical drag slows the fall too)
+    assert model.weight == pytest.approx(scene.weight * np.sqrt(1.0 - S * S), rel=1e-15)
+    assert model.grains.vy[-1] < 0.0
