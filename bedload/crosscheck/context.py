@@ -11,6 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..engines import NAMES, NATIVE, equivalence, run
+from ..engines.process import end_engines
 from ..errors import BedloadError, BlowUpError, EngineError, UnstableError
 from ..results import Result, open_result
 from ..scene import Scene
@@ -21,6 +22,7 @@ from .tolerances import Tolerances, judge
 # YADE and LIGGGHTS run as subprocesses: this many at a time beside the native runs,
 # which step in this process
 ENGINE_WORKERS = 2
+STOP_POLL = 0.1  # s between the looks at the engines still running when a cross-check stops
 
 
 @dataclass
@@ -119,11 +121,18 @@ class Context:
         with ThreadPoolExecutor(max_workers=ENGINE_WORKERS) as pool:
             pending = {key: pool.submit(execute, job, root / job.name / job.code)
                        for key, job in given.items() if job.code != NATIVE}
-            for key, job in given.items():
-                if job.code == NATIVE:
-                    outcomes[key] = execute(job, root / job.name / job.code)
-            for key, future in pending.items():
-                outcomes[key] = future.result()
+            try:
+                for key, job in given.items():
+                    if job.code == NATIVE:
+                        outcomes[key] = execute(job, root / job.name / job.code)
+                for key, future in pending.items():
+                    outcomes[key] = future.result()
+            except BaseException:  # Ctrl-C reaches this thread only: end the engines' runs
+                pool.shutdown(wait=False, cancel_futures=True)
+                while not all(f.done() for f in pending.values()):
+                    end_engines()  # again for a run that started after the last call
+                    time.sleep(STOP_POLL)
+                raise
         for j in jobs:  # the suites judge against the scene they meant
             outcomes[j.name, j.code].scene = j.scene
         for o in outcomes.values():

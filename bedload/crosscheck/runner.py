@@ -17,6 +17,7 @@ from pathlib import Path
 from .._version import __version__
 from ..engines import NAMES, NATIVE
 from ..errors import BedloadError
+from ..interrupts import TermAsInterrupt
 from . import mutants, output, setup
 from .context import Context, require_native
 from .tolerances import load
@@ -110,10 +111,11 @@ def main(args) -> int:
                 print(f"    {case}")
         return 0
     codes = args.engines.split(",")
-    if args.mutants is not None:
-        return run_mutants(args.mutants, codes, args.out, base, args.scene)
-    summary = crosscheck(args.targets, codes, args.quick, args.out, scene=base,
-                         scene_file=args.scene)
+    with TermAsInterrupt():
+        if args.mutants is not None:
+            return run_mutants(args.mutants, codes, args.out, base, args.scene)
+        summary = crosscheck(args.targets, codes, args.quick, args.out, scene=base,
+                             scene_file=args.scene)
     print(output.table(summary))
     return 0 if summary["passed"] else 1
 

@@ -10,6 +10,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time as wallclock
 from pathlib import Path
 
@@ -95,31 +96,58 @@ def default_timeout(p: Plan) -> float:
         p.schedule.n_total
 
 
+TETHER = Path(__file__).with_name("tether.py")
+_RUNNING: set = set()  # the engines' processes this process has running, in any thread
+_RUNNING_LOCK = threading.Lock()
+
+
 def execute(argv: list, cwd: Path, log: Path, timeout: float, env: dict, name: str,
             package: str) -> float:
     """Run argv in cwd with stdout and stderr into log; returns the wall time. A
     non-zero exit or the time limit is an EngineError quoting the log's tail. The engine
-    gets its own process group so that a time-out ends mpirun's ranks as well."""
+    gets its own process group so that a time-out ends mpirun's ranks as well, and runs
+    tethered (tether.py) so that the group ends with this process however it ends."""
     start = wallclock.perf_counter()
     log.unlink(missing_ok=True)  # a link planted under the log's name goes, not its target
     with open(log, "xb") as out:
         try:
-            proc = subprocess.Popen(argv, cwd=cwd, stdout=out, stderr=subprocess.STDOUT,
+            proc = subprocess.Popen([sys.executable, "-I", str(TETHER), *argv], cwd=cwd,
+                                    stdout=out, stderr=subprocess.STDOUT,
                                     stdin=subprocess.DEVNULL, env=env, start_new_session=True)
         except OSError as exc:
             raise EngineError(f"{name} could not start ({argv[0]}: {exc.strerror}); "
                               f"install the Debian package '{package}'") from None
+        with _RUNNING_LOCK:
+            _RUNNING.add(proc)
         try:
             code = proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+            _end(proc)
             raise EngineError(f"{name} timed out after {timeout:g} s (log {log}):\n"
                               f"{log_tail(log)}") from None
         except BaseException:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+            _end(proc)
             raise
+        finally:
+            with _RUNNING_LOCK:
+                _RUNNING.discard(proc)
     if code != 0:
         raise EngineError(f"{name} failed with exit code {code} (log {log}):\n{log_tail(log)}")
     return wallclock.perf_counter() - start
+
+
+def _end(proc):
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass  # it ended on its own in the meantime
+    proc.wait()
+
+
+def end_engines():
+    """Kill every engine this process has running: for a caller that stops while its
+    engine runs go on in other threads (an interrupt reaches only the main thread)."""
+    with _RUNNING_LOCK:
+        running = list(_RUNNING)
+    for proc in running:
+        _end(proc)

@@ -18,9 +18,10 @@ import pandas as pd
 
 from ..engines import NATIVE
 from ..errors import InterruptedRun
+from ..interrupts import TermAsInterrupt
 from ..results import atomic_write_json
 from .aggregate import ONE_SEED, aggregate
-from .execute import TermAsInterrupt, dask, local
+from .execute import dask, local
 from .plan import CASES, SweepError, Task, check_same_sweep, plan
 
 __all__ = ["CASES", "ONE_SEED", "SweepError", "Task", "aggregate", "main", "plan", "sweep"]

@@ -62,26 +62,6 @@ def _analysis(result, task: Task) -> dict:
     return analysis.transport
 
 
-class TermAsInterrupt:
-    """SIGTERM (a batch scheduler's notice) stops the sweep as Ctrl-C does."""
-
-    def __enter__(self):
-        import threading
-        self._previous = None
-        if threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGTERM, self._raise)
-        return self
-
-    @staticmethod
-    def _raise(signum, frame):
-        raise KeyboardInterrupt
-
-    def __exit__(self, *exc):
-        if self._previous is not None:
-            signal.signal(signal.SIGTERM, self._previous)
-        return False
-
-
 def local(tasks, jobs):
     """Runs in `jobs` local processes (spawned: no state of this process is shared). When
     the sweep stops early, the workers get SIGTERM: a native run writes its checkpoint."""

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import resource
 import shutil
+import signal
 import subprocess
 import sys
 
@@ -16,6 +17,18 @@ def bedload(*args, cwd=None, timeout=300, preexec_fn=None, wrap=()):
     return subprocess.run([*wrap, sys.executable, "-m", "bedload.cli", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd, timeout=timeout,
                           preexec_fn=preexec_fn)
+
+
+def started(*args) -> subprocess.Popen:
+    """`bedload ARGS` started as from a terminal: in a process group of its own (signal it
+    with os.killpg, as Ctrl-C does), stderr piped, and SIGINT at its default action. A
+    shell that starts pytest in the background (`pytest &` without job control) makes it
+    ignore SIGINT, and an ignored signal stays ignored in every child: Python would then
+    install no KeyboardInterrupt and a Ctrl-C test could never pass."""
+    return subprocess.Popen([sys.executable, "-m", "bedload.cli", *map(str, args)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def one_line_error(proc, code=2) -> str:

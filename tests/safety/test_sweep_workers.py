@@ -6,11 +6,9 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
-import sys
 import time
 
-from safety.hostile import wait_gone
+from safety.hostile import started, wait_gone
 from safety.sockets import descendants
 
 ARGS = ["--cases", "paper_tau0.50", "--seeds", "2", "--jobs", "2", "--packing", "0.02",
@@ -18,9 +16,7 @@ ARGS = ["--cases", "paper_tau0.50", "--seeds", "2", "--jobs", "2", "--packing", 
 
 
 def _start(out):
-    return subprocess.Popen([sys.executable, "-m", "bedload.cli", "sweep", *ARGS, "--out",
-                             str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+    return started("sweep", *ARGS, "--out", out)
 
 
 def _runs(out):
