@@ -29,6 +29,7 @@ from __future__ import annotations
 import copy
 import datetime
 import json
+import math
 import shutil
 import subprocess
 import sys
@@ -49,7 +50,7 @@ from ..engines import NATIVE
 from ..errors import BedloadError, ReportError, SceneError
 from ..report.build import build_report
 from ..report.inputs import (CAMPAIGN, EXTREMES, EXTREMES_COLUMNS, SCENES, THRESHOLD,
-                             THRESHOLDS, THRESHOLDS_COLUMNS)
+                             THRESHOLD_COLUMNS, THRESHOLDS, THRESHOLDS_COLUMNS)
 from ..report.provenance import machine, source
 from ..report.sections import crosscode, number
 from ..results import atomic_write, atomic_write_json, open_result
@@ -379,16 +380,23 @@ def threshold_tables(root: Path, beds, shields, case: str, q_ref: float):
     rows = []
     for b in beds:
         for tau in shields:
-            path = root / _slug(b["name"]) / f"tau{tau:.3f}" / "transport.csv"
+            folder = root / _slug(b["name"]) / f"tau{tau:.3f}"
             try:
-                q = pd.read_csv(path).iloc[0]
+                q = pd.read_csv(folder / "transport.csv").iloc[0]
+                runs = pd.read_csv(folder / "runs.csv")
             except (OSError, ValueError, IndexError):
                 continue  # that sweep did not finish: the bed's curve lacks the point
+            # the spin-up: flow start to half the stationary flux (the window rule's
+            # t_half), meaningful only where the bed moves
+            moving = float(q["q_star"]) > q_ref
+            t_half = runs["t_half"].dropna() if moving and "t_half" in runs else pd.Series([])
             rows.append(dict(bed=b["name"], shields=float(tau), seeds=int(q["seeds"]),
                              q_star=float(q["q_star"]), q_star_err=float(q["q_star_err"]),
-                             non_stationary_seeds=q.get("non_stationary_seeds", "")))
-    rates = pd.DataFrame(rows, columns=["bed", "shields", "seeds", "q_star", "q_star_err",
-                                        "non_stationary_seeds"])
+                             non_stationary_seeds=q.get("non_stationary_seeds", ""),
+                             spin_up_s=t_half.mean() if len(t_half) else math.nan,
+                             spin_up_sd=t_half.std(ddof=1) if len(t_half) > 1 else math.nan))
+    rates = pd.DataFrame(rows, columns=list(THRESHOLD_COLUMNS) + [
+        "non_stationary_seeds", "spin_up_s", "spin_up_sd"])
     scene = load_scene(data.scene_path(case))
     dstar = d_star(scene.particles.diameter, scene.specific_gravity, scene.run.gravity,
                    scene.fluid.viscosity)

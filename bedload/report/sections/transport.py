@@ -232,8 +232,8 @@ def _threshold(inputs) -> list:
     table = [[row.bed, pm(row.tau_c, row.err), f"{num(row.below, 3)} .. {num(row.above, 3)}",
               num(row.q_ref), num(row.d_star, 3), num(row.shields_curve, 3),
               num(row.tau_c / row.shields_curve, 3)] for row in found.itertuples()]
-    points = [[r.bed, num(r.shields, 3), int(r.seeds), pm(r.q_star, r.q_star_err)]
-              for r in rates.itertuples()]
+    points = [[r.bed, num(r.shields, 3), int(r.seeds), pm(r.q_star, r.q_star_err),
+               _spin_up(r)] for r in rates.itertuples()]
     return [embed(fig, "q* against tau* on each bed near the threshold (seed means with "
                        "their errors; q* at or below zero drawn at 1e-5), the reference rate "
                        "and each bed's threshold (dashed)"),
@@ -242,8 +242,17 @@ def _threshold(inputs) -> list:
                   "The threshold of motion: the tau* at which q* reaches the reference "
                   "rate (bedload.analysis.threshold), its error from the seeds' errors, "
                   "against the Soulsby & Whitehouse (1997) fit of the Shields curve at D*"),
-            Table(["bed", "tau*", "seeds", "q*"], points,
-                  "q* of each bed and tau* of the threshold stage")]
+            Table(["bed", "tau*", "seeds", "q*", "spin-up (s)"], points,
+                  "q* of each bed and tau* of the threshold stage, and the spin-up: from the "
+                  "flow's start to the flux reaching half its stationary value (the window "
+                  "rule's t_half), mean and spread over the seeds, where the bed moves")]
+
+
+def _spin_up(row) -> str:
+    mean, sd = getattr(row, "spin_up_s", math.nan), getattr(row, "spin_up_sd", math.nan)
+    if not math.isfinite(mean):
+        return "nothing moves"
+    return f"{num(mean, 3)} (sd {num(sd, 2)})" if math.isfinite(sd) else num(mean, 3)
 
 
 def checks(inputs) -> list:
