@@ -147,6 +147,11 @@ def cmd_analyze(args):
                        figures=not args.no_figures)
 
 
+def cmd_compare_data(args):
+    from .analysis.measured import main
+    return main(args)
+
+
 def cmd_compare(args):
     from .crosscheck.compare_runs import main
     return main(args)
@@ -280,6 +285,26 @@ def parser():
                     "spin-up)")
     cp.add_argument("--no-figures", action="store_true", help="tables only")
     cp.set_defaults(func=cmd_compare)
+
+    md = sub.add_parser("compare-data", help="a bed run's phi(z) and u_p(z) against measured "
+                        "profiles (reference/measured/): Q*, the moving layer, RMS, figure")
+    md.add_argument("run_dir", metavar="RUN")
+    md.add_argument("data", metavar="DATA.csv", help="columns z_over_d, phi, u_p_m_per_s "
+                    "(or the name of a shipped data set, e.g. frey2014_exp6)")
+    md.add_argument("--out", help="output directory (default RUN/measured/<data name>)")
+    md.add_argument("--channel-width", type=float, default=6.5e-3, metavar="M",
+                    help="the channel's width W, m, that turns the grains into a volume "
+                    "fraction (no scene key holds it yet; default Frey's 6.5e-3)")
+    md.add_argument("--from", dest="t_from", type=float,
+                    help="start of the averaging window, s (default: after the spin-up)")
+    md.add_argument("--data-diameter", type=float, metavar="M",
+                    help="the data's grain diameter for its Q* (default Frey's 6e-3)")
+    md.add_argument("--data-density-ratio", type=float, metavar="S",
+                    help="the data's rho_p / rho for its Q* (default 2.5)")
+    md.add_argument("--data-slope", type=float, metavar="RAD",
+                    help="the data's slope angle for its Q*, rad (default 0.1)")
+    md.add_argument("--no-figures", action="store_true", help="tables only")
+    md.set_defaults(func=cmd_compare_data)
 
     s = sub.add_parser("sweep", help="the paper's five cases, seeds and engines, analysed")
     s.add_argument("--cases", nargs="+", help="shipped scenes (default: the five paper cases)")

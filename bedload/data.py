@@ -7,6 +7,7 @@ importlib.resources, so a wheel, an editable install and a checkout find them al
     reference/claims.csv                  the paper's claims (bedload.analysis.claims)
     reference/crosscheck_tolerances.toml  the tolerances of `bedload crosscheck`, with reasons
     reference/crosscheck_allowed_failures.toml  the cross-check runs that may fail, with reasons
+    reference/measured/*.csv              measured profiles (Frey 2014; README.md there)
 """
 
 from __future__ import annotations
@@ -64,3 +65,18 @@ def transport_formulas_file():
 def claims_file():
     """reference/claims.csv: the paper's checkable sentences as records."""
     return REFERENCE / "claims.csv"
+
+
+def measured_names() -> list[str]:
+    """The shipped measured profiles, by name ("frey2014_exp6")."""
+    folder = REFERENCE / "measured"
+    return sorted(p.name[:-4] for p in folder.iterdir() if p.name.endswith(".csv"))
+
+
+def measured_file(name: str):
+    """reference/measured/<name>.csv: a measured profile (z_over_d, phi, u_p_m_per_s)."""
+    stem = name.removesuffix(".csv")
+    if stem not in measured_names():
+        raise SceneError(f"no shipped data set '{stem}' (shipped: "
+                         f"{', '.join(measured_names())})")
+    return REFERENCE / "measured" / f"{stem}.csv"
