@@ -35,6 +35,7 @@ compared there. Definitions (docs/measured.md says each again, with its reason):
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -285,6 +286,9 @@ def compare(result: Result, data: Data, channel_width: float = CHANNEL_WIDTH,
         q_star_run_err=float(est["q_star"][1][0]),
         q_star_run_all=float(est["q_star_all"][0][0]),
         q_star_run_all_err=float(est["q_star_all"][1][0]),
+        run_top_over_d=float(np.max(z_loose)) + 0.5,
+        flux_share_inside_grid=(float(est["q_star"][0][0] / est["q_star_all"][0][0])
+                                if est["q_star_all"][0][0] != 0 else math.nan),
         moving_layer_rule=f"bottom (bed surface): the lowest z from which u_p stays >= "
                           f"{U_FRACTION:g} of its maximum up to the top; top: the highest "
                           f"z where phi >= {PHI_TOP_FRACTION:g} of its maximum",
@@ -318,7 +322,7 @@ def figure(comparison: Comparison, label: str = "run"):
     a.set_xlabel("solid fraction phi")
     b.set_xlabel("particle velocity u_p (m/s)")
     a.set_ylabel("z / d (above the channel bottom)")
-    a.legend(loc="upper right", fontsize=8)
+    b.legend(loc="lower right", fontsize=8)
     fig.suptitle(f"Q* run {r['q_star_run']:.3g} +- {r['q_star_run_err']:.2g}, data "
                  f"{r['q_star_data']:.3g}; RMS phi {r['rms_phi']:.2g}, u_p "
                  f"{r['rms_u_p_m_per_s']:.2g} m/s (shaded: bed-load layer)", fontsize=9)
@@ -380,4 +384,11 @@ def main(args) -> int:
           f"moving layer {r['moving_layer_run']['depth_over_d']:.3g} d (data "
           f"{r['moving_layer_data']['depth_over_d']:.3g} d); RMS in the bed-load layer: "
           f"phi {r['rms_phi']:.3g}, u_p {r['rms_u_p_m_per_s']:.3g} m/s -> {out}")
+    sys.stdout.flush()  # the summary first, then the note, on a terminal or a pipe
+    share = r["flux_share_inside_grid"]
+    if math.isfinite(share) and abs(share) < 0.9:
+        print(f"note: {100 * share:.3g} % of the run's flux lies on the data's grid (z = "
+              f"{comparison.data.edges[0]:.3g} .. {comparison.data.edges[-1]:.3g} d; the "
+              f"run's grains reach {r['run_top_over_d']:.3g} d): the run's bed is not the "
+              f"experiment's", file=sys.stderr)
     return 0
