@@ -88,3 +88,8 @@ def test_a_run_without_frames_and_an_explicit_run_are_refused(tmp_path):
     line = one_line_error(bedload("compare-data", str(tmp_path / "explicit"),
                                   "frey2014_exp6", "--out", str(tmp_path / "o")))
     assert "explicit-body run" in line
+
+
+def test_compare_data_has_help():
+    proc = bedload("compare-data", "--help")
+    assert proc.returncode == 0 and "--channel-width" in proc.stdout

@@ -177,3 +177,12 @@ def test_the_figure_is_not_pyplots(run, own):
     assert isinstance(fig, Figure) and len(fig.axes) == 2
     import matplotlib.pyplot as plt
     assert not plt.get_fignums()
+
+
+def test_the_slope_comes_from_fluid_slope_where_the_scene_has_one():
+    from bedload import Scene
+    sloped = Scene().replace(**{"fluid.coupling": "two-way", "fluid.drive": "slope",
+                                "fluid.slope": 0.1})
+    angle, source = measured.run_slope(sloped)
+    assert angle == pytest.approx(math.asin(0.1)) and "fluid.slope" in source
+    assert measured.run_slope(scene())[0] == 0.0
