@@ -73,13 +73,18 @@ def local(tasks, jobs):
     import multiprocessing
     import os
     from concurrent.futures import ProcessPoolExecutor, as_completed
-    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_worker_start, initargs=(os.getpid(),))
+    context = multiprocessing.get_context("spawn")
+    # set when the sweep stops: the pool hands each worker a task more than it runs, which
+    # cancelling its future does not take back; a worker that finds this set runs nothing
+    stop = context.Event()
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                               initializer=_worker_start, initargs=(os.getpid(), stop))
     futures = [pool.submit(_worker_task, t) for t in tasks]
     try:
         for future in as_completed(futures):
             yield future.result()
     except BaseException:
+        stop.set()
         for future in futures:
             future.cancel()
         for pid in list(pool._processes or {}):
@@ -96,7 +101,7 @@ def local(tasks, jobs):
 # A worker lives only as long as the sweep that started it: were the sweep killed (SIGKILL
 # leaves it no time to stop them), its workers would go on holding their runs' locks.
 ORPHAN_POLL = 0.2  # s between a worker's looks at its parent
-_worker = dict(parent=None, busy=False)
+_worker = dict(parent=None, busy=False, stop=None)
 
 
 def _orphaned() -> bool:
@@ -104,14 +109,15 @@ def _orphaned() -> bool:
     return _worker["parent"] is not None and os.getppid() != _worker["parent"]
 
 
-def _worker_start(parent: int):
+def _worker_start(parent: int, stop):
     """A local worker's start. SIGTERM and SIGINT (the sweep stopping it, Ctrl-C in the
     terminal) end an idle worker at once and interrupt a busy one: an engine run ends
     its engine, a native run checkpoints (its own handler taking over while it runs).
-    A thread watches the parent and, once it is gone, sends the worker SIGTERM."""
+    A thread watches the parent and, once it is gone, sends the worker SIGTERM. `stop`
+    is the sweep's Event, set when it stops."""
     import os
     import threading
-    _worker["parent"] = parent
+    _worker["parent"], _worker["stop"] = parent, stop
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, _worker_stop)
     if _orphaned():  # the parent died before this worker was up
@@ -134,6 +140,9 @@ def _worker_stop(signum, frame):
 
 def _worker_task(task: Task) -> dict:
     import os
+    if _worker["stop"].is_set():  # the sweep stopped after handing this task out
+        return dict(engine=task.engine, case=task.case, seed=task.seed, status="not run",
+                    error="the sweep stopped before this run started")
     _worker["busy"] = True
     try:
         return run_task(task)

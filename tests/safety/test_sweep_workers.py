@@ -11,12 +11,11 @@ import time
 from safety.hostile import started, wait_gone
 from safety.sockets import descendants
 
-ARGS = ["--cases", "paper_tau0.50", "--seeds", "2", "--jobs", "2", "--packing", "0.02",
-        "--duration", "3"]
+ARGS = ["--cases", "paper_tau0.50", "--jobs", "2", "--packing", "0.02", "--duration", "3"]
 
 
-def _start(out):
-    return started("sweep", *ARGS, "--out", out)
+def _start(out, seeds=2):
+    return started("sweep", *ARGS, "--seeds", seeds, "--out", out)
 
 
 def _runs(out):
@@ -58,9 +57,11 @@ def test_a_killed_sweep_takes_its_workers_with_it(tmp_path):
 
 def test_ctrl_c_of_a_sweep_exits_130(tmp_path):
     """Ctrl-C (SIGINT to the terminal's process group) ended a sweep with exit code 2,
-    against the documented 130; the workers checkpoint their runs and exit too."""
+    against the documented 130; the workers checkpoint their runs and exit too. With
+    more runs than workers, the workers went on to the runs the pool had queued for
+    them (seeds 3 and 4 ran to their end after the Ctrl-C): none starts now."""
     out = tmp_path / "sweep"
-    proc = _start(out)
+    proc = _start(out, seeds=4)
     try:
         _wait_running(proc, out)
         workers = descendants(proc.pid)
@@ -69,6 +70,8 @@ def test_ctrl_c_of_a_sweep_exits_130(tmp_path):
         assert proc.returncode == 130, err
         assert "Traceback" not in err and "run the same command again" in err, err
         assert not wait_gone(workers, limit=20.0)
+        queued = out / "runs" / "native" / "paper_tau0.50"
+        assert not (queued / "seed3").exists() and not (queued / "seed4").exists()
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
