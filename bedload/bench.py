@@ -37,7 +37,7 @@ from functools import partial
 from pathlib import Path
 
 from . import data
-from .build import tiled
+from .placement import tiled
 from .engines import NATIVE, engine_module, liggghts, run, yade
 from .formats import BENCH_COLUMNS as COLUMNS
 from .scene import Scene, load_scene

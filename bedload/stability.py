@@ -18,7 +18,7 @@ from collections import namedtuple
 import numpy as np
 import pandas as pd
 
-from .build import initial_bodies
+from .placement import initial_bodies
 from .constants import A2, NEZU_U, OVERLAP_LIMIT, SPEED_FACTOR, SPEED_FLOOR, TURBULENT_SIGMAS
 from .geometry import close_pairs
 from .scene import Scene
@@ -164,7 +164,7 @@ def blow_up_bounds(scene: Scene, bodies=None) -> BlowUpBounds:
     """The blow-up bounds of a run of `scene` (docs/model.md, "Blow-up detection"): an
     overlap beyond OVERLAP_LIMIT d, a speed beyond SPEED_FACTOR x the largest of
     SPEED_FLOOR, the start speeds and U(h) + TURBULENT_SIGMAS s_u, a grain below the fixed
-    row. From the scene and its start (bodies: bedload.build.initial_bodies, found here
+    row. From the scene and its start (bodies: bedload.placement.initial_bodies, found here
     when not given), so that any code's frames can be held to the native model's bounds
     without building the model."""
     from .flow import log_law

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..build import tiled
+from ..placement import tiled
 from ..engines import NATIVE
 from ..scene import Scene
 from . import figures

@@ -1,5 +1,5 @@
 """Suite 2, packing stability: a bed packed in still water from the same initial grains
-and seed in every code (bedload.build.initial_bodies gives every code the same bodies),
+and seed in every code (bedload.placement.initial_bodies gives every code the same bodies),
 then left alone for a quiet interval with no flow.
 
 The beds (preparations()): the setup's own ("bed-<law>", under the engine-equivalent law

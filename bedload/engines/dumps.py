@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..build import surface_origin
+from ..placement import surface_origin
 from ..constants import A3
 from ..errors import BlowUpError, EngineError
 from ..results import FLUSH_FRAMES, ResultWriter, energy_columns, packing_record
@@ -131,7 +131,7 @@ class Reader:
 
 
 def read_origin(p: Plan, work: Path, packed: dict) -> float:
-    """The flow origin: fixed for explicit scenes; for a bed, bedload.build.surface_origin
+    """The flow origin: fixed for explicit scenes; for a bed, bedload.placement.surface_origin
     of the packed frame, checked against the value the engine used for its drag."""
     if p.y_origin is not None:
         return p.y_origin
@@ -144,7 +144,7 @@ def read_origin(p: Plan, work: Path, packed: dict) -> float:
         raise EngineError(f"the engine wrote no flow origin ({work / ORIGIN_FILE})") from None
     if abs(theirs - ours) > ORIGIN_TOLERANCE:
         raise EngineError(f"the engine's flow origin {theirs!r} m differs from the packed "
-                          f"bed's surface {ours!r} m (bedload.build.surface_origin)")
+                          f"bed's surface {ours!r} m (bedload.placement.surface_origin)")
     return theirs
 
 

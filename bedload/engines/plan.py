@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..blocks import PhysicsBlocks, physics_blocks
-from ..build import initial_bodies
+from ..placement import initial_bodies
 from ..constants import A2, NEZU_U, TURBULENT_SIGMAS
 from ..flow import FlowTable
 from ..scene import Scene

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import textwrap
 
-from ..build import initial_bodies
+from ..placement import initial_bodies
 from ..scene import Scene
 from ..stability import restitution
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from .._version import __version__
 from ..blocks import physics_blocks
-from ..build import Bodies, initial_bodies, surface_origin
+from ..placement import Bodies, initial_bodies, surface_origin
 from ..constants import A2, ENERGY_SLACK, SETTLED_SLACK, SETTLED_SPEED, SETTLED_TIME, SKIN
 from ..draws import seed_key
 from ..errors import BedloadError, BlowUpError, InterruptedRun, RunDirError

@@ -1,6 +1,6 @@
 """YADE and LIGGGHTS run a small bed through packing and a short sheared run, and their
 results load like the native model's (docs/engines.md): same columns, same particles and
-ids, the same frame times, the flow origin of bedload.build.surface_origin, and a
+ids, the same frame times, the flow origin of bedload.placement.surface_origin, and a
 packing that follows the native model's while no difference of the laws is at work.
 """
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import bedload
-from bedload.build import surface_origin
+from bedload.placement import surface_origin
 from bedload.engines import EXTERNAL
 from support.engines import need
 from support.scenes import small_bed

@@ -15,7 +15,7 @@ import pytest
 
 import bedload
 from bedload import engines
-from bedload.build import initial_bodies
+from bedload.placement import initial_bodies
 from support.scenes import D, explicit_scene
 
 BLOCK = re.compile(r"^\s*# \[block\] (\w+)", re.M)
@@ -137,7 +137,7 @@ def deposition_scene():
 @pytest.mark.parametrize("scene", [sheared_scene(), deposition_scene(), collision_scene()],
                          ids=["bed", "deposition", "bodies"])
 def test_initial_bodies_are_written(scene, tmp_path):
-    """Every code starts from bedload.build's bodies: a deposition's random start too."""
+    """Every code starts from bedload.placement's bodies: a deposition's random start too."""
     b = initial_bodies(scene)
     y = engines.generate(scene, "yade", tmp_path / "y")[0].read_text()
     ys = ast.literal_eval(re.search(r"^Y = (\[.*\])$", y, re.M).group(1))

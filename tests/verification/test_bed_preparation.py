@@ -22,7 +22,7 @@ import pytest
 
 import bedload
 from bedload.analysis import bed
-from bedload.build import deposition_column, initial_bodies
+from bedload.placement import deposition_column, initial_bodies
 from bedload.constants import DEPOSITION_SETTLE
 from bedload.geometry import close_pairs
 from support.scenes import D, paper_scene
