@@ -43,7 +43,7 @@ import pandas as pd
 from .. import data
 from ..analysis import analyze, write
 from ..analysis.threshold import Q_REF, d_star, shields_curve, threshold
-from ..crosscheck.context import Job, execute
+from ..crosscheck.context import Job, run_job
 from ..crosscheck.stiffness import agreement, observe, time_limit
 from ..engines import NATIVE
 from ..errors import BedloadError, ReportError, SceneError
@@ -197,7 +197,7 @@ def _forced(scene: Scene, code: str, target: Path, log: Path):
     why = wp.unavailable(code)
     if why:
         return "not-run", why
-    outcome = execute(Job(code, scene, code, force=True, timeout=time_limit(scene)), target)
+    outcome = run_job(Job(code, scene, code, force=True, timeout=time_limit(scene)), target)
     sheared = scene.fluid_on and scene.fluid.shields > 0
     observed, reason, _ = observe(outcome, settles=not sheared)
     engine_log = target / f"{code}.log"

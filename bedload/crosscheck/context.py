@@ -53,7 +53,7 @@ class Outcome:
         return self.status == "finished"
 
 
-def execute(job: Job, run_dir: Path) -> Outcome:
+def run_job(job: Job, run_dir: Path) -> Outcome:
     """Run one job into run_dir; how it ended, as an Outcome (never raised: the suites,
     and the campaign's extreme cases, classify a blow-up, they do not stop at it)."""
     start = time.perf_counter()
@@ -119,12 +119,12 @@ class Context:
             self.mutated += scene is not j.scene
             given[j.name, j.code] = Job(j.name, scene, j.code, j.force or forced, j.timeout)
         with ThreadPoolExecutor(max_workers=ENGINE_WORKERS) as pool:
-            pending = {key: pool.submit(execute, job, root / job.name / job.code)
+            pending = {key: pool.submit(run_job, job, root / job.name / job.code)
                        for key, job in given.items() if job.code != NATIVE}
             try:
                 for key, job in given.items():
                     if job.code == NATIVE:
-                        outcomes[key] = execute(job, root / job.name / job.code)
+                        outcomes[key] = run_job(job, root / job.name / job.code)
                 for key, future in pending.items():
                     outcomes[key] = future.result()
             except BaseException:  # Ctrl-C reaches this thread only: end the engines' runs

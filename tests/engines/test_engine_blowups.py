@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from bedload.crosscheck.context import Job, execute
+from bedload.crosscheck.context import Job, run_job
 from bedload.crosscheck.evidence import classify
 from bedload.crosscheck.stiffness import Column, map_scene, time_limit
 from support.engines import need
@@ -24,7 +24,7 @@ WORDS = {"liggghts": "liggghts log: atoms lost from the box",
 def test_an_engine_blow_up_is_read_from_its_log(code, tmp_path):
     need(code)
     scene = map_scene(BED, 2.0)
-    o = execute(Job("x", scene, code, True, time_limit(scene)), tmp_path / code)
+    o = run_job(Job("x", scene, code, True, time_limit(scene)), tmp_path / code)
     assert o.status == "failed"  # the engine stopped: EngineError, not a time-out
     kind, evidence = classify(o)
     assert kind == "blew-up" and evidence.startswith(WORDS[code]), evidence
@@ -34,5 +34,5 @@ def test_an_engine_blow_up_is_read_from_its_log(code, tmp_path):
 def test_a_sound_engine_run_finishes(code, tmp_path):
     need(code)
     scene = map_scene(BED, 0.5)
-    o = execute(Job("x", scene, code, True, None), tmp_path / code)
+    o = run_job(Job("x", scene, code, True, None), tmp_path / code)
     assert classify(o) == ("finished", "")

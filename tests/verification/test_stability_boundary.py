@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from bedload.crosscheck.context import Job, execute
+from bedload.crosscheck.context import Job, run_job
 from bedload.crosscheck.stiffness import (KN, TOL, Column, column_scene, locate, observe,
                                           predicted, scene_at, time_limit)
 
@@ -36,7 +36,7 @@ def test_native_boundary_is_the_checks_prediction_to_two_percent(col, tmp_path):
 
     def kind_at(dt):
         scene = scene_at(col, dt, base)
-        o = execute(Job(col.name, scene, "native", True, time_limit(scene)),
+        o = run_job(Job(col.name, scene, "native", True, time_limit(scene)),
                     tmp_path / f"run{len(runs)}")
         runs.append(o)
         return observe(o, True)[:2]
