@@ -142,12 +142,12 @@ def run(ctx, cases=None):
         return
     frames = settled.result.frames
     frame = frames[frames["t"] == frames["t"].max()]
-    plan = {n: s for n, s in relax_scenes(packing, frame, ctx.quick, ctx.base).items()
+    planned_scenes = {n: s for n, s in relax_scenes(packing, frame, ctx.quick, ctx.base).items()
             if not cases or n in cases or "settle" in cases}
-    outcomes = ctx.run([j for n, s in plan.items() for j in ctx.jobs(n, s)])
+    outcomes = ctx.run([j for n, s in planned_scenes.items() for j in ctx.jobs(n, s)])
     tables = dict(planes=[], distribution=[], pairs=[], grains=[])
     forces = {}
-    for name, scene in plan.items():
+    for name, scene in planned_scenes.items():
         relax = scene.time.duration
         done = {code: window(o.result, relax) for code, o in ctx.finished(outcomes, name)}
         if NATIVE not in done:
@@ -173,7 +173,7 @@ def run(ctx, cases=None):
         _compare_pairs(ctx, name, scene, forces, done, tables)
     for key, rows in tables.items():
         ctx.table(key, pd.DataFrame(rows))
-    figures.contact_forces(ctx, plan, forces, pd.DataFrame(tables["planes"]))
+    figures.contact_forces(ctx, planned_scenes, forces, pd.DataFrame(tables["planes"]))
 
 
 def _compare_pairs(ctx, name, scene, forces, done, tables):

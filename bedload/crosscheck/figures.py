@@ -16,13 +16,14 @@ def code_style(code):
     return dict(style(code), label=code)
 
 
-def packing(ctx, plan, energies):
+def packing(ctx, planned_scenes, energies):
     """Kinetic energy and top speed of the loose grains against time, every code, one
     panel per law."""
     from ..constants import REST_SPEED
-    fig, axes = subplots(2, len(plan), figsize=(6 * len(plan), 6), squeeze=False,
+    n = len(planned_scenes)
+    fig, axes = subplots(2, n, figsize=(6 * n, 6), squeeze=False,
                          sharex=True)
-    for col, name in enumerate(plan):
+    for col, name in enumerate(planned_scenes):
         for code in ctx.codes:
             e = energies.get((name, code))
             if e is None:
@@ -42,11 +43,12 @@ def packing(ctx, plan, energies):
     ctx.figure(fig, "energy")
 
 
-def contact_forces(ctx, plan, forces, planes: pd.DataFrame):
+def contact_forces(ctx, planned_scenes, forces, planes: pd.DataFrame):
     """The distribution of contact normal forces per code, and the force through each
     plane against the weight above it."""
-    fig, axes = subplots(2, len(plan), figsize=(6 * len(plan), 7), squeeze=False)
-    for col, name in enumerate(plan):
+    n = len(planned_scenes)
+    fig, axes = subplots(2, n, figsize=(6 * n, 7), squeeze=False)
+    for col, name in enumerate(planned_scenes):
         ax = axes[0, col]
         series = [(c, forces[name, c]) for c in ctx.codes if (name, c) in forces]
         if series:
@@ -140,13 +142,14 @@ def sheared(ctx, analyses):
     ctx.figure(fig, "sheared_profiles")
 
 
-def forcing(ctx, plan, paths, closed_forms):
+def forcing(ctx, planned_scenes, paths, closed_forms):
     """Suite 6: each free grain's velocity against time in every code, with the closed
     form where there is one (`closed_forms`: {case: function of t})."""
     if not paths:
         return
-    fig, axes = subplots(1, len(plan), figsize=(5 * len(plan), 3.6), squeeze=False)
-    for ax, name in zip(axes[0], plan):
+    n = len(planned_scenes)
+    fig, axes = subplots(1, n, figsize=(5 * n, 3.6), squeeze=False)
+    for ax, name in zip(axes[0], planned_scenes):
         column = "vy" if name == "settling" else "vx"
         for code in ctx.codes:
             p = paths.get((name, code))

@@ -129,13 +129,14 @@ def start(scene: Scene) -> float:
 
 
 def run(ctx, cases=None):
-    plan = {n: s for n, s in scenes(ctx.quick, ctx.base).items() if not cases or n in cases}
+    planned_scenes = {n: s for n, s in scenes(ctx.quick, ctx.base).items()
+                      if not cases or n in cases}
     for name, why in MISSING.items():
-        if name not in plan and not cases:
+        if name not in planned_scenes and not cases:
             ctx.gap(name, f"the {name} grain", why)
-    outcomes = ctx.run([j for n, s in plan.items() for j in ctx.jobs(n, s)])
+    outcomes = ctx.run([j for n, s in planned_scenes.items() for j in ctx.jobs(n, s)])
     rows, paths = [], {}
-    for name, scene in plan.items():
+    for name, scene in planned_scenes.items():
         for code, o in ctx.finished(outcomes, name):
             f = o.result.frames
             paths[name, code] = f[f["t"] >= 0].sort_values("t").reset_index(drop=True)
@@ -145,10 +146,11 @@ def run(ctx, cases=None):
         _compare(ctx, name, scene, paths)
     ctx.table("forcing", pd.DataFrame(rows))
     closed = {n: f for n, f in (
-        ("settling", lambda t: settling_velocity(plan["settling"], t)),
-        ("carried", lambda t: carried_velocity(plan["carried"], start(plan["carried"]),
-                                               t))) if n in plan}
-    figures.forcing(ctx, plan, paths, closed)
+        ("settling", lambda t: settling_velocity(planned_scenes["settling"], t)),
+        ("carried", lambda t: carried_velocity(planned_scenes["carried"],
+                                               start(planned_scenes["carried"]), t)))
+        if n in planned_scenes}
+    figures.forcing(ctx, planned_scenes, paths, closed)
 
 
 def _compare(ctx, name, scene, paths):

@@ -250,24 +250,25 @@ ENSEMBLE_QUANTITIES = PATH + BED
 
 
 def run(ctx, cases=None):
-    plan = {n: s for n, s in scenes(ctx.quick, ctx.base).items() if not cases or n in cases}
+    planned_scenes = {n: s for n, s in scenes(ctx.quick, ctx.base).items()
+                      if not cases or n in cases}
     step_gap(ctx, bed_scene(ctx.quick, ctx.base))
-    # a member that a case of the plan already runs natively (the engine-equivalent bed,
+    # a member that a planned case already runs natively (the engine-equivalent bed,
     # seed 1) is read from that run, not run twice; a preparation none of whose cases is
     # planned runs no ensemble
-    planned = {s.hash: n for n, s in plan.items()}
-    members_plan = {prefix: {planned.get(s.hash, n): s for n, s in ens.items()}
+    planned = {s.hash: n for n, s in planned_scenes.items()}
+    member_scenes = {prefix: {planned.get(s.hash, n): s for n, s in ens.items()}
                     for prefix, ens in ensembles(ctx.quick, ctx.base).items()
-                    if any(preparation_of(n) == prefix for n in plan)}
-    jobs = [j for n, s in plan.items() for j in ctx.jobs(n, s)]
-    jobs += [j for ens in members_plan.values() for n, s in ens.items() if n not in plan
+                    if any(preparation_of(n) == prefix for n in planned_scenes)}
+    jobs = [j for n, s in planned_scenes.items() for j in ctx.jobs(n, s)]
+    jobs += [j for ens in member_scenes.values() for n, s in ens.items() if n not in planned_scenes
              for j in ctx.jobs(n, s, (NATIVE,))]
     outcomes = ctx.run(jobs)
     rows, energies, members = [], {}, {}
-    for prefix, ens in members_plan.items():
+    for prefix, ens in member_scenes.items():
         members[prefix] = []
         for name, scene in ens.items():
-            if name in plan:  # the case's own native run, recorded with the case below
+            if name in planned_scenes:  # the case's own native run, recorded with the case below
                 o = outcomes[name, NATIVE]
                 if o.finished:
                     members[prefix].append(measures(o.result, scene))
@@ -275,7 +276,7 @@ def run(ctx, cases=None):
             for _, o in ctx.finished(outcomes, name):
                 members[prefix].append(measures(o.result, scene))
                 rows.append(row(name, NATIVE, scene, members[prefix][-1]))
-    for name, scene in plan.items():
+    for name, scene in planned_scenes.items():
         values = {}
         for code, o in ctx.finished(outcomes, name):
             values[code] = measures(o.result, scene)
@@ -283,7 +284,7 @@ def run(ctx, cases=None):
             rows.append(row(name, code, scene, values[code]))
         _compare(ctx, name, scene, values, pd.DataFrame(members[preparation_of(name)]))
     ctx.table("packing", pd.DataFrame(rows))
-    figures.packing(ctx, plan, energies)
+    figures.packing(ctx, planned_scenes, energies)
 
 
 def preparation_of(name: str) -> str:

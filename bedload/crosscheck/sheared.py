@@ -120,15 +120,15 @@ def cases(quick: bool = False, base: Scene | None = None) -> list[str]:
 
 def run(ctx, names):
     cfg = QUICK if ctx.quick else FULL
-    plan = {n: s for n, s in scenes(ctx.quick, ctx.base).items()
+    planned_scenes = {n: s for n, s in scenes(ctx.quick, ctx.base).items()
             if names is None or n in names}
     step_gap(ctx, case_scene(ctx.quick, ctx.base))
     jobs = []
-    for name, scene in plan.items():
+    for name, scene in planned_scenes.items():
         jobs += ctx.jobs(name, scene, codes=(NATIVE,) if name in NATIVE_ONLY else None)
     outcomes = ctx.run(jobs)
     analyses, binding, bins, fractions, rows = {}, {}, {}, {}, []
-    for name, scene in plan.items():
+    for name, scene in planned_scenes.items():
         for code, o in ctx.finished(outcomes, name):
             a = analyses[name, code] = analyze(o.result, t_from=cfg["t_from"])
             binding[name, code] = cap_binding(o.result)
@@ -138,7 +138,7 @@ def run(ctx, names):
                              q_star_crossings_err=t["q_star_crossings_err"],
                              t_from=t["t_from"], t_to=t["t_to"], block_s=t["block_s"],
                              collisions=a.collision_method, **binding[name, code]))
-    for name, scene in plan.items():  # once every law has run: some bounds are measured
+    for name, scene in planned_scenes.items():  # once every law has run: some bounds are measured
         ref = analyses.get((name, NATIVE))
         for code in ctx.engines if ref is not None else ():
             if (name, code) in analyses:  # each engine's profiles bin by bin, once
@@ -150,7 +150,7 @@ def run(ctx, names):
                                                     ref.profiles, list(PROFILES),
                                                     relative=sum(own.values()))
         _compare(ctx, name, scene, analyses, bins, fractions)
-    _caps(ctx, plan, analyses, binding)
+    _caps(ctx, planned_scenes, analyses, binding)
     ctx.table("sheared", pd.DataFrame(rows))
     ctx.table("sheared_profiles", pd.DataFrame(
         [dict(scene=n, code=c, **r) for (n, c), b in bins.items() for r in b.to_dict("records")]))
@@ -261,11 +261,11 @@ def _compare(ctx, name, scene, analyses, bins, row_fractions):
                                                if k != "reference_kind"})
 
 
-def _caps(ctx, plan, analyses, binding):
+def _caps(ctx, planned_scenes, analyses, binding):
     """The native model's caps: how often each binds, and q* with and without them."""
-    if "model" not in plan or ("model", NATIVE) not in analyses:
+    if "model" not in planned_scenes or ("model", NATIVE) not in analyses:
         return
-    scene = plan["model"]
+    scene = planned_scenes["model"]
     with_caps = analyses["model", NATIVE].transport
     common = dict(test="model", case=flow(scene), code=NATIVE, scene=scene)
     for key, what in (("cap_n_binding", "contact steps held at the normal cap (en_max)"),

@@ -528,10 +528,11 @@ def time_limit(scene: Scene) -> float | None:
 
 
 def run(ctx, cases=None):
-    plan = {n: v for n, v in scenes(ctx.quick, ctx.base).items() if not cases or n in cases}
-    outcomes = ctx.run([j for n, (s, *_) in plan.items()
+    planned_scenes = {n: v for n, v in scenes(ctx.quick, ctx.base).items()
+                      if not cases or n in cases}
+    outcomes = ctx.run([j for n, (s, *_) in planned_scenes.items()
                         for j in ctx.jobs(n, s, force=True, timeout=time_limit(s))])
-    for name, (scene, settles, col, fraction) in plan.items():
+    for name, (scene, settles, col, fraction) in planned_scenes.items():
         for code in ctx.codes:
             o = outcomes[name, code]
             dt_crit, row = predicted(scene, code)

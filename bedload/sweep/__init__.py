@@ -22,9 +22,9 @@ from ..interrupts import TermAsInterrupt
 from ..results import atomic_write_json
 from .aggregate import ONE_SEED, aggregate
 from .execute import dask, local
-from .plan import CASES, SweepError, Task, check_same_sweep, plan
+from .tasks import CASES, SweepError, Task, check_same_sweep, tasks
 
-__all__ = ["CASES", "ONE_SEED", "SweepError", "Task", "aggregate", "main", "plan", "sweep"]
+__all__ = ["CASES", "ONE_SEED", "SweepError", "Task", "aggregate", "main", "sweep", "tasks"]
 CONFIG = "sweep.json"
 
 
@@ -35,8 +35,8 @@ def sweep(out, cases=CASES, seeds: int = 2, engines=(NATIVE,), duration=None, pa
     out = Path(out)
     if not isinstance(jobs, int) or jobs < 1:  # before anything is created
         raise SweepError(f"--jobs {jobs}: one job at least")
-    tasks = plan(out, cases, seeds, engines, duration, packing, settings, t_from)
-    check_same_sweep(out, tasks)
+    todo = tasks(out, cases, seeds, engines, duration, packing, settings, t_from)
+    check_same_sweep(out, todo)
     started = wallclock.perf_counter()
     config = dict(cases=list(cases), seeds=seeds, engines=list(engines), duration=duration,
                   packing=packing, settings=settings or {}, t_from=t_from, runs={})
@@ -45,10 +45,10 @@ def sweep(out, cases=CASES, seeds: int = 2, engines=(NATIVE,), duration=None, pa
     except OSError as exc:
         raise SweepError(f"cannot create the sweep's folder {out}: {exc.strerror}") from None
     records = {}
-    bar = _bar(len(tasks), progress)
+    bar = _bar(len(todo), progress)
     try:
         with TermAsInterrupt():
-            for record in (dask(tasks, scheduler) if scheduler else local(tasks, jobs)):
+            for record in (dask(todo, scheduler) if scheduler else local(todo, jobs)):
                 records[_key(record)] = record
                 config["runs"][_key(record)] = {k: record[k] for k in ("status", "error")}
                 atomic_write_json(out / CONFIG, config)
@@ -65,7 +65,7 @@ def sweep(out, cases=CASES, seeds: int = 2, engines=(NATIVE,), duration=None, pa
             bar.close()
     config["wall_time_s"] = wallclock.perf_counter() - started
     atomic_write_json(out / CONFIG, config)
-    aggregate(out, [records[t.key] for t in tasks if t.key in records])
+    aggregate(out, [records[t.key] for t in todo if t.key in records])
     return out
 
 

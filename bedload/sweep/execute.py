@@ -10,7 +10,7 @@ from pathlib import Path
 from ..engines import NATIVE
 from ..errors import BedloadError
 from ..scene import Scene
-from .plan import SweepError, Task, read_meta
+from .tasks import SweepError, Task, read_meta
 
 
 def run_task(task: Task) -> dict:

@@ -56,11 +56,11 @@ def runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("compare-mutant")
     wrong, forced = mutate(MUTANT, "yade", "yade", SCENE)
     assert wrong is not SCENE and not forced
-    plan = {"native": (SCENE, "native"), "yade": (SCENE, "yade"),
+    planned_scenes = {"native": (SCENE, "native"), "yade": (SCENE, "yade"),
             "yade-mutant": (wrong, "yade")}
     with ThreadPoolExecutor(max_workers=2) as pool:  # the engines as subprocesses
         done = {name: pool.submit(bedload.run, scene, engine=code, out=root / name)
-                for name, (scene, code) in plan.items()}
+                for name, (scene, code) in planned_scenes.items()}
         return {name: future.result().dir for name, future in done.items()}
 
 

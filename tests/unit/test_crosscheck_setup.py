@@ -37,9 +37,9 @@ def test_the_paper_steps_are_the_suites_own():
 
 
 def test_the_impacts_follow_the_scene():
-    plan = impacts.scenes(True, GRAINS)
+    planned_scenes = impacts.scenes(True, GRAINS)
     assert [n for n, _, _ in impacts.batches(GRAINS)] == ["batch-mu0.3", "batch-mu0.1"]
-    scene, units = plan["batch-mu0.3"].scene, plan["batch-mu0.3"].units
+    scene, units = planned_scenes["batch-mu0.3"].scene, planned_scenes["batch-mu0.3"].units
     c = scene.contact
     assert (scene.particles.diameter, scene.particles.density) == (0.002, 2500.0)
     assert (c.kn, c.ks, c.eta_n, c.eta_s, c.mu) == (2e6, 2.5e5, 1.0, 0.5, 0.3)
@@ -94,9 +94,9 @@ def test_a_scenes_bed_packs_as_the_scene_prepares_it():
     scene adds no other preparation."""
     rained = GRAINS.replace(**{"bed.preparation": "deposition", "bed.jitter": None,
                                "time.packing": 2.0})
-    plan = packing.scenes(True, rained)
-    assert list(plan) == ["bed-engine-equivalent"]
-    bed = plan["bed-engine-equivalent"]
+    planned_scenes = packing.scenes(True, rained)
+    assert list(planned_scenes) == ["bed-engine-equivalent"]
+    bed = planned_scenes["bed-engine-equivalent"]
     assert bed.bed.preparation == "deposition" and bed.bed.layers == 3
     assert packing.QUICK["packing"] < bed.deposition_packing <= bed.time.packing
     assert list(packing.scenes(False, GRAINS)) == ["bed-engine-equivalent", "bed-model"]
@@ -119,24 +119,25 @@ def test_a_step_past_a_laws_limit_is_lowered():
 
 
 def test_the_map_is_around_the_scenes_kn_and_dt():
-    plan = stiffness.scenes(True, GRAINS)
-    grid = [s for s, _, col, _ in plan.values() if col is not None]
+    planned_scenes = stiffness.scenes(True, GRAINS)
+    grid = [s for s, _, col, _ in planned_scenes.values() if col is not None]
     assert {s.contact.kn for s in grid} == {2e6}
-    assert plan["scene-dt"][0].time.dt == GRAINS.time.dt
-    assert plan["kn-100x-dt"][0].contact.kn == 2e8
-    assert plan["scene-flow"][0].fluid.shields == 0.8
-    assert "paper-dt-2e-5" not in plan
+    assert planned_scenes["scene-dt"][0].time.dt == GRAINS.time.dt
+    assert planned_scenes["kn-100x-dt"][0].contact.kn == 2e8
+    assert planned_scenes["scene-flow"][0].fluid.shields == 0.8
+    assert "paper-dt-2e-5" not in planned_scenes
     # explicit bodies: its own bodies are its cells beside the map
     own = stiffness.extreme_scenes(True, BODIES)
     assert own["scene-dt"][0] == BODIES and set(own) == {"scene-dt", "kn-100x-dt"}
 
 
 def test_the_forcing_grain_is_the_scenes():
-    plan = forcing.scenes(True, GRAINS)
-    grain = plan["carried"]
+    planned_scenes = forcing.scenes(True, GRAINS)
+    grain = planned_scenes["carried"]
     assert grain.particles.diameter == 0.002 and grain.body[0].y == 2 * 0.002
     assert grain.width == 4 * 0.002 and grain.shear_velocity == forcing.U_STAR
-    assert forcing.relaxation_rate(plan["settling"]) * plan["settling"].time.dt == \
+    settling = planned_scenes["settling"]
+    assert forcing.relaxation_rate(settling) * settling.time.dt == \
         pytest.approx(forcing.relaxation_rate(forcing.scenes(True)["settling"]) * forcing.DT)
     assert set(forcing.scenes(True, GRAINS.replace(**{"run.gravity": 0.0,
                                                        "fluid.shields": 0.0}))) == \

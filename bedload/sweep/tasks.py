@@ -1,4 +1,4 @@
-"""A sweep's plan: the runs of its cases, seeds and engines, each a Task with its resolved
+"""A sweep's tasks: the runs of its cases, seeds and engines, each a Task with its resolved
 scene and run directory (OUT/runs/ENGINE/CASE/seedN)."""
 
 from __future__ import annotations
@@ -54,21 +54,21 @@ def case_scene(case: str, engine: str, seed: int, duration=None, packing=None,
     return scene.replace(**{"output.contacts": True})
 
 
-def plan(out: Path, cases=CASES, seeds: int = 2, engines=(NATIVE,), duration=None,
-         packing=None, settings: dict | None = None, t_from=None) -> list[Task]:
+def tasks(out: Path, cases=CASES, seeds: int = 2, engines=(NATIVE,), duration=None,
+          packing=None, settings: dict | None = None, t_from=None) -> list[Task]:
     for engine in engines:
         if engine not in NAMES:
             raise SweepError(f"unknown engine '{engine}' (choose from {', '.join(NAMES)})")
     if seeds < 1:
         raise SweepError(f"--seeds {seeds}: a sweep needs one seed at least")
-    tasks = []
+    found = []
     for engine in engines:
         for case in cases:
             for seed in range(1, seeds + 1):
                 scene = case_scene(case, engine, seed, duration, packing, settings)
                 run_dir = out / "runs" / engine / case / f"seed{seed}"
-                tasks.append(Task(engine, case, seed, scene.to_dict(), str(run_dir), t_from))
-    return tasks
+                found.append(Task(engine, case, seed, scene.to_dict(), str(run_dir), t_from))
+    return found
 
 
 def check_same_sweep(out: Path, tasks):
