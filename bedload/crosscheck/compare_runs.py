@@ -81,7 +81,7 @@ class SceneMismatch(BedloadError):
 
 
 @dataclass
-class Run:
+class ComparedRun:
     """One run directory given to compare, read and analysed."""
 
     label: str  # as the user gave it
@@ -106,7 +106,7 @@ NOT_FINISHED = {"interrupted": "continue it with bedload run --resume {dir}",
                 "failed": "its engine failed: meta.json's `error` says how"}
 
 
-def open_run(path) -> Run:
+def open_run(path) -> ComparedRun:
     """A finished run directory with a sheared flow, or a one-line BedloadError. Links
     are not followed: the run directory and its meta.json and scene.toml must be its
     own."""
@@ -131,8 +131,8 @@ def open_run(path) -> Run:
         raise AnalysisError(f"{path} is a run without a sheared flow: the bed-load "
                             f"analysis has nothing to compare")
     route = result.meta.get("route")
-    return Run(str(path), result, scene, result.meta.get("engine", "?"),
-               route if isinstance(route, str) else None)
+    return ComparedRun(str(path), result, scene, result.meta.get("engine", "?"),
+                       route if isinstance(route, str) else None)
 
 
 # -- scenes -----------------------------------------------------------------------------
@@ -187,7 +187,7 @@ def check_scenes(runs: list, allowed=()) -> dict:
 
 
 # -- the rows of the law ----------------------------------------------------------------
-def law_rows(run: Run, tolerance_rows, given: dict) -> tuple[dict, dict]:
+def law_rows(run: ComparedRun, tolerance_rows, given: dict) -> tuple[dict, dict]:
     """The rows (of `tolerance_rows`) of the run's code that are not exact for its scene:
     ({row: equivalence entry}, {row: the fraction of q* it may change, None where no
     bound is known}). The native model is the model: no rows."""
@@ -208,7 +208,7 @@ def law_rows(run: Run, tolerance_rows, given: dict) -> tuple[dict, dict]:
     return entries, fractions
 
 
-def pair_rows(run: Run, ref: Run, tolerance_rows, given: dict) -> tuple[dict, dict]:
+def pair_rows(run: ComparedRun, ref: ComparedRun, tolerance_rows, given: dict) -> tuple[dict, dict]:
     """The rows by which the two codes' laws may differ and their bounds: each code's
     own (one run's code against the model, then the model against the other's, so the
     bounds add). None: two runs of one code integrate one law."""

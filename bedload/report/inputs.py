@@ -70,7 +70,7 @@ SCENES = "scenes"  # a campaign's resolved scenes, NAME.toml
 
 
 @dataclass
-class Analysis:
+class AnalysisFiles:
     """What `bedload analyze` wrote for one run."""
 
     dir: Path
@@ -89,11 +89,13 @@ class Analysis:
 
 
 @dataclass
-class Run:
+class RunFiles:
+    """A run directory the report found: its meta and scene, and the analyses in it."""
+
     dir: Path
     meta: dict
     scene: Scene
-    analysis: Analysis | None = None  # the run's analysis (see _link)
+    analysis: AnalysisFiles | None = None  # the run's analysis (see _link)
     windows: list = field(default_factory=list)  # its other analyses: other windows
 
     @property
@@ -134,7 +136,7 @@ class Comparison:
 @dataclass
 class Inputs:
     roots: list
-    runs: list = field(default_factory=list)
+    runs: list = field(default_factory=list)  # RunFiles
     crosschecks: list = field(default_factory=list)  # Crosscheck
     comparisons: list = field(default_factory=list)  # Comparison
     mutants: list = field(default_factory=list)  # (dir, mutants.json dict)
@@ -207,7 +209,7 @@ def _read_dir(here: Path, files: set, found: Inputs, analyses: list) -> bool:
     if "meta.json" in files and "scene.toml" in files:
         try:
             result = open_result(here)
-            found.runs.append(Run(here, result.meta, result.scene))
+            found.runs.append(RunFiles(here, result.meta, result.scene))
         except BedloadError as exc:
             found.problems.append(f"{here}: run directory unreadable: {exc}")
     if TRANSPORT in files or any(name in files for name, _ in ANALYSIS_TABLES.values()):
@@ -299,8 +301,8 @@ def _read_comparison(here: Path, found: Inputs):
     found.comparisons.append(Comparison(here, summary))
 
 
-def _read_analysis(here: Path, files: set, found: Inputs) -> Analysis:
-    a = Analysis(here)
+def _read_analysis(here: Path, files: set, found: Inputs) -> AnalysisFiles:
+    a = AnalysisFiles(here)
     if TRANSPORT in files:
         record = _json(here / TRANSPORT, found)
         if isinstance(record, dict) and _has(record, TRANSPORT_KEYS, here / TRANSPORT, found):
