@@ -1,6 +1,6 @@
 """The cross-check's figures, one function per suite, drawn from its measured tables and
 records with the exact curves beside them (PNG and SVG through Context.figure). The
-impacts suite draws its own, from its units and its measurement, in its module."""
+impacts suite draws its own, from its impacts and their measurement, in its module."""
 
 from __future__ import annotations
 

@@ -2,9 +2,9 @@
 spring-dashpot with Coulomb friction (bedload.crosscheck.impact_theory), each in every
 code against its exact result.
 
-Many impacts share one scene: each is a unit of two bodies (a grain and its target,
+Many impacts share one scene: each impact is two bodies (a grain and its target,
 fixed or free) in its own cell of a wide periodic domain, without gravity or fluid,
-its line of centres turned by the golden angle from the last unit's (so every code meets
+its line of centres turned by the golden angle from the last impact's (so every code meets
 every direction and sign), touching at a known time (`phase` of a step after N_FREE
 free steps). Frames and contacts are saved at every step.
 
@@ -54,20 +54,23 @@ TITLE = "Impacts (Chung & Ooi 2011, linear spring-dashpot with Coulomb friction)
 DT = 2e-8  # s: ~500 steps per contact of Table 1 (t_c = 9.5e-6 s for a pair)
 SPEED = 0.2  # m/s, the speed of the oblique sweep (the normal speed of the others)
 N_FREE = 10  # free steps before the touch
-CELL = 4.0  # d per unit
-GOLDEN = math.pi * (3.0 - math.sqrt(5.0))  # rad between the lines of centres of two units
+CELL = 4.0  # d per impact
+GOLDEN = math.pi * (3.0 - math.sqrt(5.0))  # rad between the lines of centres of two impacts
 PHASES = (0.125, 0.375, 0.625, 0.875)  # where in its step a normal impact touches
-E_SWEEP = (0.1, 0.3, 0.5, 0.7, 0.9, 0.99)  # restitution of the fixed unit, "paper" rule
+E_SWEEP = (0.1, 0.3, 0.5, 0.7, 0.9, 0.99)  # restitution onto a fixed grain, "paper" rule
 E_SWEEP_QUICK = (0.1, 0.5, 0.99)
 RULES = ("clip", "paper")  # each restitution of the sweep has a scene of each rule
 HALF = "@half-dt"  # a case's run at half its step is named NAME@half-dt
-SLIDE_MARGIN = 1.05  # a unit is tested as sliding from this factor above the threshold
-HEAVY = 1000.0  # the free target far heavier than the grain, in grain masses
+SLIDE_MARGIN = 1.05  # an impact is tested as sliding from this factor above the threshold
+TARGET_MASS_RATIO = 1000.0  # the free target's mass in grain masses: far heavier
 MU_LOW = 0.1  # a low friction widens the range of gross sliding, as in Chung & Ooi's tests
 
 
 @dataclass(frozen=True)
-class Unit:
+class Impact:
+    """One impact of a scene: a grain onto its target (`target`, fixed or a free grain) in
+    its own cell; `test` the kind of test it serves, `case` its label there."""
+
     test: str
     case: str
     target: str  # "fixed" or "pair"
@@ -80,16 +83,16 @@ class Unit:
 
 @dataclass(frozen=True)
 class Case:
-    """A scene of the suite, by the name a user selects it by: its units, the scene at
+    """A scene of the suite, by the name a user selects it by: its impacts, the scene at
     the suite's step and its twin at half the step (None with quick) for the time-step
     error. `borrows`: {code: the name of the case whose runs that code is measured from},
     for a code whose own normal rule is not this scene's: the two scenes differ in that
     rule alone, which a code that has no other rule does not read, so the other case's
-    runs are this one's. `batch`: the case holds the tangential units, whose sticking
+    runs are this one's. `batch`: the case holds the tangential impacts, whose sticking
     range is judged too."""
 
     name: str
-    units: tuple
+    impacts: tuple
     scene: Scene
     twin: Scene | None
     borrows: dict = field(default_factory=dict)
@@ -113,8 +116,8 @@ def batches(base: Scene | None) -> list[tuple]:
     return main + ([(f"batch-mu{MU_LOW:g}", MU_LOW, True)] if mu > MU_LOW else [])
 
 
-def _units(quick: bool, mu_sweep: bool, d: float, friction: bool = True) -> list[Unit]:
-    """The units of one batch scene (grains of diameter d): the normal impacts (the
+def _impacts(quick: bool, mu_sweep: bool, d: float, friction: bool = True) -> list[Impact]:
+    """The impacts of one batch scene (grains of diameter d): the normal impacts (the
     setup's friction only), the oblique sweep, constant normal speed with growing
     tangential speed, spin, and the spinning pairs. Without friction (mu = 0) only the
     normal impacts and the counter-rotating pairs (nothing tangential may change)."""
@@ -122,42 +125,42 @@ def _units(quick: bool, mu_sweep: bool, d: float, friction: bool = True) -> list
     out = []
     if not mu_sweep:
         for k, phase in enumerate(PHASES[::2] if quick else PHASES):
-            out += [Unit("normal", f"fixed#{k}", "fixed", SPEED, phase=phase),
-                    Unit("normal", f"pair#{k}", "pair", SPEED, phase=phase)]
+            out += [Impact("normal", f"fixed#{k}", "fixed", SPEED, phase=phase),
+                    Impact("normal", f"pair#{k}", "pair", SPEED, phase=phase)]
     if not friction:
-        return out + [Unit("counter-rotating", f"R w/vn={r:g}", "pair", SPEED,
+        return out + [Impact("counter-rotating", f"R w/vn={r:g}", "pair", SPEED,
                            w_g=r * SPEED / (0.5 * d), w_b=-r * SPEED / (0.5 * d))
                       for r in (1.0, 4.0)]
     for angle in range(5, 90, step):
         a = math.radians(angle)
-        out.append(Unit("oblique", f"{angle}deg", "fixed", SPEED * math.cos(a),
+        out.append(Impact("oblique", f"{angle}deg", "fixed", SPEED * math.cos(a),
                         SPEED * math.sin(a)))
     ratios = (0.5, 2.0, 8.0) if quick else (0.25, 0.5, 1.0, 2.0, 3.0, 5.0, 8.0, 12.0)
     for r in ratios:
-        out.append(Unit("tangential", f"vt/vn={r:g}", "fixed", 0.5 * SPEED, r * 0.5 * SPEED))
+        out.append(Impact("tangential", f"vt/vn={r:g}", "fixed", 0.5 * SPEED, r * 0.5 * SPEED))
     spins = (-4.0, -1.0, 1.0, 4.0) if quick else (-8.0, -4.0, -2.0, -1.0, 1.0, 2.0, 4.0, 8.0)
     for r in spins:
-        out.append(Unit("spin", f"R w/vn={r:g}", "fixed", SPEED, w_g=r * SPEED / (0.5 * d)))
+        out.append(Impact("spin", f"R w/vn={r:g}", "fixed", SPEED, w_g=r * SPEED / (0.5 * d)))
     if not mu_sweep:
         for r in (1.0, 4.0):
             w = r * SPEED / (0.5 * d)
-            out += [Unit("pair-spin", f"R w/vn={r:g}", "pair", SPEED, w_g=w, w_b=w),
-                    Unit("counter-rotating", f"R w/vn={r:g}", "pair", SPEED, w_g=w, w_b=-w)]
+            out += [Impact("pair-spin", f"R w/vn={r:g}", "pair", SPEED, w_g=w, w_b=w),
+                    Impact("counter-rotating", f"R w/vn={r:g}", "pair", SPEED, w_g=w, w_b=-w)]
     return out
 
 
-def _restitution_units(quick: bool) -> list[Unit]:
+def _restitution_impacts(quick: bool) -> list[Impact]:
     """Grains onto fixed grains (Chung & Ooi's test 3 is against a wall): the pair of the
     same eta_n would sit at zeta sqrt(2), below e = 0.01 at the sweep's end."""
     phases = PHASES[::2] if quick else PHASES
-    return [Unit("restitution", f"fixed#{k}", "fixed", SPEED, phase=phase)
+    return [Impact("restitution", f"fixed#{k}", "fixed", SPEED, phase=phase)
             for k, phase in enumerate(phases)]
 
 
-def _layout(units: list[Unit], dt: float, d: float) -> tuple[list[dict], float]:
-    """Bodies (grain then target per unit, diameter d) and the domain width."""
+def _layout(impacts: list[Impact], dt: float, d: float) -> tuple[list[dict], float]:
+    """Bodies (grain then target per impact, diameter d) and the domain width."""
     bodies = []
-    for k, u in enumerate(units):
+    for k, u in enumerate(impacts):
         centre = np.array([(k + 0.5) * CELL * d, 2.0 * d])
         n = np.array([math.cos(k * GOLDEN), math.sin(k * GOLDEN)])
         t = np.array([-n[1], n[0]])
@@ -174,20 +177,20 @@ def _layout(units: list[Unit], dt: float, d: float) -> tuple[list[dict], float]:
         else:
             bodies.append(dict(x=float(target[0]), y=float(target[1]), vx=float(v_b[0]),
                                vy=float(v_b[1]), omega=u.w_b))
-    return bodies, len(units) * CELL * d
+    return bodies, len(impacts) * CELL * d
 
 
-def base_scene(units: list[Unit], dt: float, mu: float | None = None,
+def base_scene(impacts: list[Impact], dt: float, mu: float | None = None,
                eta_n: float | None = None, rule: str | None = None,
                base: Scene | None = None) -> Scene:
     """An impact scene: the setup's grains and contacts (Table 1's by default; mu, eta_n
     and the normal rule the setup's unless given) without caps (the law of Chung & Ooi's
     tests; Table 1's es_max = 3.5 N would bind in the sliding impacts at mu = 0.5, where
     mu e_n reaches 4 N), no gravity, no fluid, frames and contacts at every step, long
-    enough for every unit to touch and part."""
+    enough for every impact to touch and part."""
     own = physics(base).to_dict()
     c = own["contact"]
-    bodies, width = _layout(units, dt, own["particles"]["diameter"])
+    bodies, width = _layout(impacts, dt, own["particles"]["diameter"])
     probe = Scene.from_dict({
         "particles": own["particles"],
         "fluid": {"enabled": False}, "turbulence": {"enabled": False},
@@ -240,11 +243,11 @@ def _arrays(result):
     return cols
 
 
-def measure(result, units: list[Unit]) -> list[dict | None]:
-    """For each unit, what the code did: relative normal and tangential velocity
+def measure(result, impacts: list[Impact]) -> list[dict | None]:
+    """For each impact, what the code did: relative normal and tangential velocity
     before and after in the frame of the mid-contact line of centres, the angle that line
     turned through while in contact, spins, the time the surfaces parted and the normal
-    force at every frame. None where the unit did
+    force at every frame. None where the impact did
     not touch or had not parted by the end."""
     a = _arrays(result)
     times = a["t"]
@@ -252,7 +255,7 @@ def measure(result, units: list[Unit]) -> list[dict | None]:
     step = result.scene.time.dt
     d = result.scene.particles.diameter
     out = []
-    for k, u in enumerate(units):
+    for k, u in enumerate(impacts):
         g, b = 2 * k, 2 * k + 1
         touching = np.flatnonzero(a["ncontact"][:, g] > 0)
         if touching.size == 0 or a["ncontact"][-1, g] > 0:
@@ -340,22 +343,22 @@ NO_THRESHOLD = ("ks m* (1/m* + R^2 (1/I_g + 1/I_b)) > kn for its contacts: which
                 "their rebound")
 
 
-def t_touch(unit: Unit, scene: Scene) -> float:
+def t_touch(impact: Impact, scene: Scene) -> float:
     """When the surfaces meet: the free flight of the start gap (exact in both schemes)."""
-    return scene.time.dt * (N_FREE + unit.phase)
+    return scene.time.dt * (N_FREE + impact.phase)
 
 
 # -- comparisons ------------------------------------------------------------------------
-def _compare_normal(found, scene, unit, m, code, history: bool, note: str = ""):
+def _compare_normal(found, scene, impact, m, code, history: bool, note: str = ""):
     c = scene.contact
-    m_star = target_pair(unit.target, scene, scene.inertia).m_star
+    m_star = target_pair(impact.target, scene, scene.inertia).m_star
     omega, zeta, _ = oscillator(c.kn, c.eta_n, m_star)
     omega_dt = omega * scene.time.dt
     own_rule_ = engines.normal_rule(code, scene)
     t_own = contact_duration(omega, zeta, own_rule_)
     for law, rule, _ in laws(code, scene, inertia=False):
-        common = dict(test=unit.test, case=unit.case, code=code, scene=scene, law=law,
-                      rule=rule, zeta=zeta, phase=unit.phase, note=note)
+        common = dict(test=impact.test, case=impact.case, code=code, scene=scene, law=law,
+                      rule=rule, zeta=zeta, phase=impact.phase, note=note)
         t_c = contact_duration(omega, zeta, rule)
         # against the scene's law, the difference of the two rules' closed forms is the
         # bound of row no_tension (bedload.crosscheck.tolerances: value "case")
@@ -365,23 +368,23 @@ def _compare_normal(found, scene, unit, m, code, history: bool, note: str = ""):
                       case_bounds=gap(abs(restitution(zeta, own_rule_) - restitution(zeta, rule))),
                       **common)
         found.compare("impacts.contact_duration", quantity="contact duration",
-                      value=m["t_part"] - t_touch(unit, scene), reference=t_c, unit="s",
+                      value=m["t_part"] - t_touch(impact, scene), reference=t_c, unit="s",
                       scale=omega_dt, case_bounds=gap(abs(t_own / t_c - 1.0)), **common)
         if history:
-            f_peak = peak_force(c.kn, c.eta_n, m_star, unit.vn)
+            f_peak = peak_force(c.kn, c.eta_n, m_star, impact.vn)
             found.compare("impacts.peak_force", quantity="peak force", value=m["peak"],
                           reference=f_peak, unit="N", scale=omega_dt, **common)
-            error, shift = history_error(m["times"] - t_touch(unit, scene), m["force"],
-                                         c.kn, c.eta_n, m_star, unit.vn, rule, t_c,
+            error, shift = history_error(m["times"] - t_touch(impact, scene), m["force"],
+                                         c.kn, c.eta_n, m_star, impact.vn, rule, t_c,
                                          scene.time.dt)
             t = np.linspace(0.0, max(t_c, t_own), 2001)
             rules_gap = math.sqrt(np.mean(
-                (normal_force(t, c.kn, c.eta_n, m_star, unit.vn, own_rule_, t_own)
-                 - normal_force(t, c.kn, c.eta_n, m_star, unit.vn, rule, t_c)) ** 2)) \
+                (normal_force(t, c.kn, c.eta_n, m_star, impact.vn, own_rule_, t_own)
+                 - normal_force(t, c.kn, c.eta_n, m_star, impact.vn, rule, t_c)) ** 2)) \
                 / f_peak
             found.compare("impacts.force_history", quantity="force history (rms / peak)",
                           value=error, reference=0.0,
-                          scale=history_scale(c.eta_n, zeta, unit.vn, rule, f_peak, omega_dt),
+                          scale=history_scale(c.eta_n, zeta, impact.vn, rule, f_peak, omega_dt),
                           alignment_dt=shift / scene.time.dt, case_bounds=gap(rules_gap),
                           **common)
 
@@ -411,7 +414,7 @@ def history_error(t, force, kn, eta_n, m_star, vn, rule, t_c, dt) -> tuple[float
     return best
 
 
-def _compare_tangential(found, scene, unit, m, code):
+def _compare_tangential(found, scene, impact, m, code):
     """The friction impulse against its Coulomb bound; in gross sliding (and with no
     slip at all) tangential restitution, spin and the rebound angle of the contact point,
     each judged by the error of the change it undergoes. Against the scene's law the
@@ -420,29 +423,29 @@ def _compare_tangential(found, scene, unit, m, code):
     radius = 0.5 * scene.particles.diameter
     own_rule_, own_k = engines.normal_rule(code, scene), engines.inertia(code, scene)
     for law, rule, inertia in laws(code, scene):
-        pair = target_pair(unit.target, scene, inertia)
+        pair = target_pair(impact.target, scene, inertia)
         e = restitution(_zeta(scene, pair.m_star), rule)
-        s0 = unit.vt - pair.radius * (unit.w_g + unit.w_b)
+        s0 = impact.vt - pair.radius * (impact.w_g + impact.w_b)
         threshold = threshold_or_none(pair, scene, e)
         if threshold is None and s0 != 0.0:
             continue  # no closed form: the gap is recorded once per batch (_sticking)
-        common = dict(test=unit.test, case=unit.case, code=code, scene=scene, rule=rule,
-                      k2=pair.k2, mu=c.mu, slip_ratio=abs(s0) / unit.vn, threshold=threshold)
+        common = dict(test=impact.test, case=impact.case, code=code, scene=scene, rule=rule,
+                      k2=pair.k2, mu=c.mu, slip_ratio=abs(s0) / impact.vn, threshold=threshold)
         if s0 == 0.0:  # the contact points move together: nothing may change
             for quantity, value in (("tangential velocity change / vn", m["vt1"] - m["vt0"]),
-                                    ("spin change R / vn", radius * (m["w_g1"] - unit.w_g))):
-                found.compare("impacts.no_slip", quantity=quantity, value=value / unit.vn,
+                                    ("spin change R / vn", radius * (m["w_g1"] - impact.w_g))):
+                found.compare("impacts.no_slip", quantity=quantity, value=value / impact.vn,
                               reference=0.0, law=law, **common)
             continue
-        if abs(s0) < SLIDE_MARGIN * threshold * unit.vn:
+        if abs(s0) < SLIDE_MARGIN * threshold * impact.vn:
             continue  # sticking: no closed form (see _sticking)
         # the exact result for the approach the code met: its velocities resolved on the
         # mid-contact line of centres
         vn, vt = m["vn0"], m["vt0"]
 
         def exact(rule_, inertia_):
-            pair_ = target_pair(unit.target, scene, inertia_)
-            return rebound(pair_, vn, vt, unit.w_g, unit.w_b, c.mu,
+            pair_ = target_pair(impact.target, scene, inertia_)
+            return rebound(pair_, vn, vt, impact.w_g, impact.w_b, c.mu,
                            restitution(_zeta(scene, pair_.m_star), rule_))
 
         ex = exact(rule, inertia)
@@ -458,7 +461,7 @@ def _compare_tangential(found, scene, unit, m, code):
                     "no_tension": abs(mid - scene_) / abs(norm)}
 
         scale = dict(scale=sliding_error(scene, pair.m_star, m["turn"]))
-        if unit.vt:
+        if impact.vt:
             norm = ex["vt"] / vt - 1.0
             found.compare("impacts.sliding", quantity="tangential restitution e_t",
                           value=m["vt1"] / vt, reference=ex["vt"] / vt, norm=norm, law=law,
@@ -468,13 +471,13 @@ def _compare_tangential(found, scene, unit, m, code):
             found.compare("impacts.sliding", quantity="tangential velocity / vn",
                           value=m["vt1"] / vn, reference=ex["vt"] / vn, norm=norm, law=law,
                           case_bounds=gaps(lambda x: x["vt"] / vn, norm), **scale, **common)
-        norm = radius * (ex["w_g"] - unit.w_g) / vn
+        norm = radius * (ex["w_g"] - impact.w_g) / vn
         found.compare("impacts.sliding", quantity="rebound spin R w' / vn",
                       value=radius * m["w_g1"] / vn, reference=radius * ex["w_g"] / vn,
                       norm=norm, law=law, case_bounds=gaps(lambda x: radius * x["w_g"] / vn,
                                                            norm), **scale, **common)
         # the angle's error follows from those of the slip and of the rebound speed
-        s0 = vt - pair.radius * (unit.w_g + unit.w_b)
+        s0 = vt - pair.radius * (impact.w_g + impact.w_b)
         d_slip = scale["scale"] * abs(ex["slip"] - s0)
         d_vn = step_error(scene, pair.m_star) * vn
         spread = math.degrees((abs(ex["vn"]) * d_slip + abs(ex["slip"]) * d_vn)
@@ -492,7 +495,7 @@ def impulse_ratio(m: dict, pair: Pair, mu: float) -> float:
     return abs(m["vt1"] - m["vt0"]) * pair.m_star / (mu * jn)
 
 
-def _sticking(found, scene, units, measured, code, step_deg):
+def _sticking(found, scene, impacts, measured, code, step_deg):
     """The sticking range of the oblique sweep: each sticking impact's impulse ratio, and
     the angle from which every impact of the sweep slides (|J_t| reaches mu J_n), which
     lies at most one step of the sweep above the predicted threshold tan theta = s0/vn
@@ -505,11 +508,11 @@ def _sticking(found, scene, units, measured, code, step_deg):
     if threshold is None:
         found.gap("oblique", f"the sliding impacts, {code}, mu = {c.mu:g}", NO_THRESHOLD)
         return
-    if not any(u.test == "oblique" for u in units):
-        return  # no friction: no oblique sweep (bedload.crosscheck.impacts._units)
+    if not any(u.test == "oblique" for u in impacts):
+        return  # no friction: no oblique sweep (bedload.crosscheck.impacts._impacts)
     sweep = [(float(u.case.removesuffix("deg")), impulse_ratio(m, pair, c.mu),
               tol.limit(sliding_error(scene, pair.m_star, m["turn"])))
-             for u, m in zip(units, measured) if u.test == "oblique" and m is not None]
+             for u, m in zip(impacts, measured) if u.test == "oblique" and m is not None]
     for angle, ratio, _ in sweep:
         if math.tan(math.radians(angle)) < SLIDE_MARGIN * threshold:
             found.report(test="oblique", case=f"{angle:g}deg", quantity="|J_t| / (mu J_n), "
@@ -532,8 +535,8 @@ def _sticking(found, scene, units, measured, code, step_deg):
 
 # -- the suite ----------------------------------------------------------------------------
 def _eta_for(e_target: float, scene: Scene) -> float:
-    """eta_n giving the fixed unit the restitution e_target under the "paper" rule,
-    found by bisection on bedload.stability.restitution."""
+    """eta_n giving an impact onto a fixed grain the restitution e_target under the
+    "paper" rule, found by bisection on bedload.stability.restitution."""
     lo, hi = 0.0, 1.0 - 1e-12
     for _ in range(200):
         mid = 0.5 * (lo + hi)
@@ -549,24 +552,24 @@ def scenes(quick: bool, base: Scene | None = None) -> dict:
     d = physics(base).particles.diameter
     step = impact_dt(base)
 
-    def twin(units, **keys):
-        return None if quick else base_scene(units, 0.5 * step, base=base, **keys)
+    def twin(impacts, **keys):
+        return None if quick else base_scene(impacts, 0.5 * step, base=base, **keys)
 
     out = {}
     for name, mu, sweep in batches(base):
-        units = tuple(_units(quick, sweep, d, friction=mu > 0))
-        out[name] = Case(name, units, base_scene(units, step, mu=mu, base=base),
-                         twin(units, mu=mu), batch=True)
-    units = tuple(_restitution_units(quick))
-    probe = base_scene(units, step, base=base)
+        impacts = tuple(_impacts(quick, sweep, d, friction=mu > 0))
+        out[name] = Case(name, impacts, base_scene(impacts, step, mu=mu, base=base),
+                         twin(impacts, mu=mu), batch=True)
+    impacts = tuple(_restitution_impacts(quick))
+    probe = base_scene(impacts, step, base=base)
     for e in (E_SWEEP_QUICK if quick else E_SWEEP):
         eta = _eta_for(e, probe)
         for rule in RULES:
-            scene = base_scene(units, step, eta_n=eta, rule=rule, base=base)
+            scene = base_scene(impacts, step, eta_n=eta, rule=rule, base=base)
             borrows = {code: _restitution_name(e, own) for code in engines.NAMES
                        if (own := engines.normal_rule(code, scene)) != rule}
             out[_restitution_name(e, rule)] = Case(
-                _restitution_name(e, rule), units, scene, twin(units, eta_n=eta, rule=rule),
+                _restitution_name(e, rule), impacts, scene, twin(impacts, eta_n=eta, rule=rule),
                 borrows)
     return out
 
@@ -657,29 +660,29 @@ def _figures(ctx, chosen: dict, outcomes, table: pd.DataFrame):
     names = [name for name, _, _ in batches(ctx.base)]
     main = names[0]
     if main in chosen:
-        scene, units = chosen[main].scene, chosen[main].units
+        scene, impacts = chosen[main].scene, chosen[main].impacts
         c = scene.contact
         fig, axes = subplots(1, 2, figsize=(10, 3.8))
         for ax, target in zip(axes, ("fixed", "pair")):
-            k = next(i for i, u in enumerate(units) if u.test == "normal" and u.target == target)
-            unit = units[k]
+            k = next(i for i, u in enumerate(impacts) if u.test == "normal" and u.target == target)
+            impact = impacts[k]
             m_star = target_pair(target, scene, scene.inertia).m_star
             omega, zeta, _ = oscillator(c.kn, c.eta_n, m_star)
-            f_peak = peak_force(c.kn, c.eta_n, m_star, unit.vn)
+            f_peak = peak_force(c.kn, c.eta_n, m_star, impact.vn)
             t_c = contact_duration(omega, zeta, "paper")
             tt = np.linspace(-0.05, 1.1, 600) * t_c
             for rule, ls in (("paper", "-"), ("clip", "--")):
-                ax.plot(tt / t_c, normal_force(tt, c.kn, c.eta_n, m_star, unit.vn, rule,
+                ax.plot(tt / t_c, normal_force(tt, c.kn, c.eta_n, m_star, impact.vn, rule,
                                                contact_duration(omega, zeta, rule)) / f_peak,
                         "k", ls=ls, lw=1, label=f"exact, {rule} rule")
             for code in ctx.codes:
                 o = outcomes.get((main, code))
                 if o is None or not o.finished:
                     continue
-                m = measure(o.result, units)[k]
+                m = measure(o.result, impacts)[k]
                 if m is None:
                     continue
-                t = m["times"] - t_touch(unit, scene)
+                t = m["times"] - t_touch(impact, scene)
                 sel = slice(None, None, max(1, int(t_c / scene.time.dt / 40)))
                 ax.plot(t[sel] / t_c, m["force"][sel] / f_peak, ls="none", ms=4, mfc="none",
                         **code_style(code))
@@ -772,7 +775,7 @@ def _figures(ctx, chosen: dict, outcomes, table: pd.DataFrame):
 
 def _compare_case(ctx, case: Case, every: dict, outcomes, rows, at_half: bool = False):
     """The Findings of each code's run of `case` (`at_half`: of its twin), from the run
-    of the case it borrows where it does; the measured units go to `rows`."""
+    of the case it borrows where it does; the measured impacts go to `rows`."""
     found = Findings(ctx.tolerances)
     scene = case.twin if at_half else case.scene
     for code in ctx.codes:
@@ -782,39 +785,39 @@ def _compare_case(ctx, case: Case, every: dict, outcomes, rows, at_half: bool = 
             found.gap("impacts", f"{case.name} in {code}", f"the run {outcome.status}: "
                       f"{outcome.error}")
             continue
-        measured = measure(outcome.result, case.units)
+        measured = measure(outcome.result, case.impacts)
         note = "" if source is case else f"the engine's run of the " \
             f"{source.scene.contact.normal_rule} scene (its input is the same: the engines " \
             f"have no other rule)"
-        for unit, m in zip(case.units, measured):
+        for impact, m in zip(case.impacts, measured):
             if m is None:
-                found.gap(unit.test, f"{unit.case} in {code} ({case.name})",
-                          "the unit did not touch or had not parted by the end")
+                found.gap(impact.test, f"{impact.case} in {code} ({case.name})",
+                          "the impact did not touch or had not parted by the end")
                 continue
-            rows.append(dict(scene=case.name, code=code, test=unit.test, case=unit.case,
-                             target=unit.target, **{k: v for k, v in m.items()
+            rows.append(dict(scene=case.name, code=code, test=impact.test, case=impact.case,
+                             target=impact.target, **{k: v for k, v in m.items()
                                                     if k not in ("force", "times")}))
-            if unit.test in ("normal", "restitution"):
-                _compare_normal(found, scene, unit, m, code, unit.test == "normal", note)
+            if impact.test in ("normal", "restitution"):
+                _compare_normal(found, scene, impact, m, code, impact.test == "normal", note)
             else:
-                _compare_tangential(found, scene, unit, m, code)
+                _compare_tangential(found, scene, impact, m, code)
         if case.batch:
-            _sticking(found, scene, case.units, measured, code, 10 if ctx.quick else 5)
+            _sticking(found, scene, case.impacts, measured, code, 10 if ctx.quick else 5)
     return found
 
 
 def _heavy_gap(ctx, scene):
-    """A grain onto a free grain HEAVY times heavier: the scene has one density for all
-    grains, so the heavy grain cannot be written; the fixed grain (its limit) stands in.
-    The closed forms say how far apart the two are."""
+    """A grain onto a free grain TARGET_MASS_RATIO times heavier: the scene has one
+    density for all grains, so the heavy grain cannot be written; the fixed grain (its
+    limit) stands in. The closed forms say how far apart the two are."""
     c = scene.contact
     m = scene.mass
-    heavy = m * HEAVY / (1.0 + HEAVY)
+    heavy = m * TARGET_MASS_RATIO / (1.0 + TARGET_MASS_RATIO)
     e_fixed = restitution(oscillator(c.kn, c.eta_n, m)[1], "paper")
     e_heavy = restitution(oscillator(c.kn, c.eta_n, heavy)[1], "paper")
     t_fixed = contact_duration(*oscillator(c.kn, c.eta_n, m)[:2], "paper")
     t_heavy = contact_duration(*oscillator(c.kn, c.eta_n, heavy)[:2], "paper")
-    ctx.gap("heavy", f"a grain onto a free grain {HEAVY:g} times heavier",
+    ctx.gap("heavy", f"a grain onto a free grain {TARGET_MASS_RATIO:g} times heavier",
             f"the scene format has one particles.density for every grain (no per-body mass "
             f"or density), so the fixed grain (infinite mass) is used; the closed forms put "
             f"the heavy target's restitution {e_heavy - e_fixed:+.2e} and contact duration "

@@ -207,15 +207,16 @@ def test_the_engines_slide_late_where_the_dashpots_are_strong(tmp_path):
     path = tmp_path / "grains.toml"
     path.write_text(SCENE)
     base = load_scene(path)
-    unit = impacts.Unit("oblique", "75deg", "fixed", impacts.SPEED * math.cos(math.radians(75)),
-                        impacts.SPEED * math.sin(math.radians(75)))
+    impact = impacts.Impact("oblique", "75deg", "fixed",
+                            impacts.SPEED * math.cos(math.radians(75)),
+                            impacts.SPEED * math.sin(math.radians(75)))
     c = base.contact
     errors = {}
     for label, keys in (("scene", {}), ("no eta_s", {"contact.eta_s": 0.0}),
                         ("weak", {"contact.eta_n": c.eta_n / 20, "contact.eta_s": c.eta_s / 20})):
-        scene = impacts.base_scene([unit], impacts.impact_dt(base), base=base.replace(**keys))
+        scene = impacts.base_scene([impact], impacts.impact_dt(base), base=base.replace(**keys))
         for code in ("native", "yade"):
-            m = impacts.measure(run(scene, engine=code, out=tmp_path / label / code), [unit])[0]
+            m = impacts.measure(run(scene, engine=code, out=tmp_path / label / code), [impact])[0]
             pair = impacts.target_pair("fixed", scene, engines.inertia(code, scene))
             e = restitution(impacts._zeta(scene, pair.m_star), engines.normal_rule(code, scene))
             exact = rebound(pair, m["vn0"], m["vt0"], 0.0, 0.0, scene.contact.mu, e)

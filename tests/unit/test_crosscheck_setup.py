@@ -39,7 +39,7 @@ def test_the_paper_steps_are_the_suites_own():
 def test_the_impacts_follow_the_scene():
     planned_scenes = impacts.scenes(True, GRAINS)
     assert [n for n, _, _ in impacts.batches(GRAINS)] == ["batch-mu0.3", "batch-mu0.1"]
-    scene, units = planned_scenes["batch-mu0.3"].scene, planned_scenes["batch-mu0.3"].units
+    scene, tested = planned_scenes["batch-mu0.3"].scene, planned_scenes["batch-mu0.3"].impacts
     c = scene.contact
     assert (scene.particles.diameter, scene.particles.density) == (0.002, 2500.0)
     assert (c.kn, c.ks, c.eta_n, c.eta_s, c.mu) == (2e6, 2.5e5, 1.0, 0.5, 0.3)
@@ -48,14 +48,14 @@ def test_the_impacts_follow_the_scene():
     assert impacts.dry_pair_omega(scene) * scene.time.dt == pytest.approx(
         impacts.dry_pair_omega(setup.TABLE1) * impacts.DT, rel=1e-12)
     # the spins are the scene's grain's: R w / v_n as named
-    spin = next(u for u in units if u.test == "spin")
+    spin = next(u for u in tested if u.test == "spin")
     assert spin.w_g * 0.001 / spin.vn == pytest.approx(float(spin.case.split("=")[1]))
     # a scene with the low friction already has no second sweep; one without friction
     # no sliding impacts
     assert [n for n, _, _ in impacts.batches(GRAINS.replace(**{"contact.mu": 0.1}))] == \
         ["batch-mu0.1"]
     frictionless = impacts.scenes(True, GRAINS.replace(**{"contact.mu": 0.0}))
-    assert {u.test for u in frictionless["batch-mu0"].units} == {"normal", "counter-rotating"}
+    assert {u.test for u in frictionless["batch-mu0"].impacts} == {"normal", "counter-rotating"}
 
 
 def test_the_beds_are_the_scenes_at_its_step():
