@@ -82,10 +82,10 @@ def _starts_from_contacts(contacts, sample: Sample) -> np.ndarray:
     return out
 
 
-def collision_sums(sample: Sample, started, blocks) -> dict:
-    return dict(steps=sample.step_sums(blocks=blocks),
-                path=sample.step_sums(sample.step_length, blocks=blocks),
-                starts=sample.step_sums(started, blocks=blocks))
+def collision_sums(sample: Sample, started, batches) -> dict:
+    return dict(steps=sample.step_sums(batches=batches),
+                path=sample.step_sums(sample.step_length, batches=batches),
+                starts=sample.step_sums(started, batches=batches))
 
 
 def collision_columns(s: dict, sample: Sample) -> dict:

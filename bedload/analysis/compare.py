@@ -18,7 +18,7 @@ counts (`valid`) where both values and both errors are finite and err > 0. The s
 gives chi2 = sum z^2 over the valid bins, ndof = their number, chi2/ndof (about 1 for
 two results that differ only by their statistical errors) and the largest |z| with its
 bin. `floor` (per quantity, absolute, in the quantity's unit) adds an error both results
-share, such as a stated tolerance, or one an estimate cannot see: a bin every block of
+share, such as a stated tolerance, or one an estimate cannot see: a bin every batch of
 a run saw the same in (the deep bed) has a jackknife error of 0.
 """
 

@@ -1,5 +1,5 @@
 """Figures of the paper (Figs. 2-11) from analyses, each written as PNG and SVG.
-Elevations in y/d from the flow origin; error bars are the block-averaged errors.
+Elevations in y/d from the flow origin; error bars are the batch-averaged errors.
 
 Single runs: `analysis_figures`. Several results side by side (cases of a sweep, codes of
 a cross-check): `profile_figure`, `layers_figure`, `transport_figure` take tables keyed

@@ -137,10 +137,10 @@ def _range(sample: Sample, grain, j0, steps):
     return np.minimum.reduceat(y, offsets), np.maximum.reduceat(y, offsets)
 
 
-def mode_sums(sample: Sample, trajectories: Trajectories, blocks) -> dict:
-    """Trajectory length (d) in each mode and bin, per block."""
+def mode_sums(sample: Sample, trajectories: Trajectories, batches) -> dict:
+    """Trajectory length (d) in each mode and bin, per batch."""
     return {f"len_{name}": sample.step_sums(sample.step_length * (trajectories.step_mode == k),
-                                            blocks=blocks)
+                                            batches=batches)
             for k, name in enumerate(NAMES)}
 
 

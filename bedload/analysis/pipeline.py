@@ -2,15 +2,15 @@
 `bedload analyze`.
 
 `Analysis(result)` prepares the window's frames (bedload.analysis.sampling), classifies
-the trajectories (modes), counts collisions, chooses the blocks from the autocorrelation
-of the profile series (stats) and sums every per-frame quantity per block and bin; every
+the trajectories (modes), counts collisions, chooses the batches from the autocorrelation
+of the profile series (stats) and sums every per-frame quantity per batch and bin; every
 table is then a function of those sums, with its jackknife error. Nothing loops over
 frames.
 
 Files (`write`): profiles.csv, modes.csv (the layers of Fig. 7), segments.csv (the
 classified trajectories), collisions.csv, transport.json, measurements.csv, claims.csv,
 the packed bed (bed.json, bed.csv, bed_grains.csv: bedload.analysis.bed), analysis.json
-(window, blocks, parameters) and figures/ (PNG and SVG); docs/analysis.md describes
+(window, batches, parameters) and figures/ (PNG and SVG); docs/analysis.md describes
 every column.
 """
 
@@ -27,7 +27,7 @@ from . import bed as bed_module
 from . import claims, collisions, modes, profiles, quantities
 from .quantities import LAYER_WINDOW
 from .sampling import BIN_WIDTH, Grid, Sample
-from .stats import choose_blocks, jackknife_table
+from .stats import choose_batches, jackknife_table
 from .transport import transport
 from .window import window as make_window
 
@@ -51,18 +51,18 @@ class Analysis:
         self.transport = transport(sample)
         self.trajectories = modes.classify(sample, rules)
         self.collision_method, started = collisions.starts(result, sample)
-        self.blocks = choose_blocks(sample.n_frames, sample.frame_s,
-                                    *profiles.block_series(sample))
+        self.batches = choose_batches(sample.n_frames, sample.frame_s,
+                                      *profiles.batch_series(sample))
         # a window one layer spacing tall must fit wholly below and above every grain
         self.layer_grid = Grid.covering(sample.grid.lo - HEX_LAYER,
                                         sample.grid.edges[-1] + HEX_LAYER,
                                         HEX_LAYER / LAYER_WINDOW)
-        self.sums = dict(profiles.profile_sums(sample, self.blocks),
-                         **modes.mode_sums(sample, self.trajectories, self.blocks),
-                         **collisions.collision_sums(sample, started, self.blocks),
-                         **quantities.snapshot_sums(sample, self.blocks),
-                         **quantities.exchange_sums(sample, self.trajectories, self.blocks),
-                         area_layer=sample.area_sums(self.layer_grid, self.blocks))
+        self.sums = dict(profiles.profile_sums(sample, self.batches),
+                         **modes.mode_sums(sample, self.trajectories, self.batches),
+                         **collisions.collision_sums(sample, started, self.batches),
+                         **quantities.snapshot_sums(sample, self.batches),
+                         **quantities.exchange_sums(sample, self.trajectories, self.batches),
+                         area_layer=sample.area_sums(self.layer_grid, self.batches))
         self.profiles = self._profiles()
         self.layers = self._layers()
         self.collisions = self._collisions()
@@ -81,14 +81,14 @@ class Analysis:
                     **modes.probability_columns(totals, s))
 
     def columns(self, totals: dict) -> dict:
-        """Every profile and layer quantity from totals of the block sums, with the
+        """Every profile and layer quantity from totals of the batch sums, with the
         totals themselves (what the claims' quantities are functions of)."""
         s = self.sample
         return dict(totals, **self.bin_columns(totals),
                     **modes.layer_columns(totals, s, self.rules), **modes.share_columns(totals, s))
 
     def _profiles(self) -> pd.DataFrame:
-        table = jackknife_table(self.bin_columns, self.sums, inflation=self.blocks.inflation)
+        table = jackknife_table(self.bin_columns, self.sums, inflation=self.batches.inflation)
         s = self.sample
         out = dict(y_over_d=s.grid.centres,
                    grains=self.sums["count"].sum(0) / self.sums["frames"].sum())
@@ -101,7 +101,7 @@ class Analysis:
 
     def _layers(self) -> pd.DataFrame:
         table = jackknife_table(lambda t: modes.layer_columns(t, self.sample, self.rules),
-                                self.sums, inflation=self.blocks.inflation)
+                                self.sums, inflation=self.batches.inflation)
         quantised = self.sample.grid.step / np.sqrt(6.0)  # two edges, each step / sqrt(12)
         rows = []
         for mode in modes.MODES:
@@ -133,7 +133,7 @@ class Analysis:
                     shields=self.sample.scene.fluid.shields,
                     **self.window.record(), n_frames=self.sample.n_frames,
                     frame_s=self.sample.frame_s, n_grains=self.sample.n_grains,
-                    bin_width_d=self.sample.grid.step, blocks=self.blocks.record(),
+                    bin_width_d=self.sample.grid.step, blocks=self.batches.record(),
                     transport_blocks={k: self.transport[k] for k in
                                       ("block_s", "n_blocks", "tau_int_s", "block_limited",
                                        "block_inflation", "stationary", "drift_z")},
@@ -194,7 +194,7 @@ def analyze_dir(run_dir, out=None, t_from: float | None = None, figures: bool = 
     verdicts = analysis.claims["verdict"].value_counts()
     steady = ("steady" if t["stationary"] else
               f"NOT STATIONARY: halves differ by {t['drift_z']:.2g} errors")
-    print(f"t = {t['t_from']:g} .. {t['t_to']:g} s (blocks of {t['block_s']:.3g} s): "
+    print(f"t = {t['t_from']:g} .. {t['t_to']:g} s (batches of {t['block_s']:.3g} s): "
           f"q* = {t['q_star']:.4g} +- {t['q_star_err']:.2g} (flux), "
           f"{t['q_star_crossings']:.4g} +- {t['q_star_crossings_err']:.2g} (seam crossings); "
           f"{steady}")

@@ -2,8 +2,8 @@
 paper's Fig. 5), mean particle velocity beside the fluid's (Fig. 6), the mean and the
 standard deviation of the fluid force on a grain (Figs. 9, 10).
 
-Each profile is a function of per-block sums (`SUMS` names them), so its error is the
-jackknife over blocks (bedload.analysis.stats).
+Each profile is a function of per-batch sums (`SUMS` names them), so its error is the
+jackknife over batches (bedload.analysis.stats).
 
 - number_density: grain centres per unit area of the x-y plane, in 1/d^2, so that the
   sum of n * (bin height) * (domain width) over the bins, in d, is the number of loose
@@ -26,24 +26,24 @@ from ..flow import log_law
 from .sampling import Sample
 from .stats import ratio
 
-# the per-block sums each profile is a function of
+# the per-batch sums each profile is a function of
 FORCE_SUMS = ("fdx", "fdx2", "fdy", "fdy2")
 
 
-def block_series(sample: Sample):
-    """The per-frame series whose autocorrelation sets the blocks of the profiles: the
+def batch_series(sample: Sample):
+    """The per-frame series whose autocorrelation sets the batches of the profiles: the
     grains and their streamwise velocity in each bin."""
     return sample.sums(), sample.sums(sample.VX)
 
 
-def profile_sums(sample: Sample, blocks) -> dict:
-    sums = dict(frames=np.bincount(blocks.index(), minlength=blocks.n)[:, None] * 1.0,
-                count=sample.sums(blocks=blocks), area=sample.area_sums(blocks=blocks),
-                vx=sample.sums(sample.VX, blocks=blocks))
+def profile_sums(sample: Sample, batches) -> dict:
+    sums = dict(frames=np.bincount(batches.index(), minlength=batches.n)[:, None] * 1.0,
+                count=sample.sums(batches=batches), area=sample.area_sums(batches=batches),
+                vx=sample.sums(sample.VX, batches=batches))
     if sample.FDX is not None:
         for name, force in (("fdx", sample.FDX), ("fdy", sample.FDY)):
-            sums[name] = sample.sums(force, blocks=blocks)
-            sums[name + "2"] = sample.sums(force**2, blocks=blocks)
+            sums[name] = sample.sums(force, batches=batches)
+            sums[name + "2"] = sample.sums(force**2, batches=batches)
     return sums
 
 

@@ -2,10 +2,10 @@
 each registered by `quantity` with its unit, and its docstring as its definition, and
 measured on an analysis by `measure`.
 
-Every quantity is a function of the analysis' per-block sums, so its error is the
-jackknife over blocks; an elevation read off the bins adds the bin's quantisation
+Every quantity is a function of the analysis' per-batch sums, so its error is the
+jackknife over batches; an elevation read off the bins adds the bin's quantisation
 (step / sqrt(12)) in quadrature, except a thickness that is exactly zero because no bin
-met its condition in any block (no edge was read).
+met its condition in any batch (no edge was read).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ class Quantity:
     definition: str
     func: object
     elevation: bool | str = False  # read off the bins ("layer": the layer-spacing grid)
-    direct: bool = False  # measured from the analysis itself, not from block sums
+    direct: bool = False  # measured from the analysis itself, not from batch sums
     exact_zero: bool = False  # a thickness: 0 means no bin met the condition
     starts: bool = False  # needs the contact starts of every step (Fig. 11)
 
@@ -202,22 +202,22 @@ def max_height(a, measured):
     return float(a.sample.Y.max()), np.nan
 
 
-def snapshot_sums(sample, blocks) -> dict:
-    """Per block: the frames whose highest loose grain centre is above SNAPSHOT_TOP."""
-    from .stats import block_sums
-    return dict(top_above=block_sums(sample.Y.max(axis=0) > SNAPSHOT_TOP, blocks))
+def snapshot_sums(sample, batches) -> dict:
+    """Per batch: the frames whose highest loose grain centre is above SNAPSHOT_TOP."""
+    from .stats import batch_sums
+    return dict(top_above=batch_sums(sample.Y.max(axis=0) > SNAPSHOT_TOP, batches))
 
 
 @quantity("y/d", direct=True)
 def snapshot_top_median(a, measured):
     """Median over the window's frames of the highest loose grain centre in the frame
-    (the snapshot statistic of Fig. 2); its error is the spread of the blocks' medians
-    over sqrt(blocks)."""
+    (the snapshot statistic of Fig. 2); its error is the spread of the batches' medians
+    over sqrt(batches)."""
     top = a.sample.Y.max(axis=0)
-    index = a.blocks.index()
-    per_block = np.array([np.median(top[index == b]) for b in range(a.blocks.n)])
-    err = per_block.std(ddof=1) / math.sqrt(per_block.size) if per_block.size > 1 else np.nan
-    return float(np.median(top)), float(err * a.blocks.inflation)
+    index = a.batches.index()
+    per_batch = np.array([np.median(top[index == b]) for b in range(a.batches.n)])
+    err = per_batch.std(ddof=1) / math.sqrt(per_batch.size) if per_batch.size > 1 else np.nan
+    return float(np.median(top)), float(err * a.batches.inflation)
 
 
 @quantity("1")
@@ -284,11 +284,11 @@ def share_saltation(c, a):
     return float(c["share_saltation"])
 
 
-def exchange_sums(sample, trajectories, blocks) -> dict:
-    """Per block: the exchanges (`exchange_rate`) that begin in it, counted at the frame
+def exchange_sums(sample, trajectories, batches) -> dict:
+    """Per batch: the exchanges (`exchange_rate`) that begin in it, counted at the frame
     the grain stops."""
     from .modes import RESTING
-    from .stats import block_sums
+    from .stats import batch_sums
     rest_frames = max(1, int(round(EXCHANGE_REST_S / sample.frame_s)))
     mode = trajectories.step_mode
     events = np.zeros(sample.n_frames)
@@ -305,7 +305,7 @@ def exchange_sums(sample, trajectories, blocks) -> dict:
                     sample.Y[g, last_rest_end:k0].max() >= EXCHANGE_FROM:
                 events[k0] += 1.0
             last_rest_end = k1
-    return dict(exchanges=block_sums(events, blocks))
+    return dict(exchanges=batch_sums(events, batches))
 
 
 @quantity("1/s")
@@ -499,7 +499,7 @@ def measure(analysis) -> pd.DataFrame:
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.array([_safe(QUANTITIES[k].func, columns, analysis) for k in names])
 
-    est, err = jackknife(all_quantities, analysis.sums, inflation=analysis.blocks.inflation)
+    est, err = jackknife(all_quantities, analysis.sums, inflation=analysis.batches.inflation)
     measured = {}
     for k, v, e in zip(names, est, err):
         q = QUANTITIES[k]

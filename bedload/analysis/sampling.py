@@ -113,34 +113,34 @@ class Sample:
     def n_frames(self) -> int:
         return self.t.size
 
-    def sums(self, values=1.0, bins=None, grid: Grid | None = None, blocks=None):
+    def sums(self, values=1.0, bins=None, grid: Grid | None = None, batches=None):
         """Sum of `values` (grain x frame, or a scalar) per bin and per frame — an array
-        (frames, bins) — or, given `blocks` (bedload.analysis.stats.Blocks), per block:
-        (blocks, bins)."""
+        (frames, bins) — or, given `batches` (bedload.analysis.stats.Batches), per batch:
+        (batches, bins)."""
         grid = grid or self.grid
         bins = self.bins if bins is None else bins
-        rows = np.arange(self.n_frames) if blocks is None else blocks.index()
-        n_rows = self.n_frames if blocks is None else blocks.n
+        rows = np.arange(self.n_frames) if batches is None else batches.index()
+        n_rows = self.n_frames if batches is None else batches.n
         cell = rows[None, :] * grid.n + bins
         weights = np.broadcast_to(np.asarray(values, dtype=float), cell.shape)
         return np.bincount(cell.ravel(), weights=weights.ravel(),
                            minlength=n_rows * grid.n).reshape(n_rows, grid.n)
 
-    def step_sums(self, values=1.0, blocks=None):
+    def step_sums(self, values=1.0, batches=None):
         """As sums for steps: values[:, k] belongs to the step k-1 -> k and is binned at
         its midpoint; frame 0 of the window has no step and adds nothing."""
         values = np.broadcast_to(np.asarray(values, dtype=float), self.Y.shape).copy()
         values[:, 0] = 0.0
-        return self.sums(values, self.step_bins, blocks=blocks)
+        return self.sums(values, self.step_bins, batches=batches)
 
-    def area_sums(self, grid: Grid | None = None, blocks=None):
+    def area_sums(self, grid: Grid | None = None, batches=None):
         """Area (d^2) of the grains' disks in each bin, summed as `sums` does: each disk
         of diameter 1 is cut exactly by the bin edges, so a bin's solid area fraction
         needs no assumption about where in the bin a centre sits."""
         grid = grid or self.grid
         out = 0.0
         for part, k in disk_parts(self.Y, grid):
-            out = out + self.sums(part, k, grid, blocks)
+            out = out + self.sums(part, k, grid, batches)
         return out
 
 

@@ -1,24 +1,24 @@
-"""Statistical errors of time averages: block averaging with the block length chosen from
-the data's autocorrelation, and the jackknife over blocks for any function of sums.
+"""Statistical errors of time averages: batch averaging with the batch length chosen from
+the data's autocorrelation, and the jackknife over batches for any function of sums.
 
 A saved frame of a sheared bed is correlated with the next ones, so the spread of the
-frames says nothing about the error of their mean. The frames are grouped into blocks
+frames says nothing about the error of their mean. The frames are grouped into batches
 much longer than the integrated autocorrelation time tau_int of the series (Sokal's
-automatic window), so that block means are nearly independent; every estimate of the
-analysis is a function of per-block sums (a count, a sum of velocities, ...), and its
-error is the delete-one-block jackknife of that function. For a plain mean this is the
-familiar standard error of the block means; for ratios (a mean velocity = sum of
+automatic window), so that batch means are nearly independent; every estimate of the
+analysis is a function of per-batch sums (a count, a sum of velocities, ...), and its
+error is the delete-one-batch jackknife of that function. For a plain mean this is the
+familiar standard error of the batch means; for ratios (a mean velocity = sum of
 velocities / count), standard deviations and thresholds it propagates the error without
 a formula per quantity.
 
-The block rule: blocks span BLOCK_PER_TAU tau_int where the window holds MIN_BLOCKS of
-them; otherwise the window is cut into MIN_BLOCKS blocks (a jackknife over fewer blocks
-has an error of its own of 1/sqrt(2 (n - 1)), a third at five). Block means of a series
+The batch rule: batches span BATCH_PER_TAU tau_int where the window holds MIN_BATCHES of
+them; otherwise the window is cut into MIN_BATCHES batches (a jackknife over fewer batches
+has an error of its own of 1/sqrt(2 (n - 1)), a third at five). Batch means of a series
 correlated over tau_int spread less than independent ones would: for an exponential
 autocorrelation their variance is R = 1 - x (1 - exp(-1/x)) times the one an
-independent block would have, x = tau_int / block length, so every block error is
-multiplied by 1/sqrt(R) (`Blocks.inflation`: 1.05 at ten tau_int, 1.65 at one). On AR(1)
-series whose window allows blocks of two tau_int only, the corrected error is 0.94 of the
+independent batch would have, x = tau_int / batch length, so every batch error is
+multiplied by 1/sqrt(R) (`Batches.inflation`: 1.05 at ten tau_int, 1.65 at one). On AR(1)
+series whose window allows batches of two tau_int only, the corrected error is 0.94 of the
 exact error of the mean, the uncorrected one 0.74 (rms over 100 series:
 `pytest -s tests/unit/test_analysis_stats.py -k shorter`).
 """
@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 
 SOKAL_WINDOW = 5.0  # 1: the sum of autocorrelations stops at the first lag M >= 5 tau(M)
-BLOCK_PER_TAU = 10.0  # 1: a block spans 10 tau_int where the window allows it
-MIN_BLOCKS = 10  # blocks at least; a longer correlation than T / (10 * 10) caps the block
-#                  (and `Blocks.inflation` corrects the error for the shorter block)
+BATCH_PER_TAU = 10.0  # 1: a batch spans 10 tau_int where the window allows it
+MIN_BATCHES = 10  # batches at least; a longer correlation than T / (10 * 10) caps the batch
+#                  (and `Batches.inflation` corrects the error for the shorter batch)
 
 
 def integrated_time(series: np.ndarray) -> np.ndarray:
@@ -63,11 +63,11 @@ def integrated_time(series: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Blocks:
-    """How the frames of a window are grouped: `n` blocks of about `length` frames.
+class Batches:
+    """How the frames of a window are grouped: `n` batches of about `length` frames.
     `tau_frames` is the largest integrated autocorrelation time of the series the length
-    was chosen from; `limited` is true where MIN_BLOCKS forced shorter blocks than
-    BLOCK_PER_TAU tau_int (the errors then rest on `inflation` more than by 5 %)."""
+    was chosen from; `limited` is true where MIN_BATCHES forced shorter batches than
+    BATCH_PER_TAU tau_int (the errors then rest on `inflation` more than by 5 %)."""
 
     n_frames: int
     length: int
@@ -82,13 +82,13 @@ class Blocks:
 
     @property
     def inflation(self) -> float:
-        """1/sqrt(R): the factor by which the spread of block means of a series with an
+        """1/sqrt(R): the factor by which the spread of batch means of a series with an
         exponential autocorrelation over tau_frames understates the error of the mean."""
         x = self.tau_frames / max(self.length, 1)
         return 1.0 / math.sqrt(1.0 - x * -math.expm1(-1.0 / x)) if x > 0 else 1.0
 
     def index(self) -> np.ndarray:
-        """Block of each frame: nearly equal blocks covering every frame."""
+        """Batch of each frame: nearly equal batches covering every frame."""
         return (np.arange(self.n_frames) * self.n) // self.n_frames
 
     def record(self) -> dict:
@@ -97,36 +97,36 @@ class Blocks:
                     block_inflation=self.inflation)
 
 
-def choose_blocks(n_frames: int, frame_s: float, *series) -> Blocks:
-    """Blocks for a window of n_frames frames, from the autocorrelation of the given
+def choose_batches(n_frames: int, frame_s: float, *series) -> Batches:
+    """Batches for a window of n_frames frames, from the autocorrelation of the given
     per-frame series (each samples x columns; columns that never vary are ignored)."""
     taus = [integrated_time(s) for s in series if np.size(s)]
     tau = max((float(t.max()) for t in taus if t.size), default=0.5)
     if n_frames < 2:
-        return Blocks(n_frames, max(n_frames, 1), 1, tau, True, frame_s)
-    wanted = max(1, math.ceil(BLOCK_PER_TAU * tau))
-    most = max(1, n_frames // MIN_BLOCKS)
+        return Batches(n_frames, max(n_frames, 1), 1, tau, True, frame_s)
+    wanted = max(1, math.ceil(BATCH_PER_TAU * tau))
+    most = max(1, n_frames // MIN_BATCHES)
     length = min(wanted, most)
     n = max(2, n_frames // length)
-    return Blocks(n_frames, n_frames // n, n, tau, wanted > most, frame_s)
+    return Batches(n_frames, n_frames // n, n, tau, wanted > most, frame_s)
 
 
-def block_sums(values: np.ndarray, blocks: Blocks) -> np.ndarray:
-    """Per-block sums of a per-frame array (frames along axis 0)."""
+def batch_sums(values: np.ndarray, batches: Batches) -> np.ndarray:
+    """Per-batch sums of a per-frame array (frames along axis 0)."""
     values = np.asarray(values, dtype=float)
-    out = np.zeros((blocks.n, *values.shape[1:]))
-    np.add.at(out, blocks.index(), values)
+    out = np.zeros((batches.n, *values.shape[1:]))
+    np.add.at(out, batches.index(), values)
     return out
 
 
 def jackknife(func, sums: dict, *args, inflation: float = 1.0):
     """Estimate and error of func(totals, *args), where totals maps each name of `sums`
-    (arrays of per-block sums, blocks along axis 0) to its sum over all blocks. The
-    error is the delete-one-block jackknife. An entry gets a NaN error where some
-    leave-one-out value is not finite: then one block holds all of that entry's data
+    (arrays of per-batch sums, batches along axis 0) to its sum over all batches. The
+    error is the delete-one-batch jackknife. An entry gets a NaN error where some
+    leave-one-out value is not finite: then one batch holds all of that entry's data
     (a bin high above the bed that one hop reached), the other leave-one-out values are
     the estimate itself, and their spread of zero (or round-off) is no error. The error
-    is multiplied by `inflation` (the blocks' Blocks.inflation). Returns (estimate,
+    is multiplied by `inflation` (the batches' Batches.inflation). Returns (estimate,
     error) as arrays of func's shape."""
     total = {k: v.sum(axis=0) for k, v in sums.items()}
     estimate = np.asarray(func(total, *args), dtype=float)

@@ -11,13 +11,13 @@ width of channel; the 2-D domain is W wide and one diameter deep.
   and uses positions only, not velocities.
 
 The two agree within their errors for any correct result; their errors come from the
-same blocks (bedload.analysis.stats), whose length follows the slower of the two series.
+same batches (bedload.analysis.stats), whose length follows the slower of the two series.
 q* of the window's first and second halves, and their difference in combined errors
 (`drift_z`), show a window that has not reached a steady state: the stationarity test
 passes (`stationary`) where |drift_z| <= DRIFT_LIMIT. Each half's error comes from its
-own five or more blocks (a t-distribution of four degrees of freedom or more), so a
+own five or more batches (a t-distribution of four degrees of freedom or more), so a
 steady window fails the test about once in 25 windows at most. The halves' errors are
-corrected for short blocks (bedload.analysis.stats) with the autocorrelation time of
+corrected for short batches (bedload.analysis.stats) with the autocorrelation time of
 the flux less its straight-line fit: a drift itself looks like a long correlation, and
 would otherwise inflate the errors that are to detect it.
 """
@@ -31,7 +31,7 @@ import numpy as np
 
 from ..constants import A3
 from .sampling import Sample
-from .stats import block_sums, choose_blocks, integrated_time, jackknife, ratio
+from .stats import batch_sums, choose_batches, integrated_time, jackknife, ratio
 
 DRIFT_LIMIT = 3.0  # combined errors: a larger difference of the halves is a drift
 
@@ -67,23 +67,23 @@ def _detrended(series: np.ndarray) -> np.ndarray:
 
 def transport(sample: Sample) -> dict:
     """transport.json's record: q* by both methods with their errors, the window and the
-    blocks."""
+    batches."""
     flux = flux_series(sample)
     crossings = crossing_series(sample)
-    blocks = choose_blocks(sample.n_frames, sample.frame_s, flux, crossings)
+    batches = choose_batches(sample.n_frames, sample.frame_s, flux, crossings)
     steps = np.ones(sample.n_frames)
     steps[0] = 0.0
-    sums = dict(flux=block_sums(flux, blocks), frames=block_sums(np.ones_like(flux), blocks),
-                crossings=block_sums(crossings, blocks), steps=block_sums(steps, blocks))
+    sums = dict(flux=batch_sums(flux, batches), frames=batch_sums(np.ones_like(flux), batches),
+                crossings=batch_sums(crossings, batches), steps=batch_sums(steps, batches))
     per_crossing = A3 * sample.d**2 / sample.frame_s / q_scale(sample)
     mean = lambda s: ratio(s["flux"], s["frames"])  # noqa: E731
-    grow = blocks.inflation
+    grow = batches.inflation
     q, q_err = jackknife(mean, sums, inflation=grow)
     qc, qc_err = jackknife(lambda s: per_crossing * ratio(s["crossings"], s["steps"]), sums,
                            inflation=grow)
     # a window that is not yet stationary shows as a difference of its two halves
-    half = blocks.n // 2
-    steady_grow = replace(blocks, tau_frames=float(max(
+    half = batches.n // 2
+    steady_grow = replace(batches, tau_frames=float(max(
         integrated_time(_detrended(flux))[0], integrated_time(_detrended(crossings))[0]))
                           ).inflation
     (q1, e1), (q2, e2) = (jackknife(mean, {k: v[part] for k, v in sums.items()},
@@ -98,4 +98,4 @@ def transport(sample: Sample) -> dict:
                 q_star_second_half=float(q2), q_star_second_half_err=float(e2),
                 drift_z=float(drift), stationary=stationary, drift_limit=DRIFT_LIMIT,
                 shields=sample.scene.fluid.shields,
-                **sample.window.record(), n_frames=sample.n_frames, **blocks.record())
+                **sample.window.record(), n_frames=sample.n_frames, **batches.record())

@@ -6,7 +6,7 @@ It lives beside the suites because it judges as the sheared suite does
 (bedload.crosscheck.sheared), with the same tolerances and the same `judge`:
 
 - q* by the flux and by the seam crossings agree where |q - q_ref| is within K = 3
-  combined errors (each a block-averaged jackknife error; tolerance sheared.q_star) plus
+  combined errors (each a batch-averaged jackknife error; tolerance sheared.q_star) plus
   the bounds of the rows of the engines' equivalence tables that are not exact for the
   scene and differ between the two codes, each bound a fraction of q*;
 - the profiles n(y), u_p(y), the mean and spread of the drag (Figs. 5, 6, 9, 10) and,
@@ -283,9 +283,9 @@ def _transport(run, ref, tol, table, fractions, base) -> list:
 
 
 def sampled(analysis: Analysis) -> pd.DataFrame:
-    """The profile bins that every block of the analysis saw a grain in. A bin only some
-    blocks saw (the top of the flow, reached now and then) has an error from the spread
-    of a handful of block values, too few to trust: there two samples of one law differ
+    """The profile bins that every batch of the analysis saw a grain in. A bin only some
+    batches saw (the top of the flow, reached now and then) has an error from the spread
+    of a handful of batch values, too few to trust: there two samples of one law differ
     by many such errors (9 at y/d = 19 in two seeds of a 3-layer bed)."""
     seen = (analysis.sums["count"] > 0).all(axis=0)
     return analysis.profiles[seen].reset_index(drop=True)

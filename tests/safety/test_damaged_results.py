@@ -158,7 +158,7 @@ def test_a_damaged_run_directory_is_one_line_naming_the_file(finished, tmp_path,
 
 
 def test_analyze_of_a_run_without_a_flow_is_one_line(stopped, tmp_path):
-    """`analyze` of a collision_pair run (no fluid) died on a NaN in choose_blocks."""
+    """`analyze` of a collision_pair run (no fluid) died on a NaN in choose_batches."""
     out = _copy(stopped, tmp_path)
     line = one_line_error(cli("analyze", out, "--no-figures"))
     assert "without a sheared flow" in line

@@ -1,10 +1,10 @@
-"""Block averaging: the autocorrelation time and the error of a mean of a correlated
+"""Batch averaging: the autocorrelation time and the error of a mean of a correlated
 series against the exact values of an AR(1) process, and its fall as 1/sqrt(T)."""
 
 import numpy as np
 import pytest
 
-from bedload.analysis.stats import (BLOCK_PER_TAU, block_sums, choose_blocks,
+from bedload.analysis.stats import (BATCH_PER_TAU, batch_sums, choose_batches,
                                     integrated_time, jackknife, ratio)
 
 PHI = 0.9  # x_k = PHI x_{k-1} + noise: tau_int = (1 + PHI) / (2 (1 - PHI)) = 9.5 samples
@@ -20,9 +20,9 @@ def ar1(n, rng, phi=PHI):
 
 
 def mean_error(x):
-    blocks = choose_blocks(x.size, 1.0, x)
-    sums = dict(x=block_sums(x, blocks), n=block_sums(np.ones_like(x), blocks))
-    return jackknife(lambda s: ratio(s["x"], s["n"]), sums)[1], blocks
+    batches = choose_batches(x.size, 1.0, x)
+    sums = dict(x=batch_sums(x, batches), n=batch_sums(np.ones_like(x), batches))
+    return jackknife(lambda s: ratio(s["x"], s["n"]), sums)[1], batches
 
 
 def test_integrated_time_of_ar1():
@@ -32,13 +32,13 @@ def test_integrated_time_of_ar1():
     assert integrated_time(np.full(100, 3.0))[0] == 0.5
 
 
-def test_block_error_is_the_exact_error_and_falls_as_one_over_root_t():
+def test_batch_error_is_the_exact_error_and_falls_as_one_over_root_t():
     rng = np.random.default_rng(2)
     variance = 1.0 / (1 - PHI**2)
     short, long = [], []
     for _ in range(8):
-        err, blocks = mean_error(ar1(20000, rng))
-        assert blocks.length >= BLOCK_PER_TAU * 8 and not blocks.limited
+        err, batches = mean_error(ar1(20000, rng))
+        assert batches.length >= BATCH_PER_TAU * 8 and not batches.limited
         short.append(float(err))
         long.append(float(mean_error(ar1(80000, rng))[0]))
     exact = np.sqrt(variance * 2 * 9.5 / 20000)  # var of the mean: 2 tau_int var / N
@@ -46,9 +46,9 @@ def test_block_error_is_the_exact_error_and_falls_as_one_over_root_t():
     assert np.mean(short) / np.mean(long) == pytest.approx(2.0, rel=0.15)
 
 
-def test_few_frames_cap_the_block_length():
-    blocks = choose_blocks(50, 1e-3, ar1(50, np.random.default_rng(3)))
-    assert blocks.n >= 10 and blocks.limited
+def test_few_frames_cap_the_batch_length():
+    batches = choose_batches(50, 1e-3, ar1(50, np.random.default_rng(3)))
+    assert batches.n >= 10 and batches.limited
 
 
 def test_jackknife_of_a_ratio_matches_the_delta_method():
@@ -60,14 +60,14 @@ def test_jackknife_of_a_ratio_matches_the_delta_method():
     assert np.allclose(est, r) and np.allclose(err, delta, rtol=0.1)
 
 
-def test_an_entry_one_block_holds_has_no_error():
-    """A bin that grains reached in one block only: its leave-one-out values are the
+def test_an_entry_one_batch_holds_has_no_error():
+    """A bin that grains reached in one batch only: its leave-one-out values are the
     estimate itself (or undefined), so its error is NaN, not zero; a bin reached in two
-    blocks has a finite error."""
+    batches has a finite error."""
     rng = np.random.default_rng(5)
     num = np.zeros((10, 3))
     den = np.zeros((10, 3))
-    num[4, 0], den[4, 0] = 15.0 * 3, 3.0  # one hop, three frames, in block 4
+    num[4, 0], den[4, 0] = 15.0 * 3, 3.0  # one hop, three frames, in batch 4
     num[[2, 7], 1], den[[2, 7], 1] = [10.0, 30.0], [1.0, 2.0]
     num[:, 2], den[:, 2] = rng.normal(5.0, 1.0, 10), 1.0
     est, err = jackknife(lambda s: ratio(s["a"], s["b"]), dict(a=num, b=den))
@@ -82,27 +82,27 @@ def exact_error_of_mean(n, phi=PHI):
     return np.sqrt((1 + 2 * np.sum((1 - k / n) * phi**k)) / (n * (1 - phi**2)))
 
 
-def test_blocks_shorter_than_the_correlation_are_corrected():
-    """phi = 0.99 (tau_int = 99.5 samples) in 2000 samples: the ten blocks are two tau_int
+def test_batches_shorter_than_the_correlation_are_corrected():
+    """phi = 0.99 (tau_int = 99.5 samples) in 2000 samples: the ten batches are two tau_int
     long, and their spread is a quarter below the exact error of the mean; the correction
-    for short blocks brings it within 12 % (the error without it, the mutant, fails the
+    for short batches brings it within 12 % (the error without it, the mutant, fails the
     first assert)."""
     rng = np.random.default_rng(6)
     corrected, plain, grown = [], [], []
     for _ in range(100):
         x = ar1(2000, rng, phi=0.99)
-        blocks = choose_blocks(x.size, 1.0, x)
-        sums = dict(x=block_sums(x, blocks), n=block_sums(np.ones_like(x), blocks))
+        batches = choose_batches(x.size, 1.0, x)
+        sums = dict(x=batch_sums(x, batches), n=batch_sums(np.ones_like(x), batches))
         mean = lambda s: ratio(s["x"], s["n"])  # noqa: E731
-        assert blocks.limited
-        grown.append(blocks.inflation)
-        corrected.append(float(jackknife(mean, sums, inflation=blocks.inflation)[1]))
+        assert batches.limited
+        grown.append(batches.inflation)
+        corrected.append(float(jackknife(mean, sums, inflation=batches.inflation)[1]))
         plain.append(float(jackknife(mean, sums)[1]))
     exact = exact_error_of_mean(2000, 0.99)
     rms = [np.sqrt(np.mean(np.square(e))) / exact for e in (corrected, plain)]
-    print(f"\n[short blocks] rms error / exact: corrected {rms[0]:.3f}, plain {rms[1]:.3f}, "
+    print(f"\n[short batches] rms error / exact: corrected {rms[0]:.3f}, plain {rms[1]:.3f}, "
           f"mean inflation {np.mean(grown):.3f}")
     assert rms[0] == pytest.approx(1.0, abs=0.12)
     assert rms[1] < 0.8
     assert np.mean(grown) > 1.15
-    assert choose_blocks(20000, 1.0, ar1(20000, rng)).inflation == pytest.approx(1.05, abs=0.01)
+    assert choose_batches(20000, 1.0, ar1(20000, rng)).inflation == pytest.approx(1.05, abs=0.01)

@@ -2,7 +2,7 @@
 holds and one, differing in the one feature the claim reads, on which it must not.
 
 The beds are per-bin sums of a time window (what bedload.analysis.pipeline accumulates)
-built from profiles in y/d, split into two blocks that differ by a percent so that every
+built from profiles in y/d, split into two batches that differ by a percent so that every
 quantity has an error; they go through the real column functions, the real
 `quantities.measure` and `claims.evaluate`. A claim classed "built into the model" keeps
 that verdict on both beds, and its measured verdict follows the bed.
@@ -22,7 +22,7 @@ from bedload.analysis import claims, formulas, quantities
 from bedload.analysis.modes import MODES, ModeRules
 from bedload.analysis.pipeline import Analysis
 from bedload.analysis.sampling import Grid
-from bedload.analysis.stats import Blocks
+from bedload.analysis.stats import Batches
 from bedload.constants import HEX_LAYER
 
 GRID = Grid(-10.0, 0.5, 80)  # y/d -10 .. 30
@@ -31,7 +31,7 @@ WIDTH = 5.0  # d
 FRAMES = 1000
 FRAME_S = 1e-3
 PACKED = math.pi / (2 * math.sqrt(3))  # solid fraction of a hexagonal packing
-JITTER = 0.01  # the two blocks differ by this share of each sum, alternating by bin
+JITTER = 0.01  # the two batches differ by this share of each sum, alternating by bin
 
 
 @dataclass(frozen=True)
@@ -126,7 +126,7 @@ def window_sums(b: Bed) -> dict:
 
 
 def analysis_of(b: Bed) -> Analysis:
-    """An Analysis standing on the constructed sums: two blocks that differ by JITTER."""
+    """An Analysis standing on the constructed sums: two batches that differ by JITTER."""
     a = object.__new__(Analysis)
     a.rules = ModeRules()
     tops = b.snapshot_top + np.linspace(-2.0, 2.0, FRAMES)
@@ -137,7 +137,7 @@ def analysis_of(b: Bed) -> Analysis:
     y = GRID.centres
     a.fluid_U = np.where(y > a.y_zero, 2.5 * np.log(np.maximum(30.0 * y, 1.0)), 0.0)
     a.layer_grid = LAYER
-    a.blocks = Blocks(FRAMES, FRAMES // 2, 2, 0.5, False, FRAME_S)
+    a.batches = Batches(FRAMES, FRAMES // 2, 2, 0.5, False, FRAME_S)
     a.transport = dict(q_star=b.q_star, q_star_err=b.q_star_err)
     a.collision_method = b.method
     a.sums = {}

@@ -14,10 +14,10 @@ from bedload.sweep import ONE_SEED, aggregate
 from support.synthetic import D, scene, times, tracks, write_result
 
 
-def test_the_error_of_a_seed_mean_is_the_larger_of_blocks_and_spread():
-    """Seeds 1.0, 2.0, 3.0 with block errors 0.1: the spread over sqrt(3) (0.577) is the
+def test_the_error_of_a_seed_mean_is_the_larger_of_batches_and_spread():
+    """Seeds 1.0, 2.0, 3.0 with batch errors 0.1: the spread over sqrt(3) (0.577) is the
     error, not sqrt(3 x 0.01) / 3 = 0.058 (the propagated error alone, the mutant);
-    seeds that agree keep their block error; one seed keeps its own."""
+    seeds that agree keep their batch error; one seed keeps its own."""
     mean, err, sd = seed_mean([1.0, 2.0, 3.0], [0.1, 0.1, 0.1])
     assert (mean, sd) == (2.0, 1.0) and err == pytest.approx(1.0 / np.sqrt(3))
     assert seed_mean([2.0, 2.01, 1.99], [0.1, 0.1, 0.1])[1] == pytest.approx(0.1 / np.sqrt(3))

@@ -213,7 +213,7 @@ def _statistical(inputs) -> list:
         case = case_of(run.scene)
         for ax, (x, y) in zip(axes, ((0, 2), (1, 2), (0, 3))):
             shown_points = [(p[x], p[y]) for p in points if p[x] > 0 and p[y] > 0]
-            if shown_points:  # a log axis shows no zero (a bin every block saw alike)
+            if shown_points:  # a log axis shows no zero (a bin every batch saw alike)
                 ax.loglog(*zip(*shown_points), ms=5, lw=0.7, marker=style(run.code)["marker"],
                           color=f"C{cases.index(case) % 10}", label=f"{case}, {run.code}")
         for span, wall, err, profile_err, a in points:
