@@ -28,7 +28,7 @@ compared there. Definitions (docs/measured.md says each again, with its reason):
 - the bed-load layer: the data's [z_s, z_t]; the RMS differences of phi and u_p (run -
   data) are over the data points inside it (u_p's over those where the run has grains:
   `rms_u_p_points` counts them).
-- errors of the run's profiles: the jackknife over time blocks, the blocks chosen from
+- errors of the run's profiles: the jackknife over time batches, the batches chosen from
   the autocorrelation of the 2-D profiles' series (bedload.analysis.stats, profiles).
 """
 
@@ -46,7 +46,7 @@ from ..errors import AnalysisError
 from ..results import Result, atomic_write, atomic_write_json
 from . import profiles
 from .sampling import Sample
-from .stats import choose_blocks, jackknife_table
+from .stats import choose_batches, jackknife_table
 from .window import window as make_window
 
 COLUMNS = ("z_over_d", "phi", "u_p_m_per_s")
@@ -196,19 +196,19 @@ def compare(result: Result, data: Data, channel_width: float = CHANNEL_WIDTH,
         raise AnalysisError(f"--channel-width {channel_width:g} m is narrower than the "
                             f"grains (d = {d:g} m)")
     y_origin = (result.meta.get("y_origin") or 0.0) / d
-    blocks = choose_blocks(sample.n_frames, sample.frame_s, *profiles.block_series(sample))
+    batches = choose_batches(sample.n_frames, sample.frame_s, *profiles.batch_series(sample))
     edges = data.edges
     n = edges.size - 1
-    rows = blocks.index()
+    rows = batches.index()
 
-    def per_block(values, heights):
-        """Per-block sums of values x (slice volume) in each slab, (blocks, slabs)."""
-        out = np.zeros(blocks.n * n)
+    def per_batch(values, heights):
+        """Per-batch sums of values x (slice volume) in each slab, (batches, slabs)."""
+        out = np.zeros(batches.n * n)
         for part, k in sphere_parts(heights, edges):
             w = np.broadcast_to(np.asarray(values, float), part.shape) * part
             out += np.bincount((rows[None, :] * n + k).ravel(), weights=w.ravel(),
-                               minlength=blocks.n * n)
-        return out.reshape(blocks.n, n)
+                               minlength=batches.n * n)
+        return out.reshape(batches.n, n)
 
     z_loose = sample.Y + y_origin  # (grain, frame), d above the channel bottom
     f = result.frames
@@ -217,12 +217,12 @@ def compare(result: Result, data: Data, channel_width: float = CHANNEL_WIDTH,
     fixed_volume = np.zeros(n)
     for part, k in sphere_parts(z_fixed, edges):
         fixed_volume += np.bincount(k, weights=part, minlength=n)
-    frames = np.bincount(rows, minlength=blocks.n)[:, None] * 1.0
+    frames = np.bincount(rows, minlength=batches.n)[:, None] * 1.0
     sums = dict(frames=frames,
-                volume=per_block(1.0, z_loose) + frames * fixed_volume[None, :],
-                flux=per_block(sample.VX, z_loose),
+                volume=per_batch(1.0, z_loose) + frames * fixed_volume[None, :],
+                flux=per_batch(sample.VX, z_loose),
                 flux_all=np.bincount(rows, weights=sample.VX.sum(axis=0),
-                                     minlength=blocks.n)[:, None] * 1.0)
+                                     minlength=batches.n)[:, None] * 1.0)
     slab = sample.width_d * (channel_width / d) * np.diff(edges)  # d^3: L W dz
     s = scene.specific_gravity
     g = scene.run.gravity
@@ -248,8 +248,8 @@ def compare(result: Result, data: Data, channel_width: float = CHANNEL_WIDTH,
         c = columns(t)
         return dict(q_star=c["q_star"], q_star_all=c["q_star_all"])
 
-    est = dict(jackknife_table(profile, sums, inflation=blocks.inflation),
-               **jackknife_table(fluxes, sums, inflation=blocks.inflation))
+    est = dict(jackknife_table(profile, sums, inflation=batches.inflation),
+               **jackknife_table(fluxes, sums, inflation=batches.inflation))
     phi, phi_err = est["phi"]
     u_p, u_p_err = est["u_p"]
     table = pd.DataFrame(dict(z_over_d=data.z, z_lo_over_d=edges[:-1], z_hi_over_d=edges[1:],
@@ -275,7 +275,7 @@ def compare(result: Result, data: Data, channel_width: float = CHANNEL_WIDTH,
 
     record = dict(
         run=str(result.dir), engine=result.meta.get("engine"), data=data.source,
-        **win.record(), n_frames=sample.n_frames, blocks=blocks.record(),
+        **win.record(), n_frames=sample.n_frames, blocks=batches.record(),
         run_diameter_m=d, run_specific_gravity=s, run_gravity=g, run_slope_rad=slope,
         run_slope_source=slope_source, channel_width_m=channel_width,
         channel_width_source="--channel-width (no scene key holds the channel width yet)",
