@@ -30,14 +30,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from ..constants import A3
-from .cache import lock_numba_cache
 from .fluid_column import (deposit, friction_velocity, max_cells, mixing_length,
                            momentum, reynolds_stress, sample, solid_fraction, step)
-
-lock_numba_cache()
+from .jit import kernel
 
 KAPPA_COLUMN = 0.4  # the mixing length's kappa (C4), as fluid_column's tests take it
 # the budget's entries (Pa s, per unit plan area of the column), accumulated over a run
@@ -47,7 +44,7 @@ BUDGET = ("drive", "wall", "grains", "change")
 DRIVE, WALL, GRAINS, CHANGE = range(len(BUDGET))
 
 
-@njit(cache=True)
+@kernel
 def begin(y, invm, vx, r, y_b, dz, width, thickness, u_star, phi_max, u, phi, eps, lm,
           stress, rho, ue, scale, impulse, v_start, y_start, w):
     """The start of an interval (module docstring, 1): phi, eps, lm of the column from the
@@ -71,7 +68,7 @@ def begin(y, invm, vx, r, y_b, dz, width, thickness, u_star, phi_max, u, phi, ep
             else 0.0
 
 
-@njit(cache=True)
+@kernel
 def end(invm, vx, r, y_b, dz, area, added, u, eps, lm, rho, dt, nu, tau_top, accel,
         impulse, v_start, y_start, cells, g, nu_t, w, budget, centroid):
     """The end of an interval (module docstring, 3): the grains' impulse deposited, one

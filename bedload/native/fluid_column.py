@@ -33,11 +33,9 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
 
-from .cache import lock_numba_cache
+from .jit import kernel
 
-lock_numba_cache()  # before any kernel of this module is compiled or loaded (cache.py)
 
 
 def max_cells(r: float, dz: float) -> int:
@@ -46,7 +44,7 @@ def max_cells(r: float, dz: float) -> int:
     return int(2.0 * r / dz) + 2
 
 
-@njit(cache=True)
+@kernel
 def _below(s, r, spheres):
     """The part of a grain of radius r below s (measured from its centre, clamped to
     [-r, r]): the disk's area, int_-r^s 2 sqrt(r^2 - t^2) dt, or the sphere's volume,
@@ -58,7 +56,7 @@ def _below(s, r, spheres):
     return r * r * (math.asin(a) + a * math.sqrt(1.0 - a * a) + 0.5 * math.pi)
 
 
-@njit(cache=True)
+@kernel
 def solid_fraction(y, r, y_b, dz, width, thickness, spheres, out):
     """The solid fraction of each cell from the grain centres y (all of radius r), into
     out (length n): with spheres, the volume of the spheres' slices in each cell over
@@ -78,7 +76,7 @@ def solid_fraction(y, r, y_b, dz, width, thickness, spheres, out):
         out[k] /= cell
 
 
-@njit(cache=True)
+@kernel
 def chord_weights(yc, r, y_b, dz, n, w):
     """The share of a disk (centre yc, radius r) in each cell it covers, weighted by the
     chord 2 sqrt(r^2 - (y - yc)^2): the fraction of its area in the cell. Fills w[0:m]
@@ -101,7 +99,7 @@ def chord_weights(yc, r, y_b, dz, n, w):
     return k0, m
 
 
-@njit(cache=True)
+@kernel
 def sample(yc, r, u, y_b, dz, w):
     """The fluid velocity a grain at yc samples: the cell velocities over its disk,
     weighted by chord length (`chord_weights`; w is work space)."""
@@ -112,7 +110,7 @@ def sample(yc, r, u, y_b, dz, w):
     return total
 
 
-@njit(cache=True)
+@kernel
 def deposit(yc, r, p, y_b, dz, w, out):
     """Adds a grain's streamwise impulse p (what the fluid gave it over the coupling
     interval, per unit plan area) to out, spread over the cells of its disk with the
@@ -122,7 +120,7 @@ def deposit(yc, r, p, y_b, dz, w, out):
         out[k0 + j] += w[j] * p
 
 
-@njit(cache=True)
+@kernel
 def mixing_length(phi, dz, kappa, phi_max, out):
     """The mixing length on the faces (out, length n + 1) after Li & Sawamoto (1995), (C4):
     l(y) = kappa int_y_b^y (phi_max - phi)/phi_max dy', with phi taken as phi_max in every
@@ -141,7 +139,7 @@ def mixing_length(phi, dz, kappa, phi_max, out):
         out[k + 1] = out[k] + kappa * damping * dz
 
 
-@njit(cache=True)
+@kernel
 def _conductances(u, eps, lm, dz, nu, g, nu_t):
     """g[j] = eps_j (nu + nu_t,j) / (distance between the velocities across face j), the
     stress (C2) over rho per velocity difference, for faces j = 0 .. n-1 (the top face's
@@ -155,7 +153,7 @@ def _conductances(u, eps, lm, dz, nu, g, nu_t):
         g[j] = 0.5 * (eps[j - 1] + eps[j]) * (nu + nu_t[j]) / dz
 
 
-@njit(cache=True)
+@kernel
 def _tridiagonal(lower, diag, upper, rhs, x):
     """Thomas' algorithm for lower[k] x[k-1] + diag[k] x[k] + upper[k] x[k+1] = rhs[k];
     no pivoting: the column's matrix is diagonally dominant (eps dz > 0 on the
@@ -172,7 +170,7 @@ def _tridiagonal(lower, diag, upper, rhs, x):
         x[k] = rhs[k] - upper[k] * x[k + 1]
 
 
-@njit(cache=True)
+@kernel
 def step(u, eps, lm, impulse, dz, dt, nu, rho, tau_top, accel, iterations, g, nu_t):
     """One backward-Euler step of dt of the column (C1), u updated in place; returns the
     stress the wall takes from the fluid at the new velocity (Pa).
@@ -207,7 +205,7 @@ def step(u, eps, lm, impulse, dz, dt, nu, rho, tau_top, accel, iterations, g, nu
     return rho * g[0] * u[0]
 
 
-@njit(cache=True)
+@kernel
 def momentum(u, eps, dz, rho):
     """The column's streamwise momentum per unit plan area, sum rho eps_k u_k dz (Pa s)."""
     total = 0.0
@@ -216,7 +214,7 @@ def momentum(u, eps, dz, rho):
     return total
 
 
-@njit(cache=True)
+@kernel
 def reynolds_stress(u, eps, lm, dz, rho, out):
     """The turbulent shear stress R_xz = rho eps nu_t du/dy on the faces (out, length
     n + 1; zero on the wall and the top face), from u as it is."""
@@ -228,7 +226,7 @@ def reynolds_stress(u, eps, lm, dz, rho, out):
         out[j] = rho * 0.5 * (eps[j - 1] + eps[j]) * lm[j] * lm[j] * abs(dudy) * dudy
 
 
-@njit(cache=True)
+@kernel
 def friction_velocity(yc, y_b, dz, stress, rho):
     """The local sqrt(R_xz / rho) at yc from `reynolds_stress` on the faces, linearly
     interpolated (zero where R_xz <= 0): the velocity scale that replaces u* in Nezu's
@@ -241,7 +239,7 @@ def friction_velocity(yc, y_b, dz, stress, rho):
     return math.sqrt(value / rho) if value > 0.0 else 0.0
 
 
-@njit(cache=True)
+@kernel
 def drag_centroid(y, fx):
     """Jackson's (1981) flow origin (C5): the centroid of the streamwise fluid force on
     the grains, sum y_i f_i / sum f_i, from their centres y and forces (or impulses

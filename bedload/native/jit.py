@@ -15,6 +15,12 @@ import types
 
 import numba
 
+from .cache import lock_numba_cache
+
+# every module of kernels imports this one before its first kernel: the cache is locked
+# against processes that compile at the same time before any kernel is compiled or loaded
+lock_numba_cache()
+
 FLAGS = dict(cache=True)
 # the stepping loops: a division by zero gives inf or NaN instead of raising, which
 # would cost a test per division; the NaN bound of the grain pass catches what follows

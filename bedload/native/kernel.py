@@ -45,13 +45,11 @@ import numpy as np
 from numba import prange
 
 from ..flow import GAMMA, RENEWAL, ROOT_1MG2, SU_PHI, SV_PHI, U_E
-from .cache import lock_numba_cache
 from .jit import inline, kernel, stepping, stepping_parallel, twin
 from .neighbours import build_pairs
 from .rng import normal_pair
 from .structures import Work
 
-lock_numba_cache()  # before any kernel of this module is compiled or loaded (cache.py)
 
 OK, NAN, OVERLAP, SPEED, LEFT, ENERGY = 0, 1, 2, 3, 4, 5
 # a contact step's flags (Work.cross_flags): in contact, an impact begins; and where the

@@ -12,11 +12,9 @@ listed pair at every step, half the bytes of 64-bit ones (2^31 grains would take
 
 import numpy as np
 
-from .cache import lock_numba_cache
 from .jit import kernel
 from .structures import Pairs
 
-lock_numba_cache()  # before any kernel of this module is compiled or loaded (cache.py)
 
 PAIR_INDEX = np.int32  # the grains of a pair (i, j)
 

@@ -13,10 +13,8 @@ import math
 from numba import uint64
 
 from ..draws import GOLDEN, MIX_1, MIX_2, STREAM
-from .cache import lock_numba_cache
 from .jit import kernel
 
-lock_numba_cache()  # before any kernel of this module is compiled or loaded (cache.py)
 
 
 @kernel
