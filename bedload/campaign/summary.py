@@ -13,6 +13,7 @@ writes into DEST (validation/README.md, "The committed summary"):
     mutants/mutants.json, mutants/mutants.csv      the mutation score (stage mutants)
     threshold/threshold.csv, thresholds.csv        q* against tau* of each bed, and its
                                                    threshold of motion (stage threshold)
+    threshold/BED/tauT/transport.csv, sweep_claims.csv   each of its sweeps' tables
     sweep-NAME/transport.csv, sweep_claims.csv     each sweep's tables
     sensitivity.csv                                q* of each sensitivity variant and case,
                                                    its change from the paper's case
@@ -103,6 +104,11 @@ def write_summary(campaign: Path, dest: Path, given: str | None = None) -> list[
         for name in SWEEP_TABLES:
             if (sweep / name).exists():
                 texts[f"sweep-{sweep.name}/{name}"] = (sweep / name).read_text()
+    for sweep in sorted(p.parent for p in campaign.glob("threshold/*/*/sweep.json")):
+        for name in SWEEP_TABLES:
+            if (sweep / name).exists():
+                rel = sweep.relative_to(campaign)
+                texts[f"{rel}/{name}"] = (sweep / name).read_text()
     sensitivity = sensitivity_table(campaign)
     if len(sensitivity):
         texts["sensitivity.csv"] = sensitivity.to_csv(index=False)

@@ -33,9 +33,7 @@ from __future__ import annotations
 
 import math
 
-
 from .jit import kernel
-
 
 
 def max_cells(r: float, dz: float) -> int:

@@ -16,7 +16,6 @@ from ..draws import GOLDEN, MIX_1, MIX_2, STREAM
 from .jit import kernel
 
 
-
 @kernel
 def _mix(z):
     z = (z ^ (z >> uint64(30))) * uint64(MIX_1)

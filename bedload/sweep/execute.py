@@ -73,6 +73,7 @@ def local(tasks, jobs):
     import multiprocessing
     import os
     from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
     context = multiprocessing.get_context("spawn")
     # set when the sweep stops: the pool hands each worker a task more than it runs, which
     # cancelling its future does not take back; a worker that finds this set runs nothing
@@ -82,7 +83,12 @@ def local(tasks, jobs):
     futures = [pool.submit(_worker_task, t) for t in tasks]
     try:
         for future in as_completed(futures):
-            yield future.result()
+            try:
+                yield future.result()
+            except BrokenProcessPool:
+                raise SweepError("a worker of the sweep ended without its result (killed "
+                                 "from outside?); run the same command again to continue "
+                                 "(finished runs are kept)") from None
     except BaseException:
         stop.set()
         for future in futures:

@@ -75,3 +75,30 @@ def test_ctrl_c_of_a_sweep_exits_130(tmp_path):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+
+
+def test_a_worker_killed_from_outside_ends_the_sweep_in_one_line(tmp_path):
+    """A worker killed by someone else (SIGKILL of its pid) broke the pool: the sweep
+    ended with concurrent.futures' traceback. It says so in one line now, and stops."""
+    out = tmp_path / "sweep"
+    proc = _start(out)
+    try:
+        _wait_running(proc, out)
+        workers = [p for p in descendants(proc.pid) if b"spawn_main" in _cmdline(p)]
+        assert len(workers) == 2
+        os.kill(workers[0], signal.SIGKILL)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode not in (0, 130), err
+        assert "Traceback" not in err and "killed from outside" in err, err
+        assert len(err.strip().splitlines()) == 1, err
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+
+
+def _cmdline(pid: int) -> bytes:
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as fh:
+            return fh.read()
+    except OSError:
+        return b""
