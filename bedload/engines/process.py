@@ -97,6 +97,7 @@ def default_timeout(p: Plan) -> float:
 
 
 TETHER = Path(__file__).with_name("tether.py")
+END_WAIT = 10.0  # s a tether has to end its engine before it is killed itself
 _RUNNING: set = set()  # the engines' processes this process has running, in any thread
 _RUNNING_LOCK = threading.Lock()
 
@@ -137,11 +138,17 @@ def execute(argv: list, cwd: Path, log: Path, timeout: float, env: dict, name: s
 
 
 def _end(proc):
+    """End an engine run: its tether kills the engine's process group and reaps it; a
+    tether that does not answer within END_WAIT is killed with all in its own group."""
     try:
-        os.killpg(proc.pid, signal.SIGKILL)
+        proc.send_signal(signal.SIGTERM)
     except ProcessLookupError:
         pass  # it ended on its own in the meantime
-    proc.wait()
+    try:
+        proc.wait(timeout=END_WAIT)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
 
 
 def end_engines():
