@@ -18,10 +18,10 @@ A step is four loops:
 2. per pair in contact (eqs. 5-13): the contact force, added to both grains;
 3. per grain: the fluid force (eqs. 1, 2, 4, 14-18);
 4. per grain: the sum of its forces, the update, the blow-up bounds as reductions.
-Passes 1 and 2 run per block of consecutive grains and their pairs (work_arrays), one
-block per thread, so no two threads add to one grain. A pair between two blocks is
-worked first, its force kept; each block then adds it where a serial pass over all
-pairs would (pairs come in increasing i: those from earlier blocks before the block's
+Passes 1 and 2 run per share, a run of consecutive grains and their pairs (work_arrays), one
+share per thread, so no two threads add to one grain. A pair between two shares is
+worked first, its force kept; each share then adds it where a serial pass over all
+pairs would (pairs come in increasing i: those from earlier shares before the share's
 own), so every grain's sum is the serial one to the bit on any number of threads.
 Short loops are deliberate: one loop doing all of it keeps too many values live and
 its chain of dependent operations (square root, division, springs, slip) leaves the
@@ -63,7 +63,7 @@ CONTACT_STEPS, HELD_N_STEPS, HELD_S_STEPS, CONTACTS, CONTACTS_CAPPED = range(len
 # (a negative index counts from the end) at every array access. Unsigned arithmetic
 # needs unsigned constants: Numba turns uint64 + int64 into a float.
 ZERO, ONE = np.uint64(0), np.uint64(1)
-CROSSING = np.uint32(1 << 31)  # a `live` entry that is a pair to a later block
+CROSSING = np.uint32(1 << 31)  # a `live` entry that is a pair to a later share
 STATUS = {NAN: "a non-finite position or velocity", OVERLAP: "an overlap beyond the bound",
           SPEED: "a speed beyond the bound", LEFT: "a grain below the fixed bed",
           ENERGY: "mechanical energy growing without a source"}
@@ -208,7 +208,7 @@ def _count(tally, i, flags):
 def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally, weight, fluid,
            turb, collisions, bounds, column):
     """Advance up to n_steps with one pair list. Returns (status, steps done, culprit,
-    value, rebuild due). `work` (structures.Work) holds the blocks the pair list is cut
+    value, rebuild due). `work` (structures.Work) holds the shares the pair list is cut
     into (one in the serial build) and the pairs between them.
 
     Legend of the arrays, by the local names the loops use (structures.py):
@@ -220,15 +220,15 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
         pi, pj                 pairs.i, j, read as unsigned
         en, es, act, apart     pairs.e_n, e_s, active, apart: each pair's history
         fno, fso               pairs.f_n, f_s: the forces of the step that ends the call
-        gnx, gny, gov, live    work.nx, ny, overlap, live: a block's contacts of the step
+        gnx, gny, gov, live    work.nx, ny, overlap, live: a share's contacts of the step
         frc                    work.forces: each grain's contact force (x, y, torque)
-        g_start, p_start       work.grain_start, pair_start: each block's first grain, pair
-        cross, cross_first     work.cross, cross_first: the pairs between two blocks
-        into_start, into       work.into_start, into: those whose j each block holds
+        g_start, p_start       work.grain_start, pair_start: each share's first grain, pair
+        cross, cross_first     work.cross, cross_first: the pairs between two shares
+        into_start, into       work.into_start, into: those whose j each share holds
         xf, xflag              work.cross_forces (x, y, torque on i), cross_flags
         starts                 collisions.count: the impacts each grain began
         tally                  the cap tally (columns TALLY)
-        deepest_of             each block's deepest overlap of the step
+        deepest_of             each share's deepest overlap of the step
         flow                   fluid.table: the flow table (columns bedload.flow.U_E, ...)
         xi, zeta, t_next,      turb.xi, zeta, t_next, counter: each grain's draw (eq. 16),
         counter                when it renews, how many it has drawn
@@ -254,9 +254,9 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
     ov_limit, v2_limit, y_floor = bounds.overlap, bounds.speed2, bounds.floor
     m = np.uint64(pi.size)
     n = np.uint64(x.size)
-    nblocks = np.uint64(g_start.size - 1)
+    nshares = np.uint64(g_start.size - 1)
     ncross = np.uint64(cross.size)
-    deepest_of = np.zeros(nblocks)  # each block's deepest overlap (a reduction by hand:
+    deepest_of = np.zeros(nshares)  # each share's deepest overlap (a reduction by hand:
     # Numba's parallel reductions cannot follow a value out of an inner loop)
     if fluid is not None:
         flow, y_lo, inv_dy, y0 = fluid.table, fluid.y_lo, fluid.inv_dy, fluid.y0
@@ -268,8 +268,8 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
     for step in range(n_steps):
         t = t0 + step * dt
         last = step == n_steps - 1
-        # -- 1-2 of the pairs between two blocks (none serially): each one's force kept
-        # for the blocks of its grains to add in their pair order
+        # -- 1-2 of the pairs between two shares (none serially): each one's force kept
+        # for the shares of its grains to add in their pair order
         worst = 0.0
         for k in prange(ncross):
             p = cross[k]
@@ -290,7 +290,7 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
                     en[p], es[p], act[p], apart[p], law, friction, cap_n, cap_s)
                 flag = IN_CONTACT
                 now = 1
-                if tally is not None:  # counted by the block of i (pass 2)
+                if tally is not None:  # counted by the share of i (pass 2)
                     now, flags = _cap_flags(act[p], held)
                     flag |= flags
                 act[p], en[p], es[p] = now, e_n, e_s  # the pair's history
@@ -303,14 +303,14 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
             else:
                 _apart(p, dist2, collisions, apart, act, en, es)
             xflag[k] = flag
-        # -- each block, one per thread: its grains' sums in the order of a serial pass
-        # over all pairs (pair order): first the pairs from earlier blocks, then its own
-        for b in prange(nblocks):
+        # -- each share, one per thread: its grains' sums in the order of a serial pass
+        # over all pairs (pair order): first the pairs from earlier shares, then its own
+        for b in prange(nshares):
             g_end = g_start[b + ONE]
             lo = np.uint64(p_start[b])
             hi = np.uint64(p_start[b + ONE])
             # 1, per pair: normal and overlap; the contacts listed in order in `live`
-            # (a pair to a later block by its index in `cross`, marked CROSSING)
+            # (a pair to a later share by its index in `cross`, marked CROSSING)
             nlive = lo
             k = np.uint64(cross_first[b])
             for p in range(lo, hi):
@@ -479,47 +479,47 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
 
 
 @kernel
-def work_arrays(pairs, n, blocks):
+def work_arrays(pairs, n, shares):
     """The structures.Work `_steps` works in for one pair list of n grains, cut into
-    `blocks` blocks of consecutive grains with about as many pairs each (the list holds
-    its pairs in increasing i, so a block's pairs are consecutive too)."""
+    `shares` shares of consecutive grains with about as many pairs each (the list holds
+    its pairs in increasing i, so a share's pairs are consecutive too)."""
     pi, pj = pairs.i, pairs.j
     m = pi.size
-    blocks = max(1, blocks)
-    g_start = np.empty(blocks + 1, np.uint64)
-    p_start = np.empty(blocks + 1, np.uint64)
+    shares = max(1, shares)
+    g_start = np.empty(shares + 1, np.uint64)
+    p_start = np.empty(shares + 1, np.uint64)
     g_start[0] = 0
     p_start[0] = 0
-    for b in range(1, blocks):
-        at = (b * m) // blocks
+    for b in range(1, shares):
+        at = (b * m) // shares
         g_start[b] = pi[at] if at < m else n
         p_start[b] = np.searchsorted(pi, g_start[b])
-    g_start[blocks] = n
-    p_start[blocks] = m
-    block_of = np.empty(n, np.int64)
-    for b in range(blocks):
-        block_of[g_start[b]:g_start[b + 1]] = b
-    # the pairs to a later block, in pair order; for each block, the first of its own
+    g_start[shares] = n
+    p_start[shares] = m
+    share_of = np.empty(n, np.int64)
+    for b in range(shares):
+        share_of[g_start[b]:g_start[b + 1]] = b
+    # the pairs to a later share, in pair order; for each share, the first of its own
     # and (`into`, from `into_start`) those whose j it holds
     ncross = 0
     for p in range(m):
-        ncross += block_of[pj[p]] != block_of[pi[p]]
+        ncross += share_of[pj[p]] != share_of[pi[p]]
     cross = np.empty(ncross, np.uint32)
-    into_start = np.zeros(blocks + 1, np.uint64)
+    into_start = np.zeros(shares + 1, np.uint64)
     k = 0
     for p in range(m):
-        if block_of[pj[p]] != block_of[pi[p]]:
+        if share_of[pj[p]] != share_of[pi[p]]:
             cross[k] = p
-            into_start[block_of[pj[p]] + 1] += 1
+            into_start[share_of[pj[p]] + 1] += 1
             k += 1
-    cross_first = np.empty(blocks, np.uint64)
-    for b in range(blocks):
+    cross_first = np.empty(shares, np.uint64)
+    for b in range(shares):
         cross_first[b] = np.searchsorted(cross, p_start[b])
         into_start[b + 1] += into_start[b]
     into = np.empty(ncross, np.uint64)
     fill = into_start[:-1].copy()
     for k in range(ncross):
-        b = block_of[pj[cross[k]]]
+        b = share_of[pj[cross[k]]]
         into[fill[b]] = k
         fill[b] += 1
     return Work(np.empty(m), np.empty(m), np.empty(m), np.empty(m, np.uint32),
@@ -528,11 +528,11 @@ def work_arrays(pairs, n, blocks):
 
 
 def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, tally, weight, fluid,
-             turb, collisions, bounds, blocks, column=None):
+             turb, collisions, bounds, shares, column=None):
     """Advance n_steps. Returns (status, steps done, culprit grain, value, pairs,
     rebuilds); the pair list is rebuilt between `_steps` calls once some grain has moved
-    half the skin, and f_n, f_s of the pairs hold the forces of the last step. `blocks`:
-    how many blocks passes 1 and 2 are cut into (one per thread). `column`: the two-way
+    half the skin, and f_n, f_s of the pairs hold the forces of the last step. `shares`:
+    how many shares passes 1 and 2 are cut into (one per thread). `column`: the two-way
     coupling's structures.Column, None (or left out) in a one-way scene."""
     n = grains.x.size
     rebuilds = 0
@@ -540,7 +540,7 @@ def _advance(n_steps, t0, grains, pairs, law, friction, cap_n, cap_s, tally, wei
     while True:
         status, ran, culprit, value, rebuild = _steps(
             n_steps - done, t0 + done * law.dt, grains, pairs,
-            work_arrays(pairs, n, blocks), law, friction,
+            work_arrays(pairs, n, shares), law, friction,
             cap_n, cap_s, tally, weight, fluid, turb, collisions, bounds, column)
         done += ran
         if not rebuild:

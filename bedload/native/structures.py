@@ -28,10 +28,10 @@ Grains = namedtuple("Grains", "x y vx vy omega image inv_mass inv_inertia touche
 # been apart by the collision gap since its last contact (its next contact is an impact)
 Pairs = namedtuple("Pairs", "i j e_n e_s active f_n f_s apart")
 # where one pair list's step keeps its intermediate values: the unit normal, overlap and
-# pair index of each contact, listed by block from the block's first pair (`live`); the
-# contact forces (x, y, torque) summed per grain; the blocks (kernel.work_arrays) as
+# pair index of each contact, listed by share from the share's first pair (`live`); the
+# contact forces (x, y, torque) summed per grain; the shares (kernel.work_arrays) as
 # their first grain and first pair (one more entry: the ends); the pairs between two
-# blocks (`cross`, in pair order), the first of them each block holds as i, those each
+# shares (`cross`, in pair order), the first of them each share holds as i, those each
 # holds as j (`into`, from `into_start`), and their forces and flags of the step
 # (kernel.IN_CONTACT and the other flags beside it)
 Work = namedtuple("Work", "nx ny overlap live forces grain_start pair_start cross "

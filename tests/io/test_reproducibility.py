@@ -74,19 +74,19 @@ def test_two_threads_give_the_serial_result_bit_for_bit(run_scene):
     assert frames_equal(serial.contacts, threaded.contacts)
 
 
-def _advance(model, advance, blocks, steps, still):
-    """Step a NativeModel's state with one build of the kernel cut into `blocks`."""
+def _advance(model, advance, shares, steps, still):
+    """Step a NativeModel's state with one build of the kernel cut into `shares`."""
     status, done, _, _, model.pairs, _ = advance(
         steps, 0.0, model.grains, model.pairs, model.law, model.friction, model.cap_n,
         model.cap_s, model.tally, model.weight, model.fluid_block(still), None if still else model.turb,
-        model.collisions, model.bounds, blocks)
+        model.collisions, model.bounds, shares)
     return status, done
 
 
-@pytest.mark.parametrize("blocks", [2, 3, 7])
-def test_any_cut_into_blocks_gives_the_serial_state(blocks):
-    """The threaded build cuts grains and pairs into blocks, one a thread; each adds the
-    pairs between blocks where a serial pass would, so any number of blocks (here on
+@pytest.mark.parametrize("shares", [2, 3, 7])
+def test_any_cut_into_shares_gives_the_serial_state(shares):
+    """The threaded build cuts grains and pairs into shares, one a thread; each adds the
+    pairs between shares where a serial pass would, so any number of shares (here on
     at most two threads) leaves every array of a packed, then sheared bed as the serial
     build does."""
     from bedload.native import kernel
@@ -98,13 +98,13 @@ def test_any_cut_into_blocks_gives_the_serial_state(blocks):
     assert _advance(packing, kernel.advance, 1, 20_000, still=True) == (kernel.OK, 20_000)
     packed = packing.state()
     models = []
-    for advance, cut in ((kernel.advance, 1), (kernel.advance_parallel, blocks)):
+    for advance, cut in ((kernel.advance, 1), (kernel.advance_parallel, shares)):
         model = NativeModel(scene)
         model.restore({k: np.copy(v) for k, v in packed.items()})
         assert _advance(model, advance, cut, 5000, still=False) == (kernel.OK, 5000)
         models.append(model)
     serial, cut = models
-    assert kernel.work_arrays(cut.pairs, cut.n, blocks).cross.size > 0
+    assert kernel.work_arrays(cut.pairs, cut.n, shares).cross.size > 0
     for a, b in [(serial.grains, cut.grains), (serial.pairs, cut.pairs)]:
         for name, x in a._asdict().items():
             assert np.array_equal(x, getattr(b, name)), name

@@ -1,11 +1,11 @@
-"""The pair list and its blocks, against brute force.
+"""The pair list and its shares, against brute force.
 
 * build_pairs lists exactly the pairs closer than the cut-off (minimum image across
   the periodic seam, no pair of two fixed grains), in order of i, in arrays of exactly
   that length, carrying the history of pairs that stay listed.
-* kernel.work_arrays cuts the grains into consecutive blocks, each with the pairs whose
-  i it holds, and lists the pairs between two blocks in pair order, each under the
-  block of its i and of its j: what lets every block add its grains' forces in the
+* kernel.work_arrays cuts the grains into consecutive shares, each with the pairs whose
+  i it holds, and lists the pairs between two shares in pair order, each under the
+  share of its i and of its j: what lets every share add its grains' forces in the
   serial pass's order, which makes the threaded build bit-identical to it.
 """
 
@@ -57,25 +57,25 @@ def test_pair_list_is_the_brute_force_one(g):
 
 @settings(max_examples=60, deadline=None)
 @given(grains, st.integers(1, 5))
-def test_blocks_hold_consecutive_grains_and_their_pairs(g, blocks):
+def test_blocks_hold_consecutive_grains_and_their_pairs(g, shares):
     x, y, fixed = (np.array(a) for a in g)
     pairs = build_pairs(x, y, np.where(fixed, 0.0, 1.0), WIDTH, CUT, empty_pairs())
     pi, pj, n = pairs.i, pairs.j, x.size
-    work = work_arrays(pairs, n, blocks)
+    work = work_arrays(pairs, n, shares)
     g_start, p_start = work.grain_start.astype(int), work.pair_start.astype(int)
     assert g_start[0] == 0 and g_start[-1] == n and np.all(np.diff(g_start) >= 0)
     block_of = np.searchsorted(g_start, np.arange(n), side="right") - 1
-    for b in range(blocks):  # a block's pairs: those whose i it holds, consecutive
+    for b in range(shares):  # a share's pairs: those whose i it holds, consecutive
         own = np.flatnonzero(block_of[pi] == b)
         assert own.tolist() == list(range(p_start[b], p_start[b + 1]))
     crossing = np.flatnonzero(block_of[pi] != block_of[pj])
     assert work.cross.astype(int).tolist() == crossing.tolist()  # in pair order
-    for b in range(blocks):
+    for b in range(shares):
         first = int(work.cross_first[b])
         assert work.cross[first:].astype(int).tolist()[:1] == \
             crossing[crossing >= p_start[b]].tolist()[:1]
         into = work.into[work.into_start[b]:work.into_start[b + 1]].astype(int)
         assert work.cross[into].astype(int).tolist() == \
             crossing[block_of[pj[crossing]] == b].tolist()
-    if blocks == 1:
+    if shares == 1:
         assert work.cross.size == 0
