@@ -7,24 +7,13 @@ import sys
 
 import numpy as np
 
+from support.cli import bedload, one_line_error
 from support.synthetic import D, scene, times, tracks, write_result
-
-
-def bedload(*args):
-    return subprocess.run([sys.executable, "-m", "bedload.cli", *args], capture_output=True,
-                          text=True)
 
 
 def digest(directory):
     return {p.relative_to(directory): hashlib.sha256(p.read_bytes()).hexdigest()
             for p in sorted(directory.rglob("*")) if p.is_file()}
-
-
-def one_line_error(proc):
-    assert proc.returncode != 0 and "Traceback" not in proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    return lines[0]
 
 
 def test_analyze_writes_its_files_and_leaves_the_run_alone(tmp_path):
@@ -48,10 +37,10 @@ def test_analyze_writes_its_files_and_leaves_the_run_alone(tmp_path):
 
 
 def test_errors_are_one_line(tmp_path):
-    assert "not a run directory" in one_line_error(bedload("analyze", str(tmp_path)))
+    assert "not a run directory" in one_line_error(bedload("analyze", str(tmp_path)), code=None)
     t = times(0.05)
     run = write_result(tmp_path / "run", scene(), t, tracks(1, t.size, y=2 * D)).dir
-    line = one_line_error(bedload("analyze", str(run), "--from", "1.0", "--no-figures"))
+    line = one_line_error(bedload("analyze", str(run), "--from", "1.0", "--no-figures"), code=None)
     assert "choose --from below 0.05" in line
 
 

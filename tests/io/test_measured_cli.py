@@ -2,27 +2,14 @@
 errors."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 
 from bedload import Scene
 from bedload.results import ResultWriter
+from support.cli import bedload, one_line_error
 from support.scenes import explicit_scene
 from support.synthetic import COLUMNS, D, scene, times, tracks, write_result
-
-
-def bedload(*args):
-    return subprocess.run([sys.executable, "-m", "bedload.cli", *args], capture_output=True,
-                          text=True)
-
-
-def one_line_error(proc):
-    assert proc.returncode != 0 and "Traceback" not in proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    return lines[0]
 
 
 def bed_run(tmp_path):
@@ -59,18 +46,18 @@ def test_compare_data_writes_its_files(tmp_path):
 
 def test_compare_data_errors_are_one_line(tmp_path):
     run = bed_run(tmp_path)
-    line = one_line_error(bedload("compare-data", str(run), str(tmp_path / "none.csv")))
+    line = one_line_error(bedload("compare-data", str(run), str(tmp_path / "none.csv")), code=None)
     assert "no such data file" in line
     (tmp_path / "cols.csv").write_text("z,phi\n1,0.5\n2,0.5\n3,0.5\n")
-    line = one_line_error(bedload("compare-data", str(run), str(tmp_path / "cols.csv")))
+    line = one_line_error(bedload("compare-data", str(run), str(tmp_path / "cols.csv")), code=None)
     assert "no column z_over_d, u_p_m_per_s" in line
-    line = one_line_error(bedload("compare-data", str(tmp_path / "nothing"), "frey2014_exp6"))
+    line = one_line_error(bedload("compare-data", str(tmp_path / "nothing"), "frey2014_exp6"), code=None)
     assert "not a run directory" in line
     line = one_line_error(bedload("compare-data", str(run), "frey2014_exp6",
-                                  "--channel-width", "-1", "--out", str(tmp_path / "o")))
+                                  "--channel-width", "-1", "--out", str(tmp_path / "o")), code=None)
     assert "--channel-width" in line
     line = one_line_error(bedload("compare-data", str(run), "frey2014_exp6",
-                                  "--data-diameter", "0", "--out", str(tmp_path / "o")))
+                                  "--data-diameter", "0", "--out", str(tmp_path / "o")), code=None)
     assert "--data-diameter" in line
 
 
@@ -79,14 +66,14 @@ def test_a_run_without_frames_and_an_explicit_run_are_refused(tmp_path):
                                                        dt=1e-3))
     w.close("finished", steps=0, wall_time_s=0.0)
     line = one_line_error(bedload("compare-data", str(tmp_path / "empty"), "frey2014_exp6",
-                                  "--out", str(tmp_path / "o")))
+                                  "--out", str(tmp_path / "o")), code=None)
     assert "frame" in line
     sc = explicit_scene([dict(x=0.01, y=0.01), dict(x=0.03, y=0.01)])
     t = times(0.01)
     write_result(tmp_path / "explicit", sc, t, tracks(2, t.size, y=0.01,
                                                       x_unwrapped=np.array([[0.01], [0.03]])))
     line = one_line_error(bedload("compare-data", str(tmp_path / "explicit"),
-                                  "frey2014_exp6", "--out", str(tmp_path / "o")))
+                                  "frey2014_exp6", "--out", str(tmp_path / "o")), code=None)
     assert "explicit-body run" in line
 
 

@@ -12,11 +12,7 @@ import sys
 
 import pytest
 
-
-def bedload(*args, cwd=None, timeout=300, preexec_fn=None, wrap=()):
-    return subprocess.run([*wrap, sys.executable, "-m", "bedload.cli", *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd, timeout=timeout,
-                          preexec_fn=preexec_fn)
+from support.cli import bedload, one_line_error  # noqa: F401  (the safety tests' own)
 
 
 def started(*args) -> subprocess.Popen:
@@ -29,15 +25,6 @@ def started(*args) -> subprocess.Popen:
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             start_new_session=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-
-
-def one_line_error(proc, code=2) -> str:
-    """The command failed with `code` (None: any non-zero) and said so in one line."""
-    assert "Traceback" not in proc.stderr, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert proc.returncode != 0 if code is None else proc.returncode == code, proc.stderr
-    return lines[0]
 
 
 def full_disk(limit: int = 0):

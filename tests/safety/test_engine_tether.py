@@ -16,7 +16,7 @@ import time
 import pytest
 
 from safety.hostile import alive, started, wait_gone
-from safety.sockets import descendants
+from safety.sockets import cmdline, descendants
 from support.engines import need
 
 # a bedload process that starts an "engine" (sleep) as the runner does, and waits for it
@@ -83,7 +83,7 @@ def test_a_stopped_crosscheck_ends_its_engine_runs(tmp_path, sig):
                    tmp_path / "xc")
     try:
         deadline = time.monotonic() + 120
-        while not any("yade_script" in _cmdline(p) for p in descendants(proc.pid)):
+        while not any("yade_script" in cmdline(p) for p in descendants(proc.pid)):
             assert proc.poll() is None, proc.stderr.read()
             assert time.monotonic() < deadline, "YADE did not start"
             time.sleep(0.1)
@@ -99,11 +99,3 @@ def test_a_stopped_crosscheck_ends_its_engine_runs(tmp_path, sig):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-
-
-def _cmdline(pid: int) -> str:
-    try:
-        with open(f"/proc/{pid}/cmdline", "rb") as fh:
-            return fh.read().replace(b"\0", b" ").decode(errors="replace")
-    except OSError:
-        return ""

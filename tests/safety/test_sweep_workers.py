@@ -9,7 +9,7 @@ import signal
 import time
 
 from safety.hostile import started, wait_gone
-from safety.sockets import descendants
+from safety.sockets import cmdline, descendants
 
 ARGS = ["--cases", "paper_tau0.50", "--jobs", "2", "--packing", "0.02", "--duration", "3"]
 
@@ -84,7 +84,7 @@ def test_a_worker_killed_from_outside_ends_the_sweep_in_one_line(tmp_path):
     proc = _start(out)
     try:
         _wait_running(proc, out)
-        workers = [p for p in descendants(proc.pid) if b"spawn_main" in _cmdline(p)]
+        workers = [p for p in descendants(proc.pid) if "spawn_main" in cmdline(p)]
         assert len(workers) == 2
         os.kill(workers[0], signal.SIGKILL)
         _, err = proc.communicate(timeout=60)
@@ -94,11 +94,3 @@ def test_a_worker_killed_from_outside_ends_the_sweep_in_one_line(tmp_path):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-
-
-def _cmdline(pid: int) -> bytes:
-    try:
-        with open(f"/proc/{pid}/cmdline", "rb") as fh:
-            return fh.read()
-    except OSError:
-        return b""
