@@ -1,6 +1,6 @@
-"""What the hostile-input tests share: the command line run as a user runs it, the check
-that an error is one line without a traceback, and the ways to take a disk away (full,
-read-only) from one command."""
+"""What the hostile-input tests share: the command line and its one-line-error check
+(support.cli, taken in here for them), bedload started as from a terminal, and the ways
+to take a disk away (full, read-only) from one command."""
 
 from __future__ import annotations
 
