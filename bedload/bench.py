@@ -39,6 +39,7 @@ from pathlib import Path
 from . import data
 from .placement import tiled
 from .engines import NATIVE, engine_module, liggghts, run, yade
+from .errors import BedloadError
 from .formats import BENCH_COLUMNS as COLUMNS
 from .scene import Scene, load_scene
 
@@ -320,7 +321,10 @@ def format_table(records) -> str:
 
 def main(args):
     started = time.perf_counter()
-    records = bench(quick=args.quick, only=args.case, engines=args.engines)
+    if args.rounds < 1:
+        raise BedloadError(f"--rounds {args.rounds}: at least one round")
+    records = bench(quick=args.quick, only=args.case, engines=args.engines,
+                    rounds=args.rounds)
     if args.json:
         print(json.dumps([asdict(r) for r in records], indent=1))
     else:

@@ -214,6 +214,8 @@ def parser():
     b.add_argument("--json", action="store_true", help="records as JSON (for the report)")
     b.add_argument("--engines", action="store_true",
                    help="also YADE and LIGGGHTS on the same scenes, in alternation")
+    b.add_argument("--rounds", type=int, default=2,
+                   help="runs of each case in alternation, the fastest kept (default 2)")
     b.set_defaults(func=cmd_bench)
 
     w = sub.add_parser("warmup", help="compile the native kernels into the on-disk cache")

@@ -239,6 +239,7 @@ def stage_bench(config, out: Path, progress):
     table = config.get("bench", {})
     args = ["bench", "--json"] + (["--quick"] if table.get("quick") else []) + \
         (["--engines"] if table.get("engines") else []) + \
+        (["--rounds", table["rounds"]] if "rounds" in table else []) + \
         [a for case in table.get("cases", []) for a in ("--case", case)]
     progress(_command_line(args))
     log = out / "logs" / "bench.log"

@@ -61,14 +61,21 @@ def measure_case(case, code: str, dts, workdir: Path, copies: int = COPIES) -> l
         if not scene.explicit:
             few["time.packing"] = min(10 * scene.time.dt, scene.time.packing)
         run(scene.replace(**few), out=workdir / "warm", overwrite=True)
-    timing = step_cost(case.scene(max(dts), copies), code, workdir / "timing")
+    runs = {}
     for dt in sorted(dts, reverse=True):
+        try:
+            runs[dt] = run(case.scene(dt, copies), engine=code, out=workdir / f"{code}-{dt:g}",
+                           overwrite=True)
+        except (BlowUpError, EngineError, UnstableError) as exc:
+            runs[dt] = exc
+    coarsest = runs[max(dts)]
+    timing = step_cost(case.scene(max(dts), copies), code, workdir / "timing",
+                       None if isinstance(coarsest, Exception) else coarsest.meta)
+    for dt, result in runs.items():
         scene = case.scene(dt, copies)
         base = dict(what, dt=dt, scene_hash=scene.hash, n_particles=scene.n_particles)
-        try:
-            result = run(scene, engine=code, out=workdir / f"{code}-{dt:g}", overwrite=True)
-        except (BlowUpError, EngineError, UnstableError) as exc:
-            rows += [dict(base, quantity=q, status=f"failed: {exc}") for q in case.tolerance]
+        if isinstance(result, Exception):
+            rows += [dict(base, quantity=q, status=f"failed: {result}") for q in case.tolerance]
             continue
         meta = result.meta
         pps = timing["ns_per_particle_step"]
@@ -93,10 +100,12 @@ def shortened(scene, share: float):
     return scene.replace(**keys)
 
 
-def step_cost(scene, code: str, out: Path) -> dict:
+def step_cost(scene, code: str, out: Path, ran: dict | None = None) -> dict:
     """The marginal cost of a particle-step of `scene` in `code`: a run of at least
     TIMING_STEPS steps (the sheared stage lengthened) less one of SHORT of its steps, so
-    that start-up, reading the inputs and writing the first frames cancel. NaN where a
+    that start-up, reading the inputs and writing the first frames cancel. `ran`: the
+    meta.json of a run of `scene` already made, the long run where `scene` has
+    TIMING_STEPS steps or more (a case's coarsest step is not run twice). NaN where a
     timing run fails or the difference is not positive."""
     dt = scene.time.dt
     steps = sum(round(t / dt) for t in (scene.time.duration, 0.0 if scene.explicit
@@ -106,7 +115,8 @@ def step_cost(scene, code: str, out: Path) -> dict:
     nan = dict(ns_per_particle_step=math.nan, timing_steps=None, timing_long_s=math.nan,
                timing_short_s=math.nan)
     try:
-        a = run(long, engine=code, out=out / "long", overwrite=True).meta
+        a = ran if ran is not None and long is scene else \
+            run(long, engine=code, out=out / "long", overwrite=True).meta
         b = run(shortened(long, SHORT), engine=code, out=out / "short", overwrite=True).meta
     except (BlowUpError, EngineError, UnstableError):
         return nan

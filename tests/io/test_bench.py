@@ -20,6 +20,27 @@ def test_bench_json_records(capsys):
         assert 100 < r["state_bytes_per_particle"] < 1024  # the issue's 1 kB bound
 
 
+def test_bench_rounds_run_each_case_that_many_times(monkeypatch, capsys):
+    """--rounds N measures each case N times, the fastest kept; fewer than one is a
+    one-line error (the mutant: the option ignored, two rounds always)."""
+    from bedload import bench
+    measured = []
+    real = bench._measure
+
+    def counting(*args, **kwargs):
+        measured.append(args[1])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(bench, "_measure", counting)
+    assert main(["bench", "--quick", "--json", "--case", "collision-only",
+                 "--rounds", "1"]) == 0
+    assert measured == ["collision-only"]
+    capsys.readouterr()
+    assert main(["bench", "--quick", "--case", "collision-only", "--rounds", "0"]) != 0
+    err = capsys.readouterr().err.strip()
+    assert err.splitlines() == [err] and "--rounds 0" in err
+
+
 def _record(case, n, ns, threads=1):
     return Record(case=case, code="native", n=n, steps=SCALE_STEPS, wall_s=1.0,
                   ns_per_particle_step=ns, state_bytes_per_particle=300.0, peak_rss_mb=1.0,

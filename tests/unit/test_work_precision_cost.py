@@ -58,3 +58,28 @@ def test_q_star_against_dt_comes_from_the_sweeps_that_set_it(tmp_path):
     missing = section._dt_study(SimpleNamespace(sweeps=sweeps[3:]))
     assert missing[0].kind == "missing" and "bedload validate --only sweep" in \
         missing[0].command
+
+
+def test_a_case_long_enough_to_time_is_not_run_twice(monkeypatch, tmp_path):
+    """The coarsest run of a case with TIMING_STEPS steps or more is the long timing run;
+    a shorter case is lengthened and run for the timing (the mutant: always rerun)."""
+    from bedload.campaign import work_precision as wp
+    ran = []
+
+    def fake_run(scene, engine, out, overwrite):
+        ran.append(out.name)
+        steps = round((scene.time.duration + scene.time.packing) / scene.time.dt)
+        return SimpleNamespace(meta=dict(steps=steps, wall_time_s=1e-6 * steps))
+
+    monkeypatch.setattr(wp, "run", fake_run)
+    long = Scene().replace(**{"time.dt": 1e-6, "time.packing": 0.01, "time.duration": 0.02})
+    meta = dict(steps=30000, wall_time_s=0.03)
+    cost = wp.step_cost(long, "yade", tmp_path, meta)
+    assert ran == ["short"]
+    assert cost["timing_long_s"] == 0.03
+    assert cost["ns_per_particle_step"] == pytest.approx(
+        1e9 * (0.03 - 1e-6 * 3750) / ((30000 - 3750) * long.n_particles))
+    ran.clear()
+    short = long.replace(**{"time.packing": 0.001, "time.duration": 0.001})
+    wp.step_cost(short, "yade", tmp_path, dict(steps=2000, wall_time_s=0.002))
+    assert ran == ["long", "short"]
