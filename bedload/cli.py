@@ -294,9 +294,9 @@ def parser():
     md.add_argument("data", metavar="DATA.csv", help="columns z_over_d, phi, u_p_m_per_s "
                     "(or the name of a shipped data set, e.g. frey2014_exp6)")
     md.add_argument("--out", help="output directory (default RUN/measured/<data name>)")
-    md.add_argument("--channel-width", type=float, default=6.5e-3, metavar="M",
+    md.add_argument("--channel-width", type=float, metavar="M",
                     help="the channel's width W, m, that turns the grains into a volume "
-                    "fraction (no scene key holds it yet; default Frey's 6.5e-3)")
+                    "fraction (default the scene's fluid.channel_width, else Frey's 6.5e-3)")
     md.add_argument("--from", dest="t_from", type=float,
                     help="start of the averaging window, s (default: after the spin-up)")
     md.add_argument("--data-diameter", type=float, metavar="M",

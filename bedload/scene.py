@@ -92,6 +92,9 @@ class Bed:
                              choices=("level", "random"))
     jitter: float = key(0.05, "d", "initial random displacement of the loose grains",
                         low=0.0, high=MAX_JITTER)
+    grains: int = key(0, "", "loose grains of a deposition; 0: columns x layers - 1 (a bed "
+                      "given by its thickness in grains per diameter of length, as Frey's "
+                      "2014 runs: round(thickness x columns))", low=0, high=10**8)
 
 
 @dataclass(frozen=True)
@@ -131,7 +134,8 @@ class Fluid:
     density: float = key(1000.0, "kg/m3", "fluid density rho", low=0.1, high=1.0e5)
     viscosity: float = key(1.0e-6, "m2/s", "kinematic viscosity nu (eq. 4)", **NON_NEGATIVE,
                            high=10.0)
-    depth: float = key(0.20, "m", "water depth h above the flow origin", **POSITIVE,
+    depth: float = key(0.20, "m", "water depth h above the flow origin (two-way: or above "
+                       "the bottom, fluid.depth_from)", **POSITIVE,
                        high=LENGTH)
     shields: float = key(0.5, "", "Shields number tau*: u* = sqrt(tau* (s-1) g d); 0: still "
                          "water", **NON_NEGATIVE, high=1.0e3)
@@ -165,6 +169,16 @@ class Fluid:
                      "rho u*^2 at its top (u* from fluid.shields or fluid.shear_velocity); "
                      "\"slope\" gravity g S along the flow, with a free surface at its top "
                      "(u* = sqrt(g h S))", choices=("shear", "slope"))
+    depth_from: str = key("origin", "", "two-way: where fluid.depth is measured from: "
+                          "\"origin\" the flow origin (the packed surface shifted by "
+                          "fluid.origin_offset); \"bottom\" the fixed row's centre plane, the "
+                          "column's floor (a flume's flow height above its bottom)",
+                          choices=("origin", "bottom"))
+    channel_width: float = key(0.0, "m", "two-way: the distance between the side walls of a "
+                               "one-grain-wide flume: the slab the fluid's solid fraction is "
+                               "taken over, and the walls' friction on the fluid "
+                               "(docs/coupling.md); 0: no side walls (a slab one diameter "
+                               "thick, no friction)", low=0.0, high=LENGTH)
     slope: float = key(0.0, "", "two-way with fluid.drive = \"slope\": S, the sine of the "
                        "bed's angle; 0: still water", low=0.0, high=1.0)
 
@@ -479,7 +493,7 @@ class Scene:
     def n_loose(self) -> int:
         if self.explicit:
             return sum(not b.fixed for b in self.body)
-        return self.bed.columns * self.bed.layers - 1
+        return self.bed.grains or self.bed.columns * self.bed.layers - 1
 
     @property
     def cap_n(self):
@@ -602,6 +616,9 @@ class Scene:
             raise SceneError(f"scene key 'fluid.cell_size': a cell of {fl.cell_size:g} d "
                              f"({fl.cell_size * d:g} m) is deeper than fluid.depth = "
                              f"{fl.depth:g} m")
+        if 0 < fl.channel_width < d:
+            raise SceneError(f"scene key 'fluid.channel_width': {fl.channel_width:g} m is "
+                             f"narrower than a grain (d = {d:g} m)")
         if fl.drive == "slope" and fl.slope > 0 and self.run.gravity == 0:
             raise SceneError("scene key 'fluid.slope': drives nothing with run.gravity = 0 "
                              "(u* = sqrt(g h S) = 0); give fluid.slope = 0 for still water")
@@ -625,6 +642,12 @@ class Scene:
         if not self.bed.fixed_row:
             raise SceneError("scene key 'bed.fixed_row': a deposition rains its grains onto "
                              "the fixed row; without it nothing would stop their fall")
+        b = self.bed
+        if b.grains > b.columns * b.layers:
+            raise SceneError(f"scene key 'bed.grains': {b.grains} grains need bed.layers >= "
+                             f"{math.ceil(b.grains / b.columns)} (the deposition's column is "
+                             f"{DEPOSITION_COLUMN:g} x layers d tall: room for about "
+                             f"columns x layers grains to start apart)")
         need, v = self.deposition_packing, self.settling_velocity
         if self.time.packing < need:
             how = f"at {v:.3g} m/s" if math.isfinite(v) else "freely"
@@ -699,11 +722,13 @@ def _change(data: dict, changes: dict) -> None:
 
 
 _FLUID_KEYS = tuple(f"fluid.{f.name}" for f in fields(Fluid) if f.name != "enabled")
-TWO_WAY_KEYS = ("fluid.coupling_interval", "fluid.cell_size", "fluid.drive", "fluid.slope")
+TWO_WAY_KEYS = ("fluid.coupling_interval", "fluid.cell_size", "fluid.drive", "fluid.slope",
+                "fluid.depth_from", "fluid.channel_width")
 # Keys added after scenes had hashes: left out of the hash at their defaults (Scene.hash).
-LATER_KEYS = ("bed.preparation", "bed.fixed_heights", "fluid.coupling") + TWO_WAY_KEYS
+LATER_KEYS = ("bed.preparation", "bed.fixed_heights", "bed.grains",
+              "fluid.coupling") + TWO_WAY_KEYS
 BED_ONLY_KEYS = ("bed.preparation", "bed.layers", "bed.fixed_row", "bed.fixed_heights",
-                 "bed.jitter", "time.packing", "fluid.origin_offset")
+                 "bed.jitter", "bed.grains", "time.packing", "fluid.origin_offset")
 BODY_ONLY_KEYS = ("domain.width", "fluid.origin")
 INERT = (
     Inert(BED_ONLY_KEYS, lambda s: s.explicit, "in an explicit-body scene, which builds no "
@@ -711,6 +736,9 @@ INERT = (
     Inert(("bed.jitter",), lambda s: not s.explicit and s.bed.preparation != "lattice",
           "with bed.preparation = \"deposition\", whose grains start at random positions, "
           "not on a lattice to displace", refused=True),
+    Inert(("bed.grains",), lambda s: not s.explicit and s.bed.preparation == "lattice",
+          "with bed.preparation = \"lattice\", which fills its columns x layers - 1 places",
+          refused=True),
     Inert(("bed.fixed_heights",), lambda s: not s.explicit and not s.bed.fixed_row,
           "with bed.fixed_row = false (no fixed row to raise)", refused=True),
     Inert(("bed.columns",), lambda s: s.explicit and s.domain.width > 0,

@@ -6,6 +6,7 @@ scene below is named by the ones it compiles."""
 
 from __future__ import annotations
 
+import math
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -28,6 +29,8 @@ SCENES = (
     {**_NO_FLUID, **ENGINE_EQUIVALENT},
     {**_NO_FLUID, "run.gravity": 0.0, **ENGINE_EQUIVALENT, **_COLLISION},
     {**_NO_FLUID, "run.gravity": 0.0, "contact.mu": 0.0, **ENGINE_EQUIVALENT, **_COLLISION},
+    # a flume run (bedload.frey2014): no caps, sheared two-way
+    {"contact.en_max": math.inf, "contact.es_max": math.inf, "fluid.coupling": "two-way"},
 )
 SHORT = {"time.duration": 2e-5, "output.every": 1e-5}
 

@@ -5,9 +5,11 @@ are the solid volume fraction phi and the mean streamwise particle velocity u_p 
 heights z/d above the channel bottom. The run's grains are put on the data's grid and
 compared there. Definitions (docs/measured.md says each again, with its reason):
 
-- heights: z/d above the channel bottom. In a bed scene the fixed grains rest on the
-  kernel's y = 0; frames are read in flow coordinates (y - y_origin, meta.json), so the
-  run's z = y + y_origin. The data's z is the experiment's own (height above the bottom).
+- heights: z/d above the channel bottom, the fixed beads' mean centre plane: where
+  Maurin et al. (2015) put the origin of the heights they compare with Frey's data (and
+  the floor of their fluid, as of the native two-way column). Frames are read in flow
+  coordinates (y - y_origin, meta.json), so the run's z = y + y_origin - y_bottom, y_bottom
+  the mean centre of the fixed grains (0 without any). The data's z is the experiment's.
 - the grid: one slab per data point, its edges half-way between neighbouring points (the
   end slabs as tall as their neighbour's half-spacing on the inner side, mirrored).
 - phi of the run: the grains are spheres of diameter d confined between walls W apart
@@ -52,7 +54,7 @@ from .window import window as make_window
 COLUMNS = ("z_over_d", "phi", "u_p_m_per_s")
 U_FRACTION = 0.1  # 1: the moving layer starts where u_p reaches 10 % of its maximum
 PHI_TOP_FRACTION = 0.02  # 1: ... and ends where phi falls below 2 % of its maximum
-CHANNEL_WIDTH = 6.5e-3  # m: Frey's (2014) channel (no scene key holds it yet)
+CHANNEL_WIDTH = 6.5e-3  # m: Frey's (2014) channel, where the run's scene gives none
 # the experiment's configuration (Maurin et al. 2015, Table of their runs; the README
 # of reference/measured/): what the data's Q* is normalised with
 FREY2014 = dict(diameter=6.0e-3, density_ratio=2.5, slope_rad=0.1, gravity=9.81)
@@ -179,10 +181,18 @@ def run_slope(scene) -> tuple[float, str]:
                  "only for a two-way fluid driven by a slope); Q* uses cos(0) = 1")
 
 
-def compare(result: Result, data: Data, channel_width: float = CHANNEL_WIDTH,
+def compare(result: Result, data: Data, channel_width: float | None = None,
             t_from: float | None = None, data_config: dict | None = None) -> Comparison:
-    """The run `result` against the measured profile `data` (module docstring)."""
+    """The run `result` against the measured profile `data` (module docstring). The
+    channel width: `channel_width`, else the scene's fluid.channel_width, else Frey's."""
     scene = result.scene
+    if channel_width is not None:
+        width_source = "--channel-width"
+    elif scene.fluid.channel_width > 0:
+        channel_width, width_source = scene.fluid.channel_width, "fluid.channel_width"
+    else:
+        channel_width = CHANNEL_WIDTH
+        width_source = "Frey's channel (the scene gives no fluid.channel_width)"
     if scene.explicit:
         raise AnalysisError(f"{result.dir} is an explicit-body run: it has no bed and no "
                             f"channel bottom to align the data's heights with")
@@ -210,10 +220,12 @@ def compare(result: Result, data: Data, channel_width: float = CHANNEL_WIDTH,
                                minlength=batches.n * n)
         return out.reshape(batches.n, n)
 
-    z_loose = sample.Y + y_origin  # (grain, frame), d above the channel bottom
     f = result.frames
     first = f[(f["t"] == sample.t[0]) & f["fixed"].to_numpy(bool)]
-    z_fixed = first["y"].to_numpy() / d + y_origin
+    z_fixed = first["y"].to_numpy() / d + y_origin  # d above the kernel's y = 0
+    bottom = float(z_fixed.mean()) if z_fixed.size else 0.0
+    z_fixed = z_fixed - bottom
+    z_loose = sample.Y + y_origin - bottom  # (grain, frame), d above the channel bottom
     fixed_volume = np.zeros(n)
     for part, k in sphere_parts(z_fixed, edges):
         fixed_volume += np.bincount(k, weights=part, minlength=n)
@@ -278,7 +290,7 @@ def compare(result: Result, data: Data, channel_width: float = CHANNEL_WIDTH,
         **win.record(), n_frames=sample.n_frames, blocks=batches.record(),
         run_diameter_m=d, run_specific_gravity=s, run_gravity=g, run_slope_rad=slope,
         run_slope_source=slope_source, channel_width_m=channel_width,
-        channel_width_source="--channel-width (no scene key holds the channel width yet)",
+        channel_width_source=width_source, channel_bottom_over_d=bottom,
         conversion="phi = volume of the spheres' slices (diameter d) in the slab / "
                    "(L W dz); the 2-D area fraction times (2/3)(d/W) over a whole grain",
         y_origin_over_d=y_origin, data_config=cfg,
@@ -392,3 +404,31 @@ def main(args) -> int:
               f"run's grains reach {r['run_top_over_d']:.3g} d): the run's bed is not the "
               f"experiment's", file=sys.stderr)
     return 0
+
+
+SUMMARY_COLUMNS = ("data", "sweep", "code", "columns", "seeds", "q_star_run", "q_star_run_err",
+                   "q_star_run_all", "q_star_run_all_err", "q_star_data", "rms_phi",
+                   "rms_u_p_m_per_s", "moving_layer_run_d", "moving_layer_data_d",
+                   "bed_surface_run_d", "bed_surface_data_d")
+
+
+def seed_summary(rows: pd.DataFrame) -> pd.DataFrame:
+    """The comparisons of several seeds of one setup (a row each: the measured stage's
+    table, bedload.campaign.stages) as one row per data set, sweep, code and periodic
+    length: Q* of the run as the seeds' mean with its error (bedload.analysis.stats.
+    seed_mean: the larger of the runs' own errors propagated and the seeds' spread over
+    sqrt(n)); the RMS differences, the moving layer and the bed surface as the seeds'
+    means; the data's own values."""
+    from .stats import seed_mean
+    out = []
+    keys = ["data", "sweep", "code", "columns"]
+    for (data, sweep, code, columns), g in rows.groupby(keys, sort=False):
+        row = dict(data=data, sweep=sweep, code=code, columns=int(columns), seeds=len(g))
+        for q in ("q_star_run", "q_star_run_all"):
+            row[q], row[f"{q}_err"], _ = seed_mean(g[q], g[f"{q}_err"])
+        for name in ("rms_phi", "rms_u_p_m_per_s", "moving_layer_run_d", "bed_surface_run_d"):
+            row[name] = float(g[name].mean())
+        for name in ("q_star_data", "moving_layer_data_d", "bed_surface_data_d"):
+            row[name] = float(g[name].iloc[0])
+        out.append(row)
+    return pd.DataFrame(out, columns=list(SUMMARY_COLUMNS))

@@ -49,7 +49,8 @@ from ..crosscheck.stiffness import agreement, observe, time_limit
 from ..engines import NATIVE
 from ..errors import BedloadError, ReportError, SceneError
 from ..report.build import build_report
-from ..report.inputs import (CAMPAIGN, EXTREMES, EXTREMES_COLUMNS, SCENES, THRESHOLD,
+from ..report.inputs import (CAMPAIGN, EXTREMES, EXTREMES_COLUMNS, MEASURED, MEASURED_COLUMNS,
+                             MEASURED_FIELDS, MEASURED_PROFILES, SCENES, THRESHOLD,
                              THRESHOLD_COLUMNS, THRESHOLDS, THRESHOLDS_COLUMNS)
 from ..report.provenance import machine, source
 from ..report.sections import crosscode, number
@@ -60,7 +61,7 @@ from . import work_precision as wp
 
 CAMPAIGN_FILE = files("bedload") / "validation" / "campaign.toml"
 STAGES = ("stability", "work-precision", "bench", "sweep", "sensitivity", "threshold",
-          "crosscheck", "mutants")
+          "measured", "crosscheck", "mutants")
 
 
 def load_campaign(path=None, quick: bool = False) -> dict:
@@ -409,9 +410,66 @@ def threshold_tables(root: Path, beds, shields, case: str, q_ref: float):
     return rates, pd.DataFrame(found, columns=list(THRESHOLDS_COLUMNS))
 
 
+def stage_measured(config, out: Path, progress):
+    """Frey's (2014) flume runs (bedload.frey2014) against their measured profiles: the
+    periodic length study (the first run at each of `lengths` columns, its bed as thick),
+    then each run of `runs` as shipped, in each code of `engines`; every finished run
+    compared with its data (bedload.analysis.measured) into OUT/measured/MEASURED, one row
+    a run, and its profiles into OUT/measured/MEASURED_PROFILES."""
+    from .. import frey2014
+    t = config["measured"]
+    common = {k: t[k] for k in ("seeds", "duration", "jobs") if k in t}
+    first = t["runs"][0]
+    thickness = frey2014.RUNS[first][1]
+    tables = [dict(common, name=f"length-{n}", cases=[first], engines=[NATIVE],
+                   set=frey2014.length_keys(thickness, n)) for n in t.get("lengths", [])]
+    tables += [dict(common, name=run, cases=[run], engines=t.get("engines", [NATIVE]))
+               for run in t["runs"]]
+    status, note, commands = _sweeps(tables, out, "measured", config, progress)
+    rows, profiles = measured_tables(out / "measured", tables, progress)
+    for name, table in ((MEASURED, rows), (MEASURED_PROFILES, profiles)):
+        atomic_write(out / "measured" / name,
+                     lambda fh, t=table: fh.write(t.to_csv(index=False).encode()))
+    return status, note, f"{len(tables)} sweeps: " + commands.split(" && ")[0] + " ..."
+
+
+def measured_tables(root: Path, tables, progress) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(a row per finished run of the sweeps under root against its run's data, their
+    profiles): each run compared as `bedload compare-data RUN NAME` would, the
+    comparison's files written into RUN/measured/NAME/."""
+    from ..analysis import measured
+    from ..data import measured_file
+    rows, profiles = [], []
+    for t in tables:
+        data_name = t["cases"][0]
+        data = measured.read_data(measured_file(data_name))
+        try:
+            runs = pd.read_csv(root / t["name"] / "runs.csv")
+        except (OSError, ValueError):
+            continue  # that sweep did not run: its rows are missing
+        for row in runs[runs["status"] == "finished"].itertuples():
+            run_dir = root / t["name"] / row.run_dir
+            progress(f"measured: {row.run_dir} against {data_name}")
+            result = open_result(run_dir)
+            c = measured.compare(result, data)
+            measured.write(c, run_dir / "measured" / data_name)
+            r = c.record
+            what = dict(sweep=t["name"], data=data_name, code=row.engine, seed=int(row.seed),
+                        columns=int(result.scene.bed.columns))
+            rows.append(dict(what, **{k: r[k] for k in MEASURED_FIELDS},
+                             moving_layer_run_d=r["moving_layer_run"]["depth_over_d"],
+                             moving_layer_data_d=r["moving_layer_data"]["depth_over_d"],
+                             bed_surface_run_d=r["moving_layer_run"]["bed_surface_over_d"],
+                             bed_surface_data_d=r["moving_layer_data"]["bed_surface_over_d"]))
+            profiles.append(c.table.assign(**what))
+    return (pd.DataFrame(rows, columns=list(MEASURED_COLUMNS)),
+            pd.concat(profiles, ignore_index=True) if profiles else pd.DataFrame())
+
+
 RUNNERS = {"stability": stage_stability, "work-precision": stage_work_precision,
            "bench": stage_bench, "sweep": stage_sweep, "sensitivity": stage_sensitivity,
-           "threshold": stage_threshold, "crosscheck": stage_crosscheck,
+           "threshold": stage_threshold, "measured": stage_measured,
+           "crosscheck": stage_crosscheck,
            "mutants": stage_mutants}
 
 

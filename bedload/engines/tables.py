@@ -55,6 +55,12 @@ def resolve_rows(table: dict, scene: Scene):
         unused.append(("fixed_row", "no fixed grain"))
     for row, why in unused:
         table[row] = dict(treatment="unused", how=f"not rendered: {why}")
+    if scene.fluid_on and scene.fluid.coupling == "two-way":
+        table["log_law_flow"] = dict(
+            treatment="absent", how="the scene's two-way fluid column (fluid.coupling = "
+            "\"two-way\") is not rendered: the engine's input carries the one-way log law "
+            "only, so a two-way scene is refused in one line (docs/coupling.md, \"Not done "
+            "yet\")")
 
 
 def explain(table: dict, title: str, columns: int = 100) -> str:

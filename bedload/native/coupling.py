@@ -69,7 +69,7 @@ def begin(y, invm, vx, r, y_b, dz, width, thickness, u_star, phi_max, u, phi, ep
 
 
 @kernel
-def end(invm, vx, r, y_b, dz, area, added, u, eps, lm, rho, dt, nu, tau_top, accel,
+def end(invm, vx, r, y_b, dz, area, added, u, eps, lm, rho, dt, nu, tau_top, accel, side,
         impulse, v_start, y_start, cells, g, nu_t, w, budget, centroid):
     """The end of an interval (module docstring, 3): the grains' impulse deposited, one
     implicit step of dt; the budget and Jackson's sums (centroid: sum y f, sum f of the
@@ -88,7 +88,7 @@ def end(invm, vx, r, y_b, dz, area, added, u, eps, lm, rho, dt, nu, tau_top, acc
     column = 0.0
     for k in range(eps.shape[0]):
         column += eps[k] * dz
-    wall = step(u, eps, lm, cells, dz, dt, nu, rho, tau_top, accel, 1, g, nu_t)
+    wall = step(u, eps, lm, cells, dz, dt, nu, rho, tau_top, accel, side, 1, g, nu_t)
     after = momentum(u, eps, dz, rho)
     budget[DRIVE] += dt * (tau_top + rho * accel * column)
     budget[WALL] += dt * wall
@@ -118,7 +118,36 @@ def packed_phi_max(phi, y_b, dz, y_top):
     return float(np.mean(phi[:k]))
 
 
-__all__ = ["BUDGET", "begin", "end", "initial_profile", "packed_phi_max"]
+def floor(y, fixed) -> float:
+    """The column's floor, its no-slip plane: the mean centre of the fixed grains (the
+    floor y = 0 without any)."""
+    return float(np.mean(y[fixed])) if fixed.any() else 0.0
+
+
+def flow_depth(scene, y, fixed, y_origin) -> float:
+    """The flow's depth above the origin of a column whose fluid.depth is measured from
+    its floor (fluid.depth_from = "bottom"); SceneError where the free surface would lie
+    at or below the packed bed's origin."""
+    from ..errors import SceneError
+    y_floor = floor(y, fixed)
+    depth = y_floor + scene.fluid.depth - y_origin
+    if depth <= 0.0:
+        d = scene.particles.diameter
+        raise SceneError(f"scene key 'fluid.depth': {scene.fluid.depth:g} m above the "
+                         f"bottom puts the free surface {-depth / d:.3g} d below the packed "
+                         f"bed's surface ({(y_origin - y_floor) / d:.3g} d above the "
+                         "bottom): give a deeper flow or a thinner bed")
+    return depth
+
+
+def slab_thickness(scene) -> float:
+    """The thickness b of the slab the column's solid fraction is taken over: the flume's
+    channel width where the scene gives one, else one diameter (docs/coupling.md)."""
+    return scene.fluid.channel_width or scene.particles.diameter
+
+
+__all__ = ["BUDGET", "begin", "end", "flow_depth", "floor", "initial_profile",
+           "packed_phi_max", "slab_thickness"]
 
 
 class TwoWay:
@@ -133,11 +162,13 @@ class TwoWay:
         self.scene = scene
         self.r = 0.5 * d
         self.dz = fl.cell_size * d
-        self.y_b = float(np.mean(grains.y[fixed])) if fixed.any() else 0.0
+        self.y_b = floor(grains.y, fixed)
         top = y_origin + fl.depth
         self.n_cells = max(2, int(round((top - self.y_b) / self.dz)))
-        self.width, self.thickness = scene.width, d
-        self.area = scene.width * d
+        self.width, self.thickness = scene.width, slab_thickness(scene)
+        self.area = scene.width * self.thickness
+        # the side walls' friction per unit volume over rho u|u| f/8: 2 / channel width
+        self.side = 2.0 / fl.channel_width if fl.channel_width > 0 else 0.0
         self.rho, self.nu = fl.density, fl.viscosity
         self.u_star = scene.shear_velocity
         self.steps = max(1, int(round(fl.coupling_interval / scene.time.dt)))
@@ -185,7 +216,7 @@ class TwoWay:
     def end(self, grains):
         residual = end(grains.inv_mass, grains.vx, self.r, self.y_b, self.dz, self.area,
                        self.added, self.u, self.eps, self.lm, self.rho, self.dt, self.nu,
-                       self.tau_top, self.accel, self.block.impulse, self.v_start,
+                       self.tau_top, self.accel, self.side, self.block.impulse, self.v_start,
                        self.y_start, self.cells, self.g, self.nu_t, self.w, self.budget,
                        self.centroid)
         self.residual = max(self.residual, abs(residual))

@@ -169,38 +169,74 @@ def _tridiagonal(lower, diag, upper, rhs, x):
 
 
 @kernel
-def step(u, eps, lm, impulse, dz, dt, nu, rho, tau_top, accel, iterations, g, nu_t):
+def wall_friction_factor(re):
+    """Darcy's friction factor f of a smooth wall at the Reynolds number re = |u| D_h / nu
+    of a slot between two walls (hydraulic diameter D_h twice their distance): the laminar
+    96 / re, and above re = 1000 the larger of it and Prandtl's smooth-wall law
+    1/sqrt(f) = 2 log10(re sqrt(f)) - 0.8 (solved by fixed-point iteration), so that f is
+    continuous through the transition. 0 at re = 0."""
+    if re <= 0.0:
+        return 0.0
+    laminar = 96.0 / re
+    if re < 1000.0:
+        return laminar
+    x = 8.0  # 1 / sqrt(f)
+    for _ in range(30):
+        x = 2.0 * math.log10(re / x) - 0.8
+    return max(laminar, 1.0 / (x * x))
+
+
+@kernel
+def _side_drag(u, nu, side, out):
+    """The side walls' friction rate of each cell, (2 / W) (f / 8) |u| (1/s), from u as it
+    is (lagged, as nu_t): the walls take rho eps rate u from a unit volume of the fluid
+    (wall stress rho f u|u| / 8 on each of two walls W apart). side = 2 / W; 0: no walls."""
+    for k in range(u.shape[0]):
+        speed = abs(u[k])
+        out[k] = 0.0 if side == 0.0 else \
+            side * 0.125 * wall_friction_factor(speed * 2.0 / side * 2.0 / nu) * speed
+
+
+@kernel
+def step(u, eps, lm, impulse, dz, dt, nu, rho, tau_top, accel, side, iterations, g, nu_t):
     """One backward-Euler step of dt of the column (C1), u updated in place; returns the
-    stress the wall takes from the fluid at the new velocity (Pa).
+    stress the walls take from the fluid at the new velocity (Pa): the bottom's, and the
+    side walls' summed over the column (per unit plan area).
 
     rho eps_k dz (u_k' - u_k) / dt = tau_{k+1}' - tau_k' + rho eps_k accel dz
-                                     - impulse_k / dt,
-    tau_j' = rho g_j (u_j' - u_{j-1}') on the faces (C2, C3), tau_n = tau_top.
+                                     - rho eps_k dz c_k u_k' - impulse_k / dt,
+    tau_j' = rho g_j (u_j' - u_{j-1}') on the faces (C2, C3), tau_n = tau_top, c_k the side
+    walls' friction rate (`_side_drag`, C7; side = 2 / channel width, 0 without walls).
 
     eps: the fluid fraction 1 - phi of each cell, held over the step (the grains' state
     at its start). lm: `mixing_length` on the faces. impulse: what the grains took from
     each cell over the step (per unit plan area, `deposit`), taken out explicitly so that
     it is exactly what they received. The drive: tau_top = rho u*^2 with accel = 0 (a
     stress at the top), or tau_top = 0 with accel = g S (gravity along a slope S, a free
-    surface at the top). nu_t is lagged: the first solve takes it from u, each further
-    one of `iterations` (Picard) from the last solution. g, nu_t: work arrays of length n
-    (they end as the last solve's, whose fluxes the budget holds for)."""
+    surface at the top). nu_t and c are lagged: the first solve takes them from u, each
+    further one of `iterations` (Picard) from the last solution. g, nu_t: work arrays of
+    length n (they end as the last solve's, whose fluxes the budget holds for)."""
     n = u.shape[0]
     lower, diag = u.copy(), u.copy()
     upper, rhs, new = u.copy(), u.copy(), u.copy()
+    rate = u.copy()
     for _ in range(iterations):
         _conductances(new, eps, lm, dz, nu, g, nu_t)
+        _side_drag(new, nu, side, rate)
         for k in range(n):
             inflow = dt * g[k]
             outflow = dt * g[k + 1] if k < n - 1 else 0.0
             lower[k] = -inflow if k > 0 else 0.0
             upper[k] = -outflow
-            diag[k] = eps[k] * dz + inflow + outflow
+            diag[k] = eps[k] * dz * (1.0 + dt * rate[k]) + inflow + outflow
             rhs[k] = eps[k] * dz * (u[k] + dt * accel) - impulse[k] / rho
         rhs[n - 1] += dt * tau_top / rho
         _tridiagonal(lower, diag, upper, rhs, new)
     u[:] = new
-    return rho * g[0] * u[0]
+    walls = g[0] * u[0]
+    for k in range(n):
+        walls += eps[k] * dz * rate[k] * u[k]
+    return rho * walls
 
 
 @kernel

@@ -98,9 +98,21 @@ class NativeModel:
         return Bounds(*blow_up_bounds(self.scene, Bodies(g.x, g.y, g.vx, g.vy, g.omega,
                                                          self.fixed)))
 
+    def flow_scene(self):
+        """The scene as the flow sees it once the flow origin is known: a two-way
+        column whose depth is measured from its floor (fluid.depth_from = "bottom") has
+        its depth above the origin in fluid.depth, so that the flow table's intensities
+        and the column's u* are of the one flow depth (coupling.flow_depth)."""
+        s = self.scene
+        if not self.blocks.two_way or s.fluid.depth_from == "origin" or self.y_origin is None:
+            return s
+        from .coupling import flow_depth
+        return s.replace(**{"fluid.depth": flow_depth(s, self.grains.y, self.fixed,
+                                                      self.y_origin)})
+
     def fluid_block(self, still: bool):
         """The fluid structure (drag and flow table); None when the scene has no fluid."""
-        s = self.scene
+        s = self.flow_scene()
         if not self.blocks.fluid:
             return None
         table = FlowTable(s, still=still)
@@ -166,7 +178,7 @@ class NativeModel:
         """The fluid column of a two-way scene, at the start of its sheared run."""
         from .coupling import TwoWay
         if self.two_way is None:
-            self.two_way = TwoWay(self.scene, self.grains, self.fixed, self.y_origin)
+            self.two_way = TwoWay(self.flow_scene(), self.grains, self.fixed, self.y_origin)
 
     def non_finite(self):
         """None where every force, spring, velocity, position and the kinetic energy are

@@ -57,6 +57,15 @@ WORK_PRECISION_COLUMNS = ("case", "quantity", "code", "dt", "wall_s", "error", "
 EXTREMES = "extremes.csv"
 EXTREMES_COLUMNS = ("case", "code", "kn", "dt", "dt_crit", "predicted", "observed", "agreement",
                     "reason")
+MEASURED = "measured.csv"  # the measured stage: each flume run against its data
+MEASURED_FIELDS = ("q_star_run", "q_star_run_err", "q_star_run_all", "q_star_run_all_err",
+                   "q_star_data", "rms_phi", "rms_u_p_m_per_s", "channel_bottom_over_d")
+MEASURED_COLUMNS = ("sweep", "data", "code", "seed", "columns") + MEASURED_FIELDS + (
+    "moving_layer_run_d", "moving_layer_data_d", "bed_surface_run_d", "bed_surface_data_d")
+MEASURED_PROFILES = "measured_profiles.csv"  # ... and their profiles on the data's grid
+MEASURED_PROFILE_COLUMNS = ("sweep", "data", "code", "seed", "z_over_d", "phi_data",
+                            "u_p_data_m_per_s", "phi_run", "phi_run_err", "u_p_run_m_per_s",
+                            "u_p_run_err_m_per_s")
 THRESHOLD = "threshold.csv"  # the threshold stage: q* of each bed and tau*
 THRESHOLD_COLUMNS = ("bed", "shields", "seeds", "q_star", "q_star_err")
 THRESHOLDS = "thresholds.csv"  # ... and each bed's threshold (bedload.analysis.threshold)
@@ -145,6 +154,8 @@ class Inputs:
     bench: list = field(default_factory=list)  # records of bedload bench --json
     work_precision: pd.DataFrame | None = None
     extremes: pd.DataFrame | None = None
+    measured: pd.DataFrame | None = None  # the flume runs against their data
+    measured_profiles: pd.DataFrame | None = None  # ... their profiles on its grid
     threshold: pd.DataFrame | None = None  # q* against tau* of each bed
     thresholds: pd.DataFrame | None = None  # each bed's threshold of motion
     scenes: dict = field(default_factory=dict)  # name -> Scene, from campaigns' scenes/
@@ -157,7 +168,8 @@ class Inputs:
                     or self.bench
                     or self.campaigns
                     or self.sweeps or self.work_precision is not None
-                    or self.extremes is not None or self.thresholds is not None)
+                    or self.extremes is not None or self.thresholds is not None
+                    or self.measured is not None)
 
     @property
     def cells(self) -> pd.DataFrame | None:
@@ -231,6 +243,10 @@ def _read_dir(here: Path, files: set, found: Inputs, analyses: list) -> bool:
                                        _csv(here / WORK_PRECISION, WORK_PRECISION_COLUMNS, found))
     if EXTREMES in files:
         found.extremes = _concat(found.extremes, _csv(here / EXTREMES, EXTREMES_COLUMNS, found))
+    if MEASURED in files and MEASURED_PROFILES in files:
+        found.measured = _concat(found.measured, _csv(here / MEASURED, MEASURED_COLUMNS, found))
+        found.measured_profiles = _concat(found.measured_profiles, _csv(
+            here / MEASURED_PROFILES, MEASURED_PROFILE_COLUMNS, found))
     if THRESHOLDS in files and THRESHOLD in files:
         found.threshold = _concat(found.threshold, _csv(here / THRESHOLD, THRESHOLD_COLUMNS,
                                                         found))

@@ -13,7 +13,8 @@ from support.synthetic import COLUMNS, D, scene, times, tracks, write_result
 
 STEP = 1.0 / 16.0  # d: the data grid of the constructed sets (1 d is 16 steps)
 GRID = np.arange(0, 12 * 16 + 1) * STEP  # 0 .. 12 d: every grain inside
-V = {1.5: 0.0, 2.5: 0.05, 3.5: 0.2}  # loose layer height (d) -> vx (m/s)
+V = {1.5: 0.0, 2.5: 0.05, 3.5: 0.2}  # loose layer's centre in the kernel (d) -> vx (m/s)
+BOTTOM = 0.5  # d: the channel bottom, the fixed row's centre plane (heights are above it)
 RUN_CONFIG = dict(diameter=D, density_ratio=2.65, slope_rad=0.0, gravity=9.81)
 
 
@@ -51,19 +52,19 @@ def own(run):
 
 def test_the_profiles_are_the_spheres_volume_fraction_and_their_speed(run, own):
     phi, u = own
-    centre = {h: int(round(h / STEP)) for h in V}
+    centre = {h: int(round((h - BOTTOM) / STEP)) for h in V}
     for h, k in centre.items():
         # the slab through a layer's centre line: the spheres' cross-section pi/4 d^2
         # over L W dz with W = d, to O(dz^2)
         assert phi[k] == pytest.approx(math.pi / 4, rel=0.01)
         assert u[k] == pytest.approx(V[h], abs=1e-12)
-    fixed = int(round(0.5 / STEP))
+    fixed = 0  # the fixed row's centre plane is z = 0
     assert phi[fixed] == pytest.approx(math.pi / 4, rel=0.01)  # the fixed row counts
     assert u[fixed] == 0.0
     # a whole grain: the area fraction's integral pi/4 times (2/3)(d / W)
     for width in (D, 6.5e-3 / 6e-3 * D):
         c = compare(run, data_of(GRID, phi, u), width=width)
-        layer = (GRID > 3.0) & (GRID < 4.0)
+        layer = (GRID > 2.5) & (GRID < 3.5)
         integral = (c.table["phi_run"].to_numpy()[layer] * STEP).sum()
         assert integral == pytest.approx(math.pi / 4 * (2 / 3) * D / width, rel=0.01)
 
@@ -87,10 +88,10 @@ def test_a_data_set_equal_to_the_run_gives_rms_0_and_equal_q_star(run, own):
 def test_the_moving_layer_of_the_layered_run(run, own):
     layer = measured.moving_layer(GRID, *own)
     # u_p reaches 10 % of 0.2 m/s on the slab that the resting and the slow layer share
-    # (half of each: 0.025 m/s) at 2 d; phi stays above 2 % of its maximum up to the
-    # slab at the top of the fast layer, 4 d
-    assert layer["bed_surface_over_d"] == 2.0
-    assert layer["top_over_d"] == 4.0
+    # (half of each: 0.025 m/s) at 1.5 d; phi stays above 2 % of its maximum up to the
+    # slab at the top of the fast layer, 3.5 d
+    assert layer["bed_surface_over_d"] == 1.5
+    assert layer["top_over_d"] == 3.5
     assert layer["depth_over_d"] == 2.0
     assert layer["u_p_max_m_per_s"] == pytest.approx(0.2)
 
@@ -98,8 +99,8 @@ def test_the_moving_layer_of_the_layered_run(run, own):
 def test_phi_scaled_by_1_2(run, own):
     phi, u = own
     r = compare(run, data_of(GRID, 1.2 * phi, u)).record
-    inside = (GRID >= 2.0) & (GRID <= 4.0)  # the data's layer: scaling does not move it
-    assert r["bedload_layer_over_d"] == [2.0, 4.0]
+    inside = (GRID >= 1.5) & (GRID <= 3.5)  # the data's layer: scaling does not move it
+    assert r["bedload_layer_over_d"] == [1.5, 3.5]
     assert r["rms_phi"] == pytest.approx(0.2 * math.sqrt(np.mean(phi[inside] ** 2)), rel=1e-9)
     assert r["rms_u_p_m_per_s"] == pytest.approx(0.0, abs=1e-15)
     assert r["q_star_data"] == pytest.approx(1.2 * r["q_star_run"], rel=1e-9)
@@ -110,14 +111,14 @@ def test_data_shifted_up_by_one_grain(run, own):
     # the data hold the run's profile one diameter higher: at z they read the run at z - 1
     r = compare(run, data_of(GRID + 1.0, phi, u))
     z = GRID + 1.0
-    inside = (z >= 3.0) & (z <= 5.0)
-    assert r.record["bedload_layer_over_d"] == [3.0, 5.0]
+    inside = (z >= 2.5) & (z <= 4.5)
+    assert r.record["bedload_layer_over_d"] == [2.5, 4.5]
     # the run on the shifted grid is the run on GRID 16 points further up
     run_phi = np.concatenate([phi[16:], np.zeros(16)])
     run_u = np.concatenate([u[16:], np.full(16, np.nan)])
     np.testing.assert_allclose(r.table["phi_run"], run_phi, atol=1e-12)
     expect_phi = math.sqrt(np.mean((run_phi - phi)[inside] ** 2))
-    # u_p of the run is not defined where it has no grain (above 4 d + a cap): left out
+    # u_p of the run is not defined where it has no grain (above 3.5 d + a cap): left out
     expect_u = math.sqrt(np.nanmean((run_u - u)[inside] ** 2))
     assert r.record["rms_u_p_points"] == np.isfinite(run_u[inside]).sum() < inside.sum()
     assert r.record["rms_phi"] == pytest.approx(expect_phi, rel=1e-9)
@@ -128,7 +129,9 @@ def test_data_shifted_up_by_one_grain(run, own):
 
 
 def test_heights_are_from_the_channel_bottom(tmp_path):
-    """y_origin of meta.json is added back: frames are read from the flow origin."""
+    """The heights are above the fixed row's centre plane, y_origin of meta.json added
+    back (frames are read from the flow origin). Mutants: y_origin left out, or the
+    heights taken from the kernel's y = 0, put the layer half or one grain off."""
     t = times(0.1)
     track = tracks(COLUMNS, t.size, y=1.5 * D, vx=0.1,
                    x_unwrapped=((np.arange(COLUMNS) + 0.5) * D)[:, None] + 0.1 * t[None, :])
@@ -140,7 +143,9 @@ def test_heights_are_from_the_channel_bottom(tmp_path):
     from bedload.results import open_result
     c = compare(open_result(base.dir), data_of(GRID, np.zeros(GRID.size), np.zeros(GRID.size)))
     phi = c.table["phi_run"].to_numpy()
-    assert phi[int(round(1.5 / STEP))] == pytest.approx(math.pi / 4, rel=0.01)
+    # kernel y = 1.5 d, the fixed row's centres at 0.5 d: 1 d above the channel bottom
+    assert phi[int(round(1.0 / STEP))] == pytest.approx(math.pi / 4, rel=0.01)
+    assert c.record["channel_bottom_over_d"] == pytest.approx(BOTTOM)
 
 
 @pytest.mark.parametrize("name, paper", [("frey2014_exp6", 0.066), ("frey2014_exp14", 0.136)])
@@ -186,3 +191,25 @@ def test_the_slope_comes_from_fluid_slope_where_the_scene_has_one():
     angle, source = measured.run_slope(sloped)
     assert angle == pytest.approx(math.asin(0.1)) and "fluid.slope" in source
     assert measured.run_slope(scene())[0] == 0.0
+
+
+@pytest.mark.parametrize("given, in_scene, width, source", [
+    (None, 2 * D, 2 * D, "fluid.channel_width"),
+    (None, 0.0, measured.CHANNEL_WIDTH, "Frey's channel"),
+    (3 * D, 2 * D, 3 * D, "--channel-width")])
+def test_the_channel_width_comes_from_the_option_then_the_scene(tmp_path, given, in_scene,
+                                                                width, source):
+    """--channel-width, else the scene's fluid.channel_width, else Frey's 6.5 mm; the
+    volume fraction follows it (phi of a layer's centre slab is pi/4 d / W). Mutant: the
+    scene's width ignored gives Frey's."""
+    t = times(0.1)
+    track = tracks(COLUMNS, t.size, y=1.5 * D, vx=0.1,
+                   x_unwrapped=((np.arange(COLUMNS) + 0.5) * D)[:, None] + 0.1 * t[None, :])
+    two_way = scene().replace(**{"fluid.coupling": "two-way", "fluid.channel_width": in_scene})
+    result = write_result(tmp_path / "a", two_way, t, track, fixed_y=0.5 * D)
+    c = measured.compare(result, data_of(GRID, np.zeros(GRID.size), np.zeros(GRID.size)),
+                         channel_width=given, data_config=RUN_CONFIG)
+    assert c.record["channel_width_m"] == pytest.approx(width)
+    assert c.record["channel_width_source"].startswith(source)
+    phi = c.table["phi_run"].to_numpy()
+    assert phi[int(round(1.0 / STEP))] == pytest.approx(math.pi / 4 * D / width, rel=0.01)

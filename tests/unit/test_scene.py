@@ -170,16 +170,16 @@ def test_shear_velocity_scene_saves_without_shields(tmp_path):
 
 
 def test_a_scene_keeps_the_hash_it_had_before_the_later_keys(tmp_path):
-    """The keys added after scenes had hashes (bed.preparation, bed.fixed_heights, the
-    two-way coupling's)
+    """The keys added after scenes had hashes (bed.preparation, bed.fixed_heights,
+    bed.grains, the two-way coupling's)
     are left out of the hash at their defaults, so a scene keeps the hash it had before
     they existed: that of its TOML without them, 22072b1bba6693cd for the shipped
     tau* = 1.5 scene."""
     lattice = shipped("paper_tau1.50")
     text = lattice.to_toml()
     assert 'preparation = "lattice"' in text and 'coupling = "one-way"' in text
-    later = re.compile(r"^(preparation|fixed_heights|coupling|coupling_interval|cell_size|drive"
-                       r"|slope) = .*\n", re.M)
+    later = re.compile(r"^(preparation|fixed_heights|grains|coupling|coupling_interval|cell_size"
+                       r"|drive|slope|depth_from|channel_width) = .*\n", re.M)
     before = later.sub("", text)
     assert len(before.splitlines()) == len(text.splitlines()) - len(LATER_KEYS)
     assert lattice.hash == hashlib.sha256(before.encode()).hexdigest()[:16] == \

@@ -190,6 +190,12 @@ def test_equivalence_resolved_for_a_scene():
     assert engines.equivalence("liggghts", sphere)["inertia"]["treatment"] == "exact"
     assert engines.equivalence("liggghts", dry)["inertia"]["treatment"] == "approximated"
     assert engines.equivalence("yade", dry)["inertia"]["treatment"] == "exact"
+    # a two-way scene's fluid column is absent from both engines' inputs (they refuse it)
+    two_way = sheared_scene().replace(**{"fluid.coupling": "two-way"})
+    for engine in engines.EXTERNAL:
+        assert engines.equivalence(engine, two_way)["log_law_flow"]["treatment"] == "absent"
+        assert engines.equivalence(engine, sheared_scene())["log_law_flow"]["treatment"] \
+            == "exact"
 
 
 def test_unknown_engine_is_one_clear_error(tmp_path):

@@ -46,7 +46,7 @@ def steady(n, height, nu, tau_top=0.0, accel=0.0, kappa=KAPPA, lm_shift=0.0):
     lm += lm_shift * dz
     u, g, nu_t, none = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     for _ in range(STEADY_STEPS):
-        fc.step(u, eps, lm, none, dz, STEADY_DT, nu, RHO, tau_top, accel, 1, g, nu_t)
+        fc.step(u, eps, lm, none, dz, STEADY_DT, nu, RHO, tau_top, accel, 0.0, 1, g, nu_t)
     return y, u
 
 
@@ -198,14 +198,19 @@ def budget_residual(before, after, eps, dz, dt, tau_top, accel, wall, impulse):
     return abs(change - budget) / fc.momentum(np.abs(before), eps, dz, RHO)
 
 
+CHANNEL = 0.0065  # m: Frey's flume, side walls 6.5 mm apart
+
+
 @pytest.mark.parametrize("tau_top, accel", [(RHO * 0.03**2, 0.0), (0.0, 9.81 * 2e-3)],
                          ids=["shear", "slope"])
 @pytest.mark.parametrize("iterations", [1, 3])
-def test_a_step_conserves_momentum_to_round_off(tau_top, accel, iterations):
+@pytest.mark.parametrize("side", [0.0, 2.0 / CHANNEL], ids=["no-walls", "side-walls"])
+def test_a_step_conserves_momentum_to_round_off(tau_top, accel, iterations, side):
     """A random bed (solid fraction up to 0.6), random velocities and grain impulses, one
-    step of 1e-4 s: the budget closes to 1e-14 of the column's momentum (the change is
-    some 3e-5 of it). Mutant: the grains' impulse given to the
-    fluid instead of taken from it (the wrong sign) leaves twice the impulse unbalanced."""
+    step of 1e-4 s, with and without side walls: the budget closes to 1e-14 of the
+    column's momentum (the change is some 3e-5 of it). Mutants: the grains' impulse given
+    to the fluid instead of taken from it (the wrong sign) leaves twice the impulse
+    unbalanced; with side walls, a wall stress of the bottom alone leaves theirs."""
     rng = np.random.default_rng(7)
     n, d = 400, 0.005
     phi = np.clip(0.6 * (1.0 - np.linspace(0.0, 2.5, n)), 0.0, None) * rng.uniform(0.8, 1.0, n)
@@ -216,12 +221,66 @@ def test_a_step_conserves_momentum_to_round_off(tau_top, accel, iterations):
     for sign in (1.0, -1.0):
         after = u.copy()
         wall = fc.step(after, eps, lm, sign * impulse, dz, 1e-4, 1e-6, RHO, tau_top, accel,
-                       iterations, g, nu_t)
+                       side, iterations, g, nu_t)
         residual = budget_residual(u, after, eps, dz, 1e-4, tau_top, accel, wall, impulse)
         if sign > 0:
             assert residual < 1e-14
+            bottom = RHO * g[0] * after[0]
+            if side:
+                assert budget_residual(u, after, eps, dz, 1e-4, tau_top, accel, bottom,
+                                       impulse) > 1e-6
         else:
             assert residual > 1e-6
+
+
+# -- the side walls of a one-grain-wide flume (C7) ----------------------------------------
+def prandtl_residual(re, f):
+    return 1.0 / math.sqrt(f) - (2.0 * math.log10(re * math.sqrt(f)) - 0.8)
+
+
+def test_wall_friction_factor_is_laminar_then_prandtls_smooth_wall_law():
+    """96 / Re in the laminar range; Prandtl's smooth-wall law in the turbulent one (Re =
+    1e5: f = 0.0180, the Moody chart's smooth curve); continuous where they cross."""
+    assert fc.wall_friction_factor(500.0) == pytest.approx(96.0 / 500.0, rel=1e-15)
+    assert fc.wall_friction_factor(0.0) == 0.0
+    f = fc.wall_friction_factor(1e5)
+    assert abs(prandtl_residual(1e5, f)) < 1e-9
+    assert f == pytest.approx(0.0180, abs=1e-4)
+    res = np.linspace(900.0, 5000.0, 41001)
+    fs = np.array([fc.wall_friction_factor(r) for r in res])
+    assert np.abs(np.diff(fs)).max() < 5e-5  # no jump at the transition (slope: 1.2e-5)
+
+
+def test_side_walls_hold_a_uniform_flow_down_a_slope():
+    """A deep free-surface column down a slope S = 0.01 between walls 6.5 mm apart, the
+    turbulence off: above the bottom's boundary layer the walls alone balance gravity,
+    g S = (2 / W) (f / 8) u^2, so the top cell's speed is that closed form's (solved here
+    by bisection on the same friction law) to 1e-6. Mutant: one wall (side = 1 / W) gives
+    a flow sqrt(2) times faster."""
+    accel, n, height, nu = 9.81 * 0.01, 200, 0.1, 1.0e-6
+    dz, _, eps, lm = _column(n, height, kappa=0.0)
+
+    def top_speed(side):
+        u, g, nu_t, none = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+        for _ in range(STEADY_STEPS):
+            fc.step(u, eps, lm, none, dz, STEADY_DT, nu, RHO, 0.0, accel, side, 1, g, nu_t)
+        return u[-1]
+
+    def uniform(side):
+        lo, hi = 1e-6, 10.0
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            re = mid * 4.0 / side / nu
+            if side * 0.125 * fc.wall_friction_factor(re) * mid * mid > accel:
+                hi = mid
+            else:
+                lo = mid
+        return 0.5 * (lo + hi)
+
+    exact = uniform(2.0 / CHANNEL)
+    assert 4.0 * exact / (2.0 / CHANNEL) / nu > 2000  # a turbulent wall flow
+    assert top_speed(2.0 / CHANNEL) == pytest.approx(exact, rel=1e-6)
+    assert top_speed(1.0 / CHANNEL) > 1.3 * exact
 
 
 # -- the mixing length in a packed bed ---------------------------------------------------

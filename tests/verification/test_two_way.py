@@ -21,6 +21,7 @@ import pytest
 
 import bedload
 from bedload.constants import A3
+from bedload.errors import SceneError
 from bedload.native import coupling
 from bedload.native import fluid_column as fc
 from bedload.native.run import NativeModel
@@ -71,8 +72,8 @@ def test_with_no_free_grain_the_coupled_column_is_the_column_alone():
 
     def alone(u, dt, steps):
         for _ in range(steps):
-            wall = fc.step(u, eps, lm, none, two_way.dz, dt, nu, rho, two_way.tau_top, 0.0, 1,
-                           g, nu_t)
+            wall = fc.step(u, eps, lm, none, two_way.dz, dt, nu, rho, two_way.tau_top, 0.0,
+                           two_way.side, 1, g, nu_t)
         return wall
 
     # the same trajectory: 50 intervals from the log law
@@ -107,12 +108,12 @@ def _measured_end(record):
     return end
 
 
-def _budget_run(monkeypatch, end=None):
+def _budget_run(monkeypatch, end=None, **dotted):
     """A fixed row and six loose grains settling on it under gravity in the sheared
     column (contacts, drag, added mass): per interval, what the grains took (measured
     from them), the column's momentum before and after; and the run's TwoWay."""
     loose = [dict(x=k * D, y=1.37 * D) for k in range(5)] + [dict(x=0.01, y=2.5 * D)]
-    _, model = _model(FIXED_ROW + loose, **{"run.gravity": 9.81, "time.dt": 2e-6})
+    _, model = _model(FIXED_ROW + loose, **{"run.gravity": 9.81, "time.dt": 2e-6, **dotted})
     record = []
     monkeypatch.setattr(coupling.TwoWay, "end", _measured_end(record))
     if end is not None:
@@ -121,8 +122,17 @@ def _budget_run(monkeypatch, end=None):
     return record, two_way
 
 
-def test_the_fluid_loses_what_the_grains_take_to_round_off(monkeypatch):
-    record, two_way = _budget_run(monkeypatch)
+@pytest.mark.parametrize("walls", [{}, {"fluid.channel_width": 1.3 * D}],
+                         ids=["no-side-walls", "side-walls"])
+def test_the_fluid_loses_what_the_grains_take_to_round_off(monkeypatch, walls):
+    """With side walls (a flume 1.3 d wide) too: the walls' friction is in the budget's
+    wall term, and they took a share the test can see."""
+    if walls:  # the same run without them first (its patches undone after it)
+        with monkeypatch.context() as m:
+            bottom_only = _budget_run(m)[1].record()["budget"]["wall"]
+    record, two_way = _budget_run(monkeypatch, **walls)
+    if walls:
+        assert two_way.record()["budget"]["wall"] > 1.01 * bottom_only
     grains = sum(p for p, _, _ in record)
     b = two_way.record()["budget"]
     scale = two_way.momentum_scale
@@ -248,3 +258,33 @@ def test_the_slope_drive_tilts_gravity_on_the_grains():
     # across the bed: the kernel's weight (the vertical drag slows the fall too)
     assert model.weight == pytest.approx(scene.weight * np.sqrt(1.0 - S * S), rel=1e-15)
     assert model.grains.vy[-1] < 0.0
+
+
+def test_a_flume_column_spans_the_flow_height_above_its_floor_between_its_walls():
+    """fluid.depth_from = "bottom": the column's top is fluid.depth above its floor (the
+    fixed row's centre plane), and the flow table and the column see the depth above
+    the origin; fluid.channel_width: the slab the solid fraction is taken over and the
+    walls' friction (2 / W). Mutants: the depth from the origin, a slab one d thick."""
+    grain = [dict(x=0.01, y=0.012)]
+    flume = {"fluid.depth_from": "bottom", "fluid.channel_width": 1.3 * D}
+    _, model = _model(FIXED_ROW + grain, **flume)
+    two_way, y_b = model.two_way, 0.5 * D
+    assert two_way.y_b == pytest.approx(y_b)
+    assert two_way.n_cells * two_way.dz == pytest.approx(BASE["fluid.depth"], rel=1e-9)
+    above_origin = y_b + BASE["fluid.depth"] - BASE["fluid.origin"]
+    assert model.flow_scene().fluid.depth == pytest.approx(above_origin, rel=1e-12)
+    assert two_way.thickness == two_way.area / W == pytest.approx(1.3 * D)
+    assert two_way.side == pytest.approx(2.0 / (1.3 * D))
+    _, origin = _model(FIXED_ROW + grain)
+    assert origin.two_way.n_cells * origin.two_way.dz == pytest.approx(
+        BASE["fluid.origin"] + BASE["fluid.depth"] - y_b, rel=1e-9)
+    assert origin.two_way.thickness == D and origin.two_way.side == 0.0
+
+
+def test_a_free_surface_below_the_bed_is_one_line():
+    """A flow height above the bottom that leaves the packed bed's origin dry: SceneError
+    (one line) when the column starts, before any step."""
+    with pytest.raises(SceneError, match="below the packed bed's surface") as err:
+        _model(FIXED_ROW + [dict(x=0.01, y=0.012)],
+               **{"fluid.depth_from": "bottom", "fluid.depth": 0.001})
+    assert "\n" not in str(err.value)

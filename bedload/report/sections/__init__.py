@@ -6,11 +6,11 @@ and `build(inputs)`, which returns its Section; the dashboard's `build` takes th
 others' checks and titles as well. A section added to the report is a module here and
 its place in ORDER (docs/report.md lists the sections in this order: a test holds it)."""
 
-from . import (claims, crosscode, dashboard, equivalence, paper_figures, performance, runs,
-               stability, transport, work_precision)
+from . import (claims, crosscode, dashboard, equivalence, measured, paper_figures, performance,
+               runs, stability, transport, work_precision)
 
 ORDER = (runs, dashboard, stability, work_precision, equivalence, crosscode, paper_figures,
-         transport, claims, performance)
+         transport, measured, claims, performance)
 ANCHORS = tuple(m.ANCHOR for m in ORDER)
 TITLES = {m.ANCHOR: m.TITLE for m in ORDER}
 
