@@ -49,16 +49,19 @@ def test_seed_summary_is_the_seeds_mean_with_the_spread_over_root_n():
 
 def test_the_section_shows_each_run_against_its_data_and_the_length_study_apart():
     table = pd.DataFrame(rows("frey2014_exp6", 40, [0.05, 0.07])
+                         + rows("frey2014_exp14", 40, [0.1, 0.12], data="frey2014_exp14")
                          + rows("length-20", 20, [0.03, 0.035])
-                         + rows("length-40", 40, [0.05, 0.07]))[list(MEASURED_COLUMNS)]
+                         + rows("length-80", 80, [0.06, 0.07]))[list(MEASURED_COLUMNS)]
     section = measured.build(Inputs(roots=[], measured=table,
                                           measured_profiles=profiles(table)))
     tables = [b for b in section.blocks if b.kind == "table"]
     runs, study = tables
-    assert len(runs.rows) == 1 and runs.rows[0][0] == "frey2014_exp6"
+    assert [r[0] for r in runs.rows] == ["frey2014_exp6", "frey2014_exp14"]
     assert runs.rows[0][7] == "0.904"  # Q* 0.06 against 0.0664 measured
-    assert [r[0] for r in study.rows] == [20, 40]
-    assert sum(b.kind == "figure" for b in section.blocks) == 2  # the profiles, the study
+    # the study: its sweeps and the shipped run of its data at its own length (not EXP14)
+    assert [r[0] for r in study.rows] == [20, 40, 80]
+    assert study.rows[1][2] == "0.060 ± 0.010"
+    assert sum(b.kind == "figure" for b in section.blocks) == 3  # each data's profiles, the study
     assert section.has_data
 
 

@@ -6,6 +6,8 @@ periodic length."""
 
 from __future__ import annotations
 
+import pandas as pd
+
 from ...analysis.measured import seed_summary
 from ..figures import embed, panels, style
 from ..page import Missing, Section, Table, Text, num, pm
@@ -83,7 +85,12 @@ def _profiles(runs, profiles) -> list:
 
 
 def _lengths(summary) -> list:
-    study = summary[summary["sweep"].str.startswith(LENGTH)].sort_values("columns")
+    """Q* against the periodic length: the length-N sweeps and the shipped run of the
+    same data and code (its own length)."""
+    others = summary[summary["sweep"].str.startswith(LENGTH)]
+    shipped = summary[summary["sweep"].isin(others["data"]) & summary["code"].isin(others["code"])
+                      & ~summary["columns"].isin(others["columns"])]
+    study = pd.concat([others, shipped]).sort_values("columns") if len(others) else others
     if not len(study):
         return [Missing("Q* against the periodic length (the length-N sweeps)", COMMAND)]
     fig, (ax,) = panels(1, width=5.0, height=3.6)
