@@ -254,7 +254,11 @@ def test_the_slope_drive_tilts_gravity_on_the_grains():
     assert two_way.tau_top == 0.0 and two_way.accel == pytest.approx(g * S, rel=1e-15)
     assert abs(b["residual"]) < 1e-13 * two_way.momentum_scale
     gained = m_s * model.grains.vx[-1] / two_way.area
-    assert gained == pytest.approx(b["grains"] + m_s * g * S * t / two_way.area, rel=1e-9)
+    along = m_s * g * S * t / two_way.area
+    assert gained == pytest.approx(b["grains"] + along, rel=1e-9)
+    # the mutant without gravity along the slope (the fluid's impulse alone) is off by
+    # `along`, a million times the tolerance
+    assert along > 1e6 * 1e-9 * abs(gained)
     # across the bed: the kernel's weight (the vertical drag slows the fall too)
     assert model.weight == pytest.approx(scene.weight * np.sqrt(1.0 - S * S), rel=1e-15)
     assert model.grains.vy[-1] < 0.0
