@@ -8,8 +8,8 @@
 Modules, one job each: window (time window, spin-up), sampling (frames as arrays,
 sums per bin), stats (batch means, jackknife), profiles (Figs. 5, 6, 9, 10), modes
 (Figs. 4, 7), transport (Fig. 8), collisions (Fig. 11), formulas (empirical q*), claims
-(the paper's sentences), compare (two results bin by bin), figures, pipeline (all of
-it for one result). Definitions: docs/analysis.md.
+(the paper's sentences), compare (two results bin by bin), sensitivity (the model-form
+band of q*), figures, pipeline (all of it for one result). Definitions: docs/analysis.md.
 """
 
 from .pipeline import Analysis, analyze, write  # noqa: F401

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..analysis.sensitivity import BASE  # the sensitivity stage's sweep of the paper's cases
 from ..results import atomic_write
 
 PACKAGE = Path(__file__).resolve().parents[1]
@@ -44,7 +45,6 @@ TABLES_OF_THE_SUMMARY = ("records", "cells", "runs")
 SWEEP_TABLES = ("transport.csv", "sweep_claims.csv")
 SENSITIVITY_COLUMNS = ("engine", "case", "shields", "seeds", "q_star", "q_star_err",
                        "q_star_crossings", "q_star_crossings_err")
-BASE = "paper"  # the sensitivity stage's sweep of the paper's cases themselves
 
 
 def relative(text: str, campaign: Path, given: str) -> str:

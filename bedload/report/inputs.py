@@ -32,6 +32,7 @@ ANALYSIS_TABLES = {
     "modes": ("modes.csv", ("mode", "definition", "thickness_over_d")),
     "collisions": ("collisions.csv", ("y_over_d",)),
     "claims": ("claims.csv", ("id", "case", "quantity", "measured", "verdict")),
+    "bed_profile": ("bed.csv", ("y_over_d",)),  # the packed bed's profile (bed.py)
 }
 VERDICTS = ("holds", "does not hold", "undecided", "not measured")  # of a claim
 BED = "bed.json"  # the packed bed (bedload.analysis.bed), beside transport.json
@@ -80,6 +81,7 @@ class AnalysisFiles:
     collisions: pd.DataFrame | None = None
     claims: pd.DataFrame | None = None
     bed: dict | None = None  # bed.json
+    bed_profile: pd.DataFrame | None = None  # bed.csv
 
     @property
     def span(self) -> float:

@@ -1,11 +1,15 @@
 """Constructed results with known answers for the analysis tests: grain tracks given as
 (grain, frame) arrays are written through bedload.results.ResultWriter, so the analysis
-reads them exactly as it reads a run of any engine.
+reads them exactly as it reads a run of any engine; and, for the report's tests, a run
+directory with the analysis outputs given and no frames.
 
 Elevations are flow coordinates (m, y = 0 at the flow origin: meta y_origin = 0).
 """
 
 from __future__ import annotations
+
+import json
+from pathlib import Path
 
 import numpy as np
 
@@ -65,3 +69,24 @@ def write_result(out, scene_: Scene, t: np.ndarray, track: dict, contacts: dict 
     w.close("finished", steps=nf, wall_time_s=0.0)
     return bedload.open_result(out)
 
+
+
+def analysed_run(out, scene_: Scene, q_star: float = 1.0, q_star_err: float = 0.1,
+                 files: dict | None = None) -> Path:
+    """A run directory of `scene_` (one grain moving 1 d in three frames) and its analysis in
+    out/analysis: transport.json with q* from the flux and the crossings alike, and
+    `files` ({name: a dict, written as JSON, or a DataFrame, as CSV}); the report's
+    inputs of an analysed run, its analysis given, not computed."""
+    t = times(2 * FRAME)
+    write_result(out, scene_, t, tracks(1, t.size, x_unwrapped=np.linspace(0.0, D, t.size)))
+    analysis = Path(out) / "analysis"
+    analysis.mkdir()
+    (analysis / "transport.json").write_text(json.dumps(dict(
+        q_star=q_star, q_star_err=q_star_err, q_star_crossings=q_star,
+        q_star_crossings_err=q_star_err, t_from=1.0, t_to=4.0, block_s=0.5)))
+    for name, content in (files or {}).items():
+        if isinstance(content, dict):
+            (analysis / name).write_text(json.dumps(content))
+        else:
+            content.to_csv(analysis / name, index=False)
+    return Path(out)

@@ -1,16 +1,18 @@
 """What was run: the scenes with their hash and key parameters, the runs with
 their code, version and wall time, the beds they packed (bed.json of their analyses),
-the sweeps (sweep.json) and the cross-checks' runs (summary.json), the campaign's stages,
-the machine and the commit."""
+their solid fraction against height (bed.csv), the sweeps (sweep.json) and the
+cross-checks' runs (summary.json), the campaign's stages, the machine and the commit."""
 
 from __future__ import annotations
 
 from ..cases import case_of, groups, label, shown, variant_of
+from ..figures import embed, panels
 from ..page import Cell, Missing, Section, Table, Text, num, pm
 from ..provenance import machine, source
 
 ANCHOR = "runs"
 TITLE = "What was run"
+LEGEND_LINES = 12  # beds the legend names one by one; more are named by preparation
 KEY_PARAMETERS = (("tau*", lambda s: s.fluid.shields if s.fluid_on else "-"),
                   ("dt (s)", lambda s: s.time.dt), ("kn (N/m)", lambda s: s.contact.kn),
                   ("normal rule", lambda s: s.contact.normal_rule),
@@ -24,8 +26,8 @@ KEY_PARAMETERS = (("tau*", lambda s: s.fluid.shields if s.fluid_on else "-"),
 def build(inputs) -> Section:
     section = Section(ANCHOR, TITLE,
                       "The scenes (scene.toml of every run directory and the campaign's "
-                      "scenes/), the runs (meta.json), the beds they packed (bed.json of "
-                      "their analyses), the sweeps (sweep.json), the runs of "
+                      "scenes/), the runs (meta.json), the beds they packed (bed.json and "
+                      "bed.csv of their analyses), the sweeps (sweep.json), the runs of "
                       "each cross-check by suite and code (its summary.json), the campaign's "
                       "stages (campaign.json), the machine and the commit.")
     scene_rows = _scenes(inputs)
@@ -46,6 +48,7 @@ def build(inputs) -> Section:
     beds = [r for r in inputs.runs if r.analysis is not None and r.analysis.bed is not None]
     if beds:
         section.add(_beds(beds, inputs.roots))
+    section.add(_bed_profiles(inputs.runs))
     if inputs.sweeps:
         section.add(_sweeps(inputs))
     for xc in inputs.crosschecks:
@@ -90,6 +93,40 @@ def _beds(runs, roots) -> Table:
                   "bulk solid fraction", "roughness (d)", "surface exposure (mean ± sd)"],
                  rows, "Packed beds at t = 0 (bed.json): order, contacts, solid fraction, "
                  "surface")
+
+
+def _bed_profiles(runs):
+    """The solid fraction of each analysed run's packed bed against height (bed.csv),
+    one line a run, coloured by its preparation."""
+    drawn = [r for r in runs if r.analysis is not None and r.analysis.bed_profile is not None
+             and "solid_fraction" in r.analysis.bed_profile]
+    if not drawn:
+        return Missing("the solid fraction of the packed beds against height (bed.csv of "
+                       "analysed runs)", "bedload analyze RUN_DIR  (or bedload sweep --out DIR)")
+    fig, (ax,) = panels(1, width=5.0, height=4.4)
+    preparations = list(dict.fromkeys(_preparation(r) for r in drawn))
+    each = len(drawn) <= LEGEND_LINES
+    for r in drawn:
+        p, k = r.analysis.bed_profile, preparations.index(_preparation(r))
+        ax.plot(p["solid_fraction"], p["y_over_d"], lw=0.9, color=f"C{k % 10}",
+                label=f"{_preparation(r)}, {label(r.dir)}" if each else None)
+    if not each:  # a campaign's hundreds of runs: a legend line a preparation
+        for k, preparation in enumerate(preparations):
+            n = sum(_preparation(r) == preparation for r in drawn)
+            ax.plot([], [], color=f"C{k % 10}",
+                    label=f"{preparation} ({n} run{'' if n == 1 else 's'})")
+    ax.set(xlim=(0.0, 1.0), xlabel="solid fraction", ylabel="y/d",
+           title="The packed beds at t = 0")
+    ax.legend(fontsize=6)
+    return embed(fig, "Solid fraction of each packed bed against height (bed.csv: the area of "
+                      "the disks, the fixed row included, in horizontal slabs over the slab's "
+                      "area; docs/analysis.md, \"The packed bed\"), a line a run, coloured by "
+                      "its preparation")
+
+
+def _preparation(run) -> str:
+    """The bed's preparation as bed.json names it ("explicit" for placed bodies)."""
+    return "explicit" if run.scene.explicit else run.scene.bed.preparation
 
 
 def _sweeps(inputs) -> Table:

@@ -4,7 +4,8 @@ empirical formulas (bedload.analysis.formulas); and its sensitivity to the model
 choices the paper leaves open (the scene keys a variant changes: the spring caps, the
 inertia, the flow origin offset, the exposure, the turbulence renewal time), each
 against the paper's case at the same tau*, with its trend in tau* and the model-form band
-of q* the changes give; and the threshold of motion on each bed (the threshold stage). A
+of q* (the range of q* over the paper's case and its variants, beside q* in every table of
+it); and the threshold of motion on each bed (the threshold stage). A
 seed mean's error is the larger of the
 runs' errors propagated and the seeds' spread over sqrt(n) (bedload.analysis.stats); beside
 q* stands each window's stationarity test (transport.json's `stationary`, `drift_z`)."""
@@ -16,7 +17,9 @@ import math
 import numpy as np
 
 from ...analysis import formulas
+from ...analysis.sensitivity import BASE
 from ...analysis.stats import seed_mean
+from .. import sensitivity
 from ..cases import case_of, groups, in_words, longest, setting, variant_of
 from ..figures import embed, panels, style
 from ..page import Cell, Check, Missing, Section, Table, num, pm
@@ -58,19 +61,20 @@ def build(inputs) -> Section:
                       "formulas; then how q* moves with the keys a variant changes, against "
                       "the paper's case at the same tau*.")
     runs = analysed(inputs)
+    found, bands = sensitivity.table(runs), sensitivity.bands(runs)
     if not runs:
         section.add(Missing("q* of the paper's cases (transport.json of analysed runs)",
                             "bedload sweep --out DIR  (or bedload analyze RUN_DIR)"))
     else:
-        section.add(*_rate_figure([r for r in runs if not variant_of(r.scene)]))
-    section.add(*_sensitivity(runs))
+        section.add(*_rate_figure([r for r in runs if not variant_of(r.scene)], bands))
+    section.add(*_sensitivity(found, bands))
     section.add(*_threshold(inputs))
     return section
 
 
-def _rate_figure(runs) -> list:
+def _rate_figure(runs, bands) -> list:
     """q* of each case and code: the figure from the setting that averaged longest, the
-    table every setting."""
+    table every setting, with the case's model-form band (`bands`)."""
     fig, (ax,) = panels(1, width=6.0, height=4.4)
     rows = []
     for (tau, code), of_code in groups(runs, lambda r: (r.scene.fluid.shields,
@@ -83,6 +87,7 @@ def _rate_figure(runs) -> list:
                          pm(*crossings), f"{num(t['t_from'])} .. {num(t['t_to'])}"
                          + (" (from the data)" if t.get("window_rule") == "data" else ""),
                          _agreement(flux, crossings),
+                         sensitivity.band_text(bands, code, tau),
                          "yes" if key == setting(drawn[0].scene) else ""])
         flux, crossings = _rate(drawn), _rate(drawn, "q_star_crossings")
         st = style(code)
@@ -106,10 +111,13 @@ def _rate_figure(runs) -> list:
     ax.legend(fontsize=6)
     return [embed(fig, "Fig. 8: transport rate against tau*, with the empirical formulas"),
             Table(["tau*", "code", "runs of", "seeds", "q* (flux)", "stationarity",
-                   "q* (crossings)", "window (s)", "flux and crossings", "in the figure"], rows,
+                   "q* (crossings)", "window (s)", "flux and crossings", "model-form band",
+                   "in the figure"], rows,
                   "Transport rate of each case, code and setting; the figure shows the "
                   "setting that averaged longest; stationarity: the q* of each window's "
-                  "halves differ by at most three combined errors"),
+                  "halves differ by at most three combined errors; the model-form band: "
+                  "the range of q* over the paper's case and its variants (the sensitivity "
+                  "stage's sweeps), not run where no variant of the case was"),
             Table(["formula", "form", "a", "tau_c", "exponent", "source"],
                   [[f.name, f.form, num(f.a), num(f.tau_c), num(f.exponent), f.source]
                    for f in table.itertuples()],
@@ -127,42 +135,29 @@ def _agreement(a, b) -> Cell:
                 "pass" if z <= AGREE_SIGMAS else "fail")
 
 
-def _sensitivity(runs) -> list:
-    """Each variant against the paper's case of the same tau*, code and setting; the
-    relative change against tau* (its trend); and the model-form band of q* those
-    changes give."""
-    by_case = groups(runs, lambda r: (case_of(r.scene), r.code, setting(r.scene)))
-    rows, changes = [], []
-    for (case, code, key), group in by_case.items():
-        variants = groups(group, lambda r: variant_of(r.scene))
-        if "" not in variants or len(variants) < 2:
-            continue
-        base = _rate(variants[""])
-        for variant, vruns in variants.items():
-            if variant:
-                q = _rate(vruns)
-                change = (q[0] - base[0], math.hypot(q[1], base[1]))
-                # relative to a q* that is not zero within two errors (tau* = 0.05)
-                relative = change[0] / base[0] if abs(base[0]) > 2 * base[1] else math.nan
-                rows.append([case, code, in_words(key), variant, pm(*q), pm(*base),
-                             pm(*change), num(relative, 3)])
-                changes.append(dict(tau=vruns[0].scene.fluid.shields, code=code, key=key,
-                                    variant=variant, choice=_choice(variant), base=base,
-                                    change=change))
-    if not rows:
+def _sensitivity(found, bands) -> list:
+    """Each variant against the paper's case of the same tau*, code and setting (`found`,
+    the sensitivity table); the relative change against tau* (its trend); and the
+    model-form band of q* of each case (`bands`)."""
+    if found.empty:
         return [Missing("q* of variants beside the paper's case at the same tau* (the spring "
                         "caps, the inertia, the flow origin offset, the exposure, the "
                         "turbulence renewal time)", "bedload validate --only sensitivity")]
+    base = {(r.engine, r.shields, r.setting): (r.q_star, r.q_star_err)
+            for r in found.itertuples() if r.variant == BASE}
+    rows, changes = [], []
+    for r in found[found["variant"] != BASE].itertuples():
+        q, paper = (r.q_star, r.q_star_err), base[(r.engine, r.shields, r.setting)]
+        change = (q[0] - paper[0], math.hypot(q[1], paper[1]))
+        # relative to a q* that is not zero within two errors (tau* = 0.05)
+        relative = change[0] / paper[0] if abs(paper[0]) > 2 * paper[1] else math.nan
+        rows.append([r.case, r.engine, r.setting, r.variant, pm(*q), pm(*paper), pm(*change),
+                     num(relative, 3)])
+        changes.append(dict(tau=r.shields, variant=r.variant, base=paper, change=change))
     return [Table(["case", "code", "runs of", "variant", "q*", "q* of the paper's case",
                    "change", "relative change"], rows,
                   "Sensitivity of q*: each variant against the paper's case run alike"),
-            *_trend(changes), _band(changes)]
-
-
-def _choice(variant: str) -> str:
-    """The keys a variant sets ('fluid.origin_offset = 0.5' -> 'fluid.origin_offset'):
-    variants of one key are alternatives of one modelling choice."""
-    return ", ".join(part.split(" = ")[0] for part in variant.split(", "))
+            *_trend(changes), _band(bands)]
 
 
 def _trend(changes) -> list:
@@ -184,26 +179,15 @@ def _trend(changes) -> list:
                        "tau*, with its error (the seeds' errors of both sweeps combined)")]
 
 
-def _band(changes) -> Table:
-    """The model-form band of q* per case: of each choice the largest |change| among its
-    alternatives, the choices combined in quadrature as independent (a choice's own
-    statistical error is not in the band: it stands beside it)."""
-    rows = []
-    for (tau, code, key), of_case in groups(changes, lambda c: (c["tau"], c["code"],
-                                                                c["key"])).items():
-        widest = {}
-        for c in of_case:
-            widest[c["choice"]] = max(widest.get(c["choice"], 0.0), abs(c["change"][0]))
-        band = math.sqrt(sum(w * w for w in widest.values()))
-        base = of_case[0]["base"]
-        rows.append([f"{tau:g}", code, in_words(key), pm(*base), num(band, 3),
-                     num(band / base[0], 2) if abs(base[0]) > 2 * base[1] else "-",
-                     ", ".join(f"{k} {num(w, 2)}" for k, w in sorted(
-                         widest.items(), key=lambda kw: -kw[1]))])
-    return Table(["tau*", "code", "runs of", "q* (statistical error)", "model-form band (+-)",
-                  "band relative", "largest change of each choice"], rows,
-                 "The model-form uncertainty of q*: of each modelling choice the largest "
-                 "change among its alternatives, the choices combined in quadrature")
+def _band(bands) -> Table:
+    """The model-form band of q* of each case: the range of q* over the paper's case and
+    its variants (bedload.analysis.sensitivity)."""
+    rows = [[f"{b.shields:g}", b.engine, sensitivity.band_text(bands, b.engine, b.shields),
+             num(b.q_max - b.q_min, 3), b.lowest, b.highest] for b in bands.itertuples()]
+    return Table(["tau*", "code", "model-form band of q*", "its width", "lowest q* from",
+                  "highest q* from"], rows,
+                 "The model-form uncertainty of q*: the smallest and largest q* of the "
+                 "paper's case and its variants, and the runs that give them")
 
 
 def _threshold(inputs) -> list:

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cases import case_of, groups, shown
+from .. import sensitivity
+from ..cases import case_of, groups, shown, variant_of
 from ..figures import at_least_a_decade, embed, ordered, panels, style
 from ..page import Cell, Check, Missing, Section, Table, num
 
@@ -38,15 +39,16 @@ def build(inputs) -> Section:
                             "bedload validate --only work-precision"))
     else:
         section.add(*_known_answers(wp))
-    section.add(*_statistical(inputs))
-    section.add(*_dt_study(inputs))
+    bands = sensitivity.bands(inputs.runs)
+    section.add(*_statistical(inputs, bands))
+    section.add(*_dt_study(inputs, bands))
     return section
 
 
 def dt_study(inputs):
     """q* against dt: the sweeps that set time.dt (sweep.json `settings`), their seeds'
     mean q* and its error (transport.csv), for each code and case run at two dt or more;
-    rows (code, case, dt, seeds, q*, error)."""
+    rows (code, case, shields, dt, seeds, q*, error)."""
     import pandas as pd
     rows = []
     for where, config in inputs.sweeps:
@@ -59,7 +61,8 @@ def dt_study(inputs):
         except (OSError, ValueError):
             continue
         for r in table.itertuples():
-            rows.append(dict(code=r.engine, case=r.case, dt=float(dt), seeds=int(r.seeds),
+            rows.append(dict(code=r.engine, case=r.case, shields=r.shields, dt=float(dt),
+                             seeds=int(r.seeds),
                              q_star=r.q_star, q_star_err=r.q_star_err, sweep=str(where)))
     if not rows:
         return None
@@ -69,7 +72,8 @@ def dt_study(inputs):
     return study if len(study) else None
 
 
-def _dt_study(inputs) -> list:
+def _dt_study(inputs, bands) -> list:
+    """q* against dt, beside the model-form band of its case (`bands`)."""
     study = dt_study(inputs)
     if study is None:
         return [Missing("q* against dt at tau* = 1.5 (sweeps of paper_tau1.50 that set "
@@ -83,15 +87,16 @@ def _dt_study(inputs) -> list:
         ax.lines[-1].set_label(f"{case}, {code}")
         for r in g.itertuples():
             rows.append([case, code, num(r.dt), str(r.seeds), num(r.q_star),
-                         num(r.q_star_err, 3)])
+                         num(r.q_star_err, 3), sensitivity.band_text(bands, code, r.shields)])
     ax.set(xscale="log", xlabel="dt (s)", ylabel="q* (seeds' mean)",
            title="q* against the time step")
     ax.legend(fontsize=7)
     return [embed(fig, "q* against dt, the seeds' mean with its error (the larger of the "
                        "block error and the seeds' spread over sqrt(n)): a step short "
                        "enough leaves q* within its error"),
-            Table(["case", "code", "dt (s)", "seeds", "q*", "error of q*"], rows,
-                  "The dt study of q* (sweeps that set time.dt)")]
+            Table(["case", "code", "dt (s)", "seeds", "q*", "error of q*", "model-form band"],
+                  rows, "The dt study of q* (sweeps that set time.dt), beside the range of q* "
+                        "over the paper's case and its variants")]
 
 
 def observed_order(dts, errors) -> float:
@@ -197,7 +202,9 @@ def _guides(ax, q, cost: str = "wall_s"):
     ax.set(xlim=xlim, ylim=ylim)
 
 
-def _statistical(inputs) -> list:
+def _statistical(inputs, bands) -> list:
+    """The standard errors of each analysed run and window; beside the q* of a paper
+    case, its model-form band (`bands`)."""
     analysed = [r for r in inputs.runs if r.analysis and r.analysis.transport]
     if not analysed:
         return [Missing("the standard error of q* and of the profiles against duration "
@@ -220,8 +227,8 @@ def _statistical(inputs) -> list:
             t = a.transport
             rows.append([shown(a.dir, inputs.roots), case, run.code,
                          f"{num(t['t_from'])} .. {num(t['t_to'])}", num(span), num(wall, 3),
-                         num(t["q_star"]), num(err, 3), num(t["block_s"], 3),
-                         num(profile_err, 3)])
+                         num(t["q_star"]), num(err, 3), _band(bands, run),
+                         num(t["block_s"], 3), num(profile_err, 3)])
         if len(points) > 1:
             spans = [p[0] for p in points]
             slopes.append([shown(run.dir, inputs.roots), case, run.code, len(points),
@@ -246,7 +253,8 @@ def _statistical(inputs) -> list:
                          "last T s of the run), joined; colour the case, marker the code; "
                          "dotted: error ~ T^-1/2"),
               Table(["analysis", "case", "code", "window (s)", "averaged (s)", "wall (s)",
-                     "q*", "error of q*", "block (s)", "median error of u_p/u*"], rows,
+                     "q*", "error of q*", "model-form band", "block (s)",
+                     "median error of u_p/u*"], rows,
                     "Statistical errors of the analysed runs and windows; the wall time of a "
                     "window is that of a run which reaches the window's length after the "
                     "same spin-up, at the run's own cost per simulated second")]
@@ -257,6 +265,14 @@ def _statistical(inputs) -> list:
                             "least squares over each run's windows (-1/2 where the blocks "
                             "are independent and the flow steady)"))
     return blocks
+
+
+def _band(bands, run) -> str:
+    """The model-form band of a paper case's run; '-' for a variant's or explicit
+    bodies'."""
+    if run.scene.explicit or variant_of(run.scene):
+        return "-"
+    return sensitivity.band_text(bands, run.code, run.scene.fluid.shields)
 
 
 def _wall(run, analysis) -> float:
