@@ -91,6 +91,10 @@ def _rate_figure(runs, bands) -> list:
                          "yes" if key == setting(drawn[0].scene) else ""])
         flux, crossings = _rate(drawn), _rate(drawn, "q_star_crossings")
         st = style(code)
+        band = bands[(bands["engine"] == code) & (bands["shields"] == tau)]
+        if len(band) and band["q_max"].iloc[0] > 0:  # the model-form band, a bar behind
+            ax.plot([tau, tau], [max(band["q_min"].iloc[0], 1e-4), band["q_max"].iloc[0]],
+                    lw=6, alpha=0.25, color=st["color"], solid_capstyle="butt")
         ax.errorbar([tau], [flux[0]], yerr=[flux[1]], ls="none", ms=6, **st)
         ax.errorbar([tau], [crossings[0]], yerr=[crossings[1]], ls="none", ms=6, mfc="none",
                     **st)
@@ -109,7 +113,8 @@ def _rate_figure(runs, bands) -> list:
     ax.set(xscale="log", yscale="log", xlabel="tau*", ylabel="q*",
            ylim=(max(1e-4, min(measured + [top]) / 30.0), top))
     ax.legend(fontsize=6)
-    return [embed(fig, "Fig. 8: transport rate against tau*, with the empirical formulas"),
+    return [embed(fig, "Fig. 8: transport rate against tau*, with the empirical formulas; "
+                       "the wide pale bar behind a point is its model-form band"),
             Table(["tau*", "code", "runs of", "seeds", "q* (flux)", "stationarity",
                    "q* (crossings)", "window (s)", "flux and crossings", "model-form band",
                    "in the figure"], rows,
