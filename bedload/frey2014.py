@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from .scene import Scene
+from .scene import TWO_WAY_KEYS, Scene
 
 # -- the experiment (Frey 2014; Maurin et al. 2015, their Table 1) ------------------------
 D = 0.006  # m: glass beads
@@ -41,6 +41,11 @@ COLUMNS = 40  # d: the periodic length (docs/measured.md, "The periodic length")
 DT = 1.0e-5  # s: a quarter of the check's limit (the bed's lattice mode, 4.0e-5 s)
 DURATION = 20.0  # s of flow
 COUPLING = 1.0e-3  # s between the column's steps
+# the same run with the paper's one-way log law (bedload.flow) driven by the slope, in place
+# of the column: the column's own keys back at their defaults (a one-way scene refuses
+# them), the channel width then Frey's in the comparison (bedload.analysis.measured)
+ONE_WAY_KEYS = {"fluid.coupling": "one-way",
+                **{k: getattr(Scene().fluid, k.split(".")[1]) for k in TWO_WAY_KEYS}}
 REASONS = {
     "particles.inertia": "the beads are spheres",
     "contact.kn": f"the rigid-grain limit kn = {RIGID:g} P d (Roux & Combe 2002, as Maurin "

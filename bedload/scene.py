@@ -165,21 +165,24 @@ class Fluid:
                                    **POSITIVE, high=1.0)
     cell_size: float = key(0.1, "d", "two-way: height of the column's cells (d/10 to d/20 "
                            "resolve a grain)", low=1.0e-3, high=0.5)
-    drive: str = key("shear", "", "two-way: what drives the column: \"shear\" the stress "
-                     "rho u*^2 at its top (u* from fluid.shields or fluid.shear_velocity); "
-                     "\"slope\" gravity g S along the flow, with a free surface at its top "
-                     "(u* = sqrt(g h S))", choices=("shear", "slope"))
-    depth_from: str = key("origin", "", "two-way: where fluid.depth is measured from: "
+    drive: str = key("shear", "", "what drives the flow: \"shear\" the stress rho u*^2 (u* "
+                     "from fluid.shields or fluid.shear_velocity: the log law's, or at the "
+                     "column's top); \"slope\" gravity g S along the flow, on the grains and "
+                     "the water, with a free surface at fluid.depth (u* = sqrt(g h S), h the "
+                     "depth above the flow origin); the native model only",
+                     choices=("shear", "slope"))
+    depth_from: str = key("origin", "", "where fluid.depth is measured from: "
                           "\"origin\" the flow origin (the packed surface shifted by "
-                          "fluid.origin_offset); \"bottom\" the fixed row's centre plane, the "
-                          "column's floor (a flume's flow height above its bottom)",
+                          "fluid.origin_offset); \"bottom\" the fixed row's centre plane (a "
+                          "flume's flow height above its bottom; the two-way column's floor); "
+                          "the native model only",
                           choices=("origin", "bottom"))
     channel_width: float = key(0.0, "m", "two-way: the distance between the side walls of a "
                                "one-grain-wide flume: the slab the fluid's solid fraction is "
                                "taken over, and the walls' friction on the fluid "
                                "(docs/coupling.md); 0: no side walls (a slab one diameter "
                                "thick, no friction)", low=0.0, high=LENGTH)
-    slope: float = key(0.0, "", "two-way with fluid.drive = \"slope\": S, the sine of the "
+    slope: float = key(0.0, "", "with fluid.drive = \"slope\": S, the sine of the "
                        "bed's angle; 0: still water", low=0.0, high=1.0)
 
 
@@ -484,6 +487,17 @@ class Scene:
                          * self.particles.diameter)
 
     @property
+    def slope_force(self) -> float:
+        """The streamwise body force on a loose grain of a flow down a slope (fluid.drive =
+        "slope"), sigma A3 d^3 g S: its whole weight along the slope, since the pressure of
+        a uniform free-surface flow varies only across the bed (no buoyancy along it); 0
+        with the shear drive or without fluid."""
+        fl, d = self.fluid, self.particles.diameter
+        if not self.fluid.enabled or fl.drive != "slope":
+            return 0.0
+        return self.particles.density * A3 * d**3 * self.run.gravity * fl.slope
+
+    @property
     def n_particles(self) -> int:
         if self.explicit:
             return len(self.body)
@@ -596,6 +610,10 @@ class Scene:
                              "(or fluid.shields = 0 for still water)")
         if self.fluid.enabled and self.fluid.coupling == "two-way":
             self._check_two_way()
+        if self.fluid.enabled and self.fluid.drive == "slope" and self.fluid.slope > 0 \
+                and self.run.gravity == 0:
+            raise SceneError("scene key 'fluid.slope': drives nothing with run.gravity = 0 "
+                             "(u* = sqrt(g h S) = 0); give fluid.slope = 0 for still water")
         for rule in INERT:
             if rule.refused and rule.applies(self):
                 for dotted in rule.keys:
@@ -619,20 +637,24 @@ class Scene:
         if 0 < fl.channel_width < d:
             raise SceneError(f"scene key 'fluid.channel_width': {fl.channel_width:g} m is "
                              f"narrower than a grain (d = {d:g} m)")
-        if fl.drive == "slope" and fl.slope > 0 and self.run.gravity == 0:
-            raise SceneError("scene key 'fluid.slope': drives nothing with run.gravity = 0 "
-                             "(u* = sqrt(g h S) = 0); give fluid.slope = 0 for still water")
 
-    def check_runnable(self, two_way: bool = False):
-        """What an engine does not run yet is refused before a run, in one line (rather
-        than run as something else): two-way coupling, unless the engine says it carries
-        the fluid column (`two_way`: the native model, bedload.native.coupling; not yet
-        YADE's HydroForceEngine rendering nor the LIGGGHTS fix, nor an input that
-        `bedload generate` writes for them)."""
-        if self.fluid.enabled and self.fluid.coupling == "two-way" and not two_way:
-            raise SceneError("scene key 'fluid.coupling': \"two-way\" is run by the native "
-                             "model only (YADE and LIGGGHTS: docs/coupling.md, \"Not done "
-                             "yet\"); run it natively or use \"one-way\"")
+    def check_runnable(self, native: bool = False):
+        """What the engines do not run yet is refused before a run, in one line (rather
+        than run as something else), unless the code is the native model (`native`):
+        two-way coupling (bedload.native.coupling; not yet YADE's HydroForceEngine
+        rendering nor the LIGGGHTS fix, nor an input that `bedload generate` writes for
+        them), a flow down a slope (the engines' gravity is not tilted) and a depth from
+        the bottom."""
+        fl = self.fluid
+        if native or not fl.enabled:
+            return
+        for dotted, value, default in (("fluid.coupling", fl.coupling, "one-way"),
+                                       ("fluid.drive", fl.drive, "shear"),
+                                       ("fluid.depth_from", fl.depth_from, "origin")):
+            if value != default:
+                raise SceneError(f"scene key '{dotted}': \"{value}\" is run by the native "
+                                 f"model only (YADE and LIGGGHTS: docs/coupling.md, \"Not "
+                                 f"done yet\"); run it natively or use \"{default}\"")
 
     def _check_deposition(self):
         if self.run.gravity == 0:
@@ -722,11 +744,10 @@ def _change(data: dict, changes: dict) -> None:
 
 
 _FLUID_KEYS = tuple(f"fluid.{f.name}" for f in fields(Fluid) if f.name != "enabled")
-TWO_WAY_KEYS = ("fluid.coupling_interval", "fluid.cell_size", "fluid.drive", "fluid.slope",
-                "fluid.depth_from", "fluid.channel_width")
+TWO_WAY_KEYS = ("fluid.coupling_interval", "fluid.cell_size", "fluid.channel_width")
 # Keys added after scenes had hashes: left out of the hash at their defaults (Scene.hash).
-LATER_KEYS = ("bed.preparation", "bed.fixed_heights", "bed.grains",
-              "fluid.coupling") + TWO_WAY_KEYS
+LATER_KEYS = ("bed.preparation", "bed.fixed_heights", "bed.grains", "fluid.coupling",
+              "fluid.drive", "fluid.slope", "fluid.depth_from") + TWO_WAY_KEYS
 BED_ONLY_KEYS = ("bed.preparation", "bed.layers", "bed.fixed_row", "bed.fixed_heights",
                  "bed.jitter", "bed.grains", "time.packing", "fluid.origin_offset")
 BODY_ONLY_KEYS = ("domain.width", "fluid.origin")

@@ -255,13 +255,14 @@ def describe(worst) -> str:
     return f"dt_crit = {worst['dt_crit']:.3g} s ({worst['kind']} {worst['mode']} mode)"
 
 
-def require_stable(scene: Scene, force: bool = False, two_way: bool = False) -> bool:
-    """What every engine does before a run: refuse what it does not run yet (
-    Scene.check_runnable), and a dt past the limit unless forced. Returns True where the
-    run goes ahead forced past the limit. `two_way`: the engine runs a two-way scene."""
+def require_stable(scene: Scene, force: bool = False, native: bool = False) -> bool:
+    """What every code does before a run: refuse what it does not run yet (
+    Scene.check_runnable; `native`: the native model, which runs every scene), and a dt
+    past the limit unless forced. Returns True where the run goes ahead forced past the
+    limit."""
     from .errors import UnstableError
 
-    scene.check_runnable(two_way)
+    scene.check_runnable(native)
     ok, worst = verdict(scene)
     if not ok and not force:
         raise UnstableError(f"time.dt = {scene.time.dt:g} s is past {describe(worst)}; use a "

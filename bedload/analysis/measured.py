@@ -175,10 +175,10 @@ class Comparison:
 def run_slope(scene) -> tuple[float, str]:
     """The slope angle (rad) the run's Q* is normalised with, and where it came from."""
     fl = scene.fluid
-    if fl.coupling == "two-way" and fl.drive == "slope" and fl.slope > 0:
+    if fl.enabled and fl.drive == "slope" and fl.slope > 0:
         return math.asin(fl.slope), "fluid.slope (the sine of the angle)"
     return 0.0, ("none: the scene has no slope acting on the grains (fluid.slope is set "
-                 "only for a two-way fluid driven by a slope); Q* uses cos(0) = 1")
+                 "only for a flow driven by a slope); Q* uses cos(0) = 1")
 
 
 def compare(result: Result, data: Data, channel_width: float | None = None,
@@ -406,7 +406,7 @@ def main(args) -> int:
     return 0
 
 
-SUMMARY_COLUMNS = ("data", "sweep", "code", "columns", "seeds", "q_star_run", "q_star_run_err",
+SUMMARY_COLUMNS = ("data", "sweep", "code", "coupling", "columns", "seeds", "q_star_run", "q_star_run_err",
                    "q_star_run_all", "q_star_run_all_err", "q_star_data", "rms_phi",
                    "rms_u_p_m_per_s", "moving_layer_run_d", "moving_layer_data_d",
                    "bed_surface_run_d", "bed_surface_data_d")
@@ -414,16 +414,17 @@ SUMMARY_COLUMNS = ("data", "sweep", "code", "columns", "seeds", "q_star_run", "q
 
 def seed_summary(rows: pd.DataFrame) -> pd.DataFrame:
     """The comparisons of several seeds of one setup (a row each: the measured stage's
-    table, bedload.campaign.stages) as one row per data set, sweep, code and periodic
-    length: Q* of the run as the seeds' mean with its error (bedload.analysis.stats.
+    table, bedload.campaign.stages) as one row per data set, sweep, code, coupling and
+    periodic length: Q* of the run as the seeds' mean with its error (bedload.analysis.stats.
     seed_mean: the larger of the runs' own errors propagated and the seeds' spread over
     sqrt(n)); the RMS differences, the moving layer and the bed surface as the seeds'
     means; the data's own values."""
     from .stats import seed_mean
     out = []
-    keys = ["data", "sweep", "code", "columns"]
-    for (data, sweep, code, columns), g in rows.groupby(keys, sort=False):
-        row = dict(data=data, sweep=sweep, code=code, columns=int(columns), seeds=len(g))
+    keys = ["data", "sweep", "code", "coupling", "columns"]
+    for (data, sweep, code, coupling, columns), g in rows.groupby(keys, sort=False):
+        row = dict(data=data, sweep=sweep, code=code, coupling=coupling, columns=int(columns),
+                   seeds=len(g))
         for q in ("q_star_run", "q_star_run_all"):
             row[q], row[f"{q}_err"], _ = seed_mean(g[q], g[f"{q}_err"])
         for name in ("rms_phi", "rms_u_p_m_per_s", "moving_layer_run_d", "bed_surface_run_d"):

@@ -413,7 +413,9 @@ def threshold_tables(root: Path, beds, shields, case: str, q_ref: float):
 def stage_measured(config, out: Path, progress):
     """Frey's (2014) flume runs (bedload.frey2014) against their measured profiles: the
     periodic length study (the first run at each of `lengths` columns, its bed as thick),
-    then each run of `runs` as shipped, in each code of `engines`; every finished run
+    then each run of `runs` as shipped, in each code of `engines`, and, where `one_way`,
+    each natively with the one-way log law in place of the column (frey2014.ONE_WAY_KEYS)
+    named RUN-one-way; every finished run
     compared with its data (bedload.analysis.measured) into OUT/measured/MEASURED, one row
     a run, and its profiles into OUT/measured/MEASURED_PROFILES."""
     from .. import frey2014
@@ -425,6 +427,9 @@ def stage_measured(config, out: Path, progress):
                    set=frey2014.length_keys(thickness, n)) for n in t.get("lengths", [])]
     tables += [dict(common, name=run, cases=[run], engines=t.get("engines", [NATIVE]))
                for run in t["runs"]]
+    if t.get("one_way"):
+        tables += [dict(common, name=f"{run}-one-way", cases=[run], engines=[NATIVE],
+                        set=frey2014.ONE_WAY_KEYS) for run in t["runs"]]
     status, note, commands = _sweeps(tables, out, "measured", config, progress)
     rows, profiles = measured_tables(out / "measured", tables, progress)
     for name, table in ((MEASURED, rows), (MEASURED_PROFILES, profiles)):
@@ -454,7 +459,8 @@ def measured_tables(root: Path, tables, progress) -> tuple[pd.DataFrame, pd.Data
             c = measured.compare(result, data)
             measured.write(c, run_dir / "measured" / data_name)
             r = c.record
-            what = dict(sweep=t["name"], data=data_name, code=row.engine, seed=int(row.seed),
+            what = dict(sweep=t["name"], data=data_name, code=row.engine,
+                        coupling=result.scene.fluid.coupling, seed=int(row.seed),
                         columns=int(result.scene.bed.columns))
             rows.append(dict(what, **{k: r[k] for k in MEASURED_FIELDS},
                              moving_layer_run_d=r["moving_layer_run"]["depth_over_d"],

@@ -173,9 +173,8 @@ class TwoWay:
         self.u_star = scene.shear_velocity
         self.steps = max(1, int(round(fl.coupling_interval / scene.time.dt)))
         self.dt = self.steps * scene.time.dt  # the interval, a whole number of steps
-        theta_sin = fl.slope if fl.drive == "slope" else 0.0
         self.tau_top = 0.0 if fl.drive == "slope" else self.rho * self.u_star**2
-        self.accel = scene.run.gravity * theta_sin
+        self.accel = scene.run.gravity * (fl.slope if fl.drive == "slope" else 0.0)
         # the added mass C_M rho A3 d^3 (eq. 1): in the grain's inertia (Scene.mass)
         self.added = fl.added_mass * fl.density * A3 * d**3
         n = grains.x.size
@@ -196,11 +195,7 @@ class TwoWay:
         self.residual = 0.0  # the largest |budget residual| of an interval (Pa s)
         self.momentum_scale = 0.0  # the largest column momentum seen (Pa s)
         self.into = 0  # steps done in the current interval
-        # gravity along the slope on a loose grain, sigma A3 d^3 g S: the whole weight, the
-        # pressure of a uniform free-surface flow varying only across the bed
-        gx = scene.particles.density * A3 * d**3 * scene.run.gravity * theta_sin
-        self.block = Column(ue=np.zeros(n), scale=np.zeros(n), impulse=np.zeros(n),
-                            gx=float(gx))
+        self.block = Column(ue=np.zeros(n), scale=np.zeros(n), impulse=np.zeros(n))
         # phi_max from the packed bed as it is now (the start of the sheared run)
         solid_fraction(grains.y, self.r, self.y_b, self.dz, self.width, self.thickness, True,
                        self.phi)

@@ -260,11 +260,11 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
     # Numba's parallel reductions cannot follow a value out of an inner loop)
     if fluid is not None:
         flow, y_lo, inv_dy, y0 = fluid.table, fluid.y_lo, fluid.inv_dy, fluid.y0
-        c_quad, c_lin = fluid.c_quad, fluid.c_lin
+        c_quad, c_lin, f_gx = fluid.c_quad, fluid.c_lin, fluid.gx
     if turb is not None:
         xi, zeta, t_next, counter, key = turb.xi, turb.zeta, turb.t_next, turb.counter, turb.key
     if column is not None:
-        c_ue, c_scale, c_imp, c_gx = column.ue, column.scale, column.impulse, column.gx
+        c_ue, c_scale, c_imp = column.ue, column.scale, column.impulse
     for step in range(n_steps):
         t = t0 + step * dt
         last = step == n_steps - 1
@@ -444,12 +444,10 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
             if invm[i] == 0.0:
                 continue
             if fluid is not None:
-                fx += fdx[i]
+                fx += fdx[i] + f_gx
                 fy += fdy[i]
             if weight is not None:
                 fy -= weight
-            if column is not None:
-                fx += c_gx
             vx[i] += fx * invm[i] * dt
             vy[i] += fy * invm[i] * dt
             w[i] += tq * invI[i] * dt

@@ -66,9 +66,9 @@ class NativeModel:
         if on.caps:
             self.tally = np.zeros((n, len(kernel.TALLY)), np.int64)
         self.weight = scene.weight if on.gravity else None
-        if on.two_way and scene.fluid.drive == "slope" and self.weight is not None:
+        if on.fluid and scene.fluid.drive == "slope" and self.weight is not None:
             # the bed is tilted by asin S: the submerged weight across it is cos(theta)
-            # of the whole; along it, gravity on the grains (coupling.TwoWay's gx)
+            # of the whole; along it, gravity on the grains (the fluid block's gx)
             self.weight *= math.sqrt(1.0 - scene.fluid.slope**2)
         self.two_way = None  # the fluid column (coupling.TwoWay), from the sheared run on
         self.y_origin = scene.fluid.origin if scene.explicit else None
@@ -99,12 +99,12 @@ class NativeModel:
                                                          self.fixed)))
 
     def flow_scene(self):
-        """The scene as the flow sees it once the flow origin is known: a two-way
-        column whose depth is measured from its floor (fluid.depth_from = "bottom") has
-        its depth above the origin in fluid.depth, so that the flow table's intensities
-        and the column's u* are of the one flow depth (coupling.flow_depth)."""
+        """The scene as the flow sees it once the flow origin is known: a flow whose depth
+        is measured from the bottom (fluid.depth_from = "bottom") has its depth above the
+        origin in fluid.depth, so that the log law, the flow table's intensities and the
+        column's u* are of the one flow depth (coupling.flow_depth)."""
         s = self.scene
-        if not self.blocks.two_way or s.fluid.depth_from == "origin" or self.y_origin is None:
+        if not self.blocks.fluid or s.fluid.depth_from == "origin" or self.y_origin is None:
             return s
         from .coupling import flow_depth
         return s.replace(**{"fluid.depth": flow_depth(s, self.grains.y, self.fixed,
@@ -119,7 +119,8 @@ class NativeModel:
         area = 0.5 * s.fluid.density * A2 * self.d**2
         return Fluid(table=table.table, y_lo=table.y_lo, inv_dy=1.0 / table.dy,
                      c_quad=area * s.fluid.cd_inf, c_lin=area * 24.0 * s.fluid.viscosity / self.d,
-                     y0=0.0 if self.y_origin is None else self.y_origin)
+                     y0=0.0 if self.y_origin is None else self.y_origin,
+                     gx=0.0 if still else s.slope_force)
 
     def advance(self, n_steps, t0, fluid, turb, column=None):
         """n_steps of the kernel; `column`: the two-way block (structures.Column), None
@@ -448,7 +449,7 @@ OPTIONS = {"threads": "OpenMP threads of the kernel (results bit-identical to on
 def run(scene: Scene, out, force=False, overwrite=False, progress=False, resume=False,
         threads: int = 1):
     """The native engine's run (bedload.engines.run)."""
-    forced = require_stable(scene, force, two_way=True)  # the fluid column: coupling.py
+    forced = require_stable(scene, force, native=True)
     if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
         raise BedloadError(f"threads = {threads}: this machine offers 1 to "
                            f"{numba.config.NUMBA_NUM_THREADS}")

@@ -43,14 +43,15 @@ Law = namedtuple("Law", "d kn eta_n dt width skin clip")
 Friction = namedtuple("Friction", "ks eta_s mu")
 # the carrier flow (bedload.flow.FlowTable) and the drag law
 # 1/2 rho A2 d^2 (C_Dinf |u_r| + 24 nu/d) u_r (eqs. 1, 4) as c_quad |u_r| u_r + c_lin u_r;
-# y_lo, inv_dy place the table's rows; y0 is the flow origin
-Fluid = namedtuple("Fluid", "table y_lo inv_dy c_quad c_lin y0")
+# y_lo, inv_dy place the table's rows; y0 is the flow origin; gx the streamwise body force
+# on a loose grain (gravity along a slope, N: fluid.drive = "slope"; 0 otherwise and in
+# still water)
+Fluid = namedtuple("Fluid", "table y_lo inv_dy c_quad c_lin y0 gx")
 # two-way coupling (bedload.native.coupling; None in a one-way scene): each grain's fluid
 # velocity sampled from the column at the interval's start (in place of the table's
 # U_E), its Nezu scale (the local sqrt(R_xz/rho) / u*, multiplying the table's s_u and
-# s_v), the streamwise drag impulse it accumulates over the interval (N s), and the
-# streamwise body force on a loose grain (gravity along a slope, N; 0 with the shear drive)
-Column = namedtuple("Column", "ue scale impulse gx")
+# s_v), and the streamwise drag impulse it accumulates over the interval (N s)
+Column = namedtuple("Column", "ue scale impulse")
 # each grain's draw (xi, zeta), when it renews, its draw counter, and the run's key
 # (bedload.native.rng)
 Turbulence = namedtuple("Turbulence", "xi zeta t_next counter key")

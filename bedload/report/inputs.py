@@ -61,10 +61,10 @@ EXTREMES_COLUMNS = ("case", "code", "kn", "dt", "dt_crit", "predicted", "observe
 MEASURED = "measured.csv"  # the measured stage: each flume run against its data
 MEASURED_FIELDS = ("q_star_run", "q_star_run_err", "q_star_run_all", "q_star_run_all_err",
                    "q_star_data", "rms_phi", "rms_u_p_m_per_s", "channel_bottom_over_d")
-MEASURED_COLUMNS = ("sweep", "data", "code", "seed", "columns") + MEASURED_FIELDS + (
+MEASURED_COLUMNS = ("sweep", "data", "code", "coupling", "seed", "columns") + MEASURED_FIELDS + (
     "moving_layer_run_d", "moving_layer_data_d", "bed_surface_run_d", "bed_surface_data_d")
 MEASURED_PROFILES = "measured_profiles.csv"  # ... and their profiles on the data's grid
-MEASURED_PROFILE_COLUMNS = ("sweep", "data", "code", "seed", "z_over_d", "phi_data",
+MEASURED_PROFILE_COLUMNS = ("sweep", "data", "code", "coupling", "seed", "z_over_d", "phi_data",
                             "u_p_data_m_per_s", "phi_run", "phi_run_err", "u_p_run_m_per_s",
                             "u_p_run_err_m_per_s")
 THRESHOLD = "threshold.csv"  # the threshold stage: q* of each bed and tau*

@@ -24,7 +24,7 @@ def test_a_deposition_rains_its_grains():
     ({**RAINED, "bed.columns": 5, "bed.layers": 2, "bed.grains": 11},
      "11 grains need bed.layers >= 3"),
     ({"fluid.channel_width": 0.0065}, "has no effect with fluid.coupling = \"one-way\""),
-    ({"fluid.depth_from": "bottom"}, "has no effect with fluid.coupling = \"one-way\""),
+    ({"fluid.cell_size": 0.05}, "has no effect with fluid.coupling = \"one-way\""),
     ({"fluid.coupling": "two-way", "fluid.channel_width": 0.004}, "narrower than a grain"),
 ])
 def test_a_key_that_would_mean_nothing_is_refused_in_one_line(dotted, words):

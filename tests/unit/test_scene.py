@@ -202,7 +202,7 @@ TWO_WAY = {"coupling": "two-way"}
 @pytest.mark.parametrize("fluid, message", [
     ({"cell_size": 0.05}, "'fluid.cell_size' = 0.05 has no effect with fluid.coupling = "
      "\"one-way\""),
-    ({"drive": "slope", "slope": 0.01}, "'fluid.drive' = 'slope' has no effect with "
+    ({"channel_width": 0.01}, "'fluid.channel_width' = 0.01 has no effect with "
      "fluid.coupling = \"one-way\""),
     ({**TWO_WAY, "slope": 0.01}, "'fluid.slope' = 0.01 has no effect with fluid.drive = "
      "\"shear\""),
@@ -254,7 +254,7 @@ def test_a_two_way_scene_is_refused_by_the_engines_in_one_line(tmp_path):
     for engine in ("yade", "liggghts"):
         with pytest.raises(SceneError, match="is run by the native model only"):
             bedload.run(bedload.load_scene(path), engine=engine, out=tmp_path / engine)
-    bedload.load_scene(path).check_runnable(two_way=True)  # the native model's: no refusal
+    bedload.load_scene(path).check_runnable(native=True)  # the native model's: no refusal
 
 
 def test_replace_with_none_restores_the_default():
@@ -319,3 +319,17 @@ def test_scenes_and_engine_inputs_need_no_kernel():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "False"
+
+
+@pytest.mark.parametrize("changes,default", [
+    ({"fluid.drive": "slope", "fluid.slope": 0.1, "fluid.shields": None}, "shear"),
+    ({"fluid.depth_from": "bottom"}, "origin")])
+def test_a_slope_drive_or_a_depth_from_the_bottom_is_refused_by_the_engines(changes,
+                                                                           default):
+    """One-way too: the engines' gravity is not tilted and their flow has no floor."""
+    scene = bedload.Scene().replace(**changes)
+    dotted, value = next(iter(changes.items()))
+    scene.check_runnable(native=True)
+    with pytest.raises(SceneError, match=f"scene key '{dotted}': \"{value}\" is run by "
+                                         f"the native model only.*use \"{default}\""):
+        scene.check_runnable()

@@ -40,22 +40,25 @@ def test_q_star_against_dt_comes_from_the_sweeps_that_set_it(tmp_path):
     for dt, q in ((5e-7, 24.9), (1e-6, 24.6), (2e-6, 23.8)):
         where = tmp_path / f"dt-{dt:g}"
         where.mkdir()
-        pd.DataFrame(dict(engine=["native"], case=["paper_tau1.50"], seeds=[5], q_star=[q],
-                          q_star_err=[0.3])).to_csv(where / "transport.csv", index=False)
+        pd.DataFrame(dict(engine=["native"], case=["paper_tau1.50"], shields=[1.5], seeds=[5],
+                          q_star=[q], q_star_err=[0.3])).to_csv(where / "transport.csv", index=False)
         sweeps.append((where, {"settings": {"time.dt": dt}}))
     # a sweep at the scene's own dt, and an engine run at one dt only: not a dt study
     other = tmp_path / "engines"
     other.mkdir()
-    pd.DataFrame(dict(engine=["yade"], case=["paper_tau1.50"], seeds=[1], q_star=[25.0],
-                      q_star_err=[0.5])).to_csv(other / "transport.csv", index=False)
+    pd.DataFrame(dict(engine=["yade"], case=["paper_tau1.50"], shields=[1.5], seeds=[1],
+                      q_star=[25.0], q_star_err=[0.5])).to_csv(other / "transport.csv", index=False)
     sweeps += [(other, {"settings": {"time.dt": 2e-6}}), (tmp_path, {"settings": {}})]
     study = section.dt_study(SimpleNamespace(sweeps=sweeps))
     assert list(study["dt"]) == [5e-7, 1e-6, 2e-6]
     assert set(study["code"]) == {"native"}
     assert list(study["q_star"]) == pytest.approx([24.9, 24.6, 23.8])
-    blocks = section._dt_study(SimpleNamespace(sweeps=sweeps))
+    bands = pd.DataFrame(dict(engine=["native"], shields=[1.5], q_min=[23.0], q_max=[26.0],
+                              variants=[9]))
+    blocks = section._dt_study(SimpleNamespace(sweeps=sweeps), bands)
     assert blocks[1].rows[0][:4] == ["paper_tau1.50", "native", "5e-07", "5"]
-    missing = section._dt_study(SimpleNamespace(sweeps=sweeps[3:]))
+    assert blocks[1].rows[0][6] == "23 .. 26 (9 variants)"
+    missing = section._dt_study(SimpleNamespace(sweeps=sweeps[3:]), bands)
     assert missing[0].kind == "missing" and "bedload validate --only sweep" in \
         missing[0].command
 

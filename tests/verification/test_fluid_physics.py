@@ -119,3 +119,33 @@ def test_flow_table_is_the_disk_average_of_the_log_law():
         # the table is interpolated linearly on rows d/200 apart; the curvature of
         # U_e bounds that error by 1e-4 of the mean flow here
         assert got == pytest.approx(expected, rel=1e-4, abs=1e-6 * table.u_star), yc
+
+
+def test_a_one_way_flow_down_a_slope_pulls_a_free_grain_with_its_weight_along_it():
+    """fluid.drive = "slope" in a one-way flow: a free grain below the flow origin (U = 0
+    there) with no drag (C_Dinf = 0, nu = 0) takes gravity along the slope, its whole
+    weight sigma A3 d^3 g S, and its submerged weight times cos(theta) across; with the
+    added mass in its inertia. Mutants: the shear drive (no force along the bed), the
+    scene's weight untilted."""
+    from bedload.constants import A3
+    from bedload.native.run import NativeModel
+
+    S, n, dt = 0.1, 2000, 1e-6
+    fluid = {"fluid.enabled": True, "fluid.drive": "slope", "fluid.slope": S,
+             "fluid.depth": 0.02, "fluid.origin": 0.04, "fluid.cd_inf": 0.0,
+             "fluid.viscosity": 0.0, "run.gravity": G, "time.dt": dt}
+    scene = explicit_scene([dict(x=0.01, y=0.02)], **fluid)
+    model = NativeModel(scene)
+    assert model.advance(n, 0.0, model.fluid_block(False), None)[:2] == (0, n)
+    t, m_s = n * dt, scene.particles.density * A3 * D**3
+    along = m_s * G * S * t / scene.mass
+    across = -scene.weight * math.sqrt(1.0 - S * S) * t / scene.mass
+    assert model.grains.vx[0] == pytest.approx(along, rel=1e-12)
+    assert model.grains.vy[0] == pytest.approx(across, rel=1e-12)
+    assert abs(scene.weight * t / scene.mass - abs(across)) > 1e3 * 1e-12 * abs(across)
+    sheared = explicit_scene([dict(x=0.01, y=0.02)],
+                             **{**fluid, "fluid.drive": "shear", "fluid.slope": 0.0,
+                                "fluid.shear_velocity": 0.02})
+    model = NativeModel(sheared)
+    model.advance(n, 0.0, model.fluid_block(False), None)
+    assert model.grains.vx[0] == 0.0

@@ -2,7 +2,7 @@
 in them, as the measured stage wrote them (measured.csv, measured_profiles.csv): Q* of
 each code against the data's, the RMS differences of phi(z) and u_p(z) in the bed-load
 layer, the moving layer and the bed surface, the profiles themselves, and Q* against the
-periodic length."""
+periodic length; the same for the one-way model with the paper's log law."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ ANCHOR = "measured"
 TITLE = "Measured data"
 LENGTH = "length-"  # the periodic length study's sweeps: length-N
 COMMAND = "bedload validate --only measured"
+ONE_WAY = "one-way"  # the runs with the paper's log law, drawn dashed beside the coupled ones
 
 
 def build(inputs) -> Section:
@@ -33,26 +34,28 @@ def build(inputs) -> Section:
     summary = seed_summary(inputs.measured)
     runs = summary[~summary["sweep"].str.startswith(LENGTH)]
     section.add(_table(runs), *_profiles(runs, inputs.measured_profiles), *_lengths(summary))
-    return section.add(Text(
-        "Not shown: the one-way model with the paper's log law on these scenes. Its flow "
-        "has no slope drive (fluid.drive and fluid.slope are two-way keys), so it cannot "
-        "carry Frey's free-surface flow down the flume yet (docs/measured.md)."))
+    if not (runs["coupling"] == ONE_WAY).any():
+        section.add(Missing("the one-way model with the paper's log law on these scenes "
+                            "(the measured stage's one_way)", COMMAND))
+    return section
 
 
 def _table(runs) -> Table:
-    rows = [[r.data, r.code, r.columns, r.seeds, pm(r.q_star_run, r.q_star_run_err),
+    rows = [[r.data, r.code, r.coupling, r.columns, r.seeds, pm(r.q_star_run, r.q_star_run_err),
              pm(r.q_star_run_all, r.q_star_run_all_err), num(r.q_star_data, 3),
              num(r.q_star_run / r.q_star_data, 3) if r.q_star_data else "",
              num(r.rms_phi, 2), num(r.rms_u_p_m_per_s, 2),
              f"{num(r.moving_layer_run_d, 3)} ({num(r.moving_layer_data_d, 3)})",
              f"{num(r.bed_surface_run_d, 3)} ({num(r.bed_surface_data_d, 3)})"]
             for r in runs.itertuples()]
-    return Table(["data", "code", "length (d)", "seeds", "Q* on the data's heights",
+    return Table(["data", "code", "coupling", "length (d)", "seeds", "Q* on the data's heights",
                   "Q* of every grain", "Q* measured", "ratio", "RMS phi",
                   "RMS u_p (m/s)", "moving layer d (data)", "bed surface d (data)"], rows,
                  "Each flume run against its data: Q* (seeds' mean and error), the RMS "
                  "differences inside the data's bed-load layer, the moving layer's depth and "
-                 "the bed surface (heights above the fixed beads' centre plane)")
+                 "the bed surface (heights above the fixed beads' centre plane); the "
+                 "one-way rows carry the paper's log law down the slope in place of the "
+                 "fluid column")
 
 
 def _profiles(runs, profiles) -> list:
@@ -68,19 +71,19 @@ def _profiles(runs, profiles) -> list:
         a.plot(once["phi_data"], once["z_over_d"], "ko", ms=3, mfc="none", label="measured")
         b.plot(once["u_p_data_m_per_s"], once["z_over_d"], "ko", ms=3, mfc="none",
                label="measured")
-        for (code, seed), run in measured[measured["sweep"].isin(of_data["sweep"])].groupby(
-                ["code", "seed"], sort=False):
-            colour = style(code)["color"]
-            label = f"{code}" if seed == run["seed"].min() else None
-            a.plot(run["phi_run"], run["z_over_d"], color=colour, lw=0.8, alpha=0.7,
-                   label=label)
-            b.plot(run["u_p_run_m_per_s"], run["z_over_d"], color=colour, lw=0.8, alpha=0.7,
-                   label=label)
+        of_runs = measured[measured["sweep"].isin(of_data["sweep"])]
+        for (code, coupling), of_code in of_runs.groupby(["code", "coupling"], sort=False):
+            line = dict(color=style(code)["color"], lw=0.8, alpha=0.7,
+                        ls="--" if coupling == ONE_WAY else "-")
+            for seed, run in of_code.groupby("seed", sort=False):
+                label = f"{code}, {coupling}" if seed == of_code["seed"].min() else None
+                a.plot(run["phi_run"], run["z_over_d"], label=label, **line)
+                b.plot(run["u_p_run_m_per_s"], run["z_over_d"], label=label, **line)
         a.set(xlabel="solid fraction phi", ylabel="z / d above the fixed beads' centres")
         b.set(xlabel="particle velocity u_p (m/s)")
         b.legend(fontsize=7, loc="lower right")
         blocks.append(embed(fig, f"{data}: the measured profiles (circles) and each seed's "
-                                 "run on the data's heights"))
+                                 "run on the data's heights (dashed: one-way)"))
     return blocks
 
 
