@@ -17,6 +17,8 @@ finished.
                            the cases themselves)
     OUT/threshold/         the threshold stage: BED/tauT/ its sweeps, threshold.csv q*
                            against tau* of each bed, thresholds.csv each bed's threshold
+    OUT/convergence/       the convergence stage: width-N/, layers-xF/CASE/ its sweeps,
+                           convergence.csv q* of each case and setting
     OUT/sweep/NAME/        each `bedload sweep` of the campaign; the first seed's runs
                            analysed again over shorter windows (RUN/window-Ts/)
     OUT/crosscheck/, OUT/bench.json   what those commands wrote
@@ -49,7 +51,8 @@ from ..crosscheck.stiffness import agreement, observe, time_limit
 from ..engines import NATIVE
 from ..errors import BedloadError, ReportError, SceneError
 from ..report.build import build_report
-from ..report.inputs import (CAMPAIGN, EXTREMES, EXTREMES_COLUMNS, MEASURED, MEASURED_COLUMNS,
+from ..report.inputs import (CAMPAIGN, CONVERGENCE, CONVERGENCE_COLUMNS, EXTREMES,
+                             EXTREMES_COLUMNS, MEASURED, MEASURED_COLUMNS,
                              MEASURED_FIELDS, MEASURED_PROFILES, SCENES, THRESHOLD,
                              THRESHOLD_COLUMNS, THRESHOLDS, THRESHOLDS_COLUMNS)
 from ..report.provenance import machine, source
@@ -61,7 +64,7 @@ from . import work_precision as wp
 
 CAMPAIGN_FILE = files("bedload") / "validation" / "campaign.toml"
 STAGES = ("stability", "work-precision", "bench", "sweep", "sensitivity", "threshold",
-          "measured", "crosscheck", "mutants")
+          "convergence", "measured", "crosscheck", "mutants")
 
 
 def load_campaign(path=None, quick: bool = False) -> dict:
@@ -410,6 +413,77 @@ def threshold_tables(root: Path, beds, shields, case: str, q_ref: float):
     return rates, pd.DataFrame(found, columns=list(THRESHOLDS_COLUMNS))
 
 
+def stage_convergence(config, out: Path, progress):
+    """q* against the numerical choices (bedload.analysis.convergence): a native `bedload
+    sweep` of `cases` at each width of `columns` (the bed as deep: its layers kept) into
+    OUT/convergence/width-N, and of `depth_cases` at their own width with their layers
+    times each factor of `layers` into OUT/convergence/layers-xF/CASE (factor 1 only for a
+    case the width study does not run at its own width: each scene and seed runs once);
+    the seeds' q* of each into OUT/convergence/CONVERGENCE."""
+    t = config["convergence"]
+    common = {k: t[k] for k in ("seeds", "duration", "jobs", "packing") if k in t}
+    tables = [dict(common, name=f"width-{n}", cases=t["cases"], engines=[NATIVE],
+                   set={"bed.columns": n}) for n in t["columns"]]
+    tables += [dict(common, name=f"layers-x{f:g}/{case}", cases=[case], engines=[NATIVE],
+                    set={"bed.layers": _layers(case, f)})
+               for f in t["layers"] for case in t.get("depth_cases", t["cases"])
+               if f != 1 or not _in_width_study(case, t)]
+    status, note, commands = _sweeps(tables, out, "convergence", config, progress)
+    table = convergence_table(out / "convergence", tables,
+                              t.get("depth_cases", t["cases"]))
+    atomic_write(out / "convergence" / CONVERGENCE,
+                 lambda fh: fh.write(table.to_csv(index=False).encode()))
+    return status, note, f"{len(tables)} sweeps: " + commands.split(" && ")[0] + " ..."
+
+
+def _in_width_study(case: str, t: dict) -> bool:
+    """The width study runs `case` at its own width (its bed as the depth study's x1)."""
+    return case in t["cases"] and load_scene(data.scene_path(case)).bed.columns in t["columns"]
+
+
+def _layers(case: str, factor: float) -> int:
+    """The layers of `case`'s bed times `factor`, rounded."""
+    return int(round(load_scene(data.scene_path(case)).bed.layers * factor))
+
+
+def convergence_table(root: Path, tables, depth_cases) -> pd.DataFrame:
+    """A row per case and study of each finished sweep under root (CONVERGENCE_COLUMNS):
+    its settings, the seeds' q* with its error, and the lowest loose layer's speed from
+    the sweep's seed-mean profile. A width sweep's run of a case of `depth_cases` at its
+    own width is the depth study's x1 as well."""
+    from ..analysis.convergence import TARGET, bottom_speed
+    rows = []
+    for t in tables:
+        folder = root / t["name"]
+        try:
+            transport = pd.read_csv(folder / "transport.csv", keep_default_na=False,
+                                    na_values=["", "nan", "NaN"])
+        except (OSError, ValueError):
+            continue  # that sweep did not finish: the study lacks its point
+        for r in transport.itertuples():
+            own = load_scene(data.scene_path(r.case))
+            scene = own.replace(**t["set"])
+            studies = ["depth"]
+            if t["name"].startswith("width-"):
+                studies = ["width"] + (["depth"] if r.case in depth_cases
+                                       and scene.bed.columns == own.bed.columns else [])
+            try:
+                u, u_err = bottom_speed(pd.read_csv(folder / "profiles" / r.engine /
+                                                    f"{r.case}.csv"))
+            except (OSError, ValueError, KeyError):
+                u, u_err = math.nan, math.nan
+            rel = r.q_star_err / abs(r.q_star) if r.q_star else math.nan
+            stopped = getattr(r, "non_stationary_seeds", "")
+            rows += [dict(study=study, case=r.case, shields=r.shields,
+                          columns=scene.bed.columns, layers=scene.bed.layers, seeds=r.seeds,
+                          q_star=r.q_star, q_star_err=r.q_star_err, rel_err=rel,
+                          err_ok=bool(rel < TARGET),
+                          non_stationary_seeds="" if pd.isna(stopped) else str(stopped),
+                          u_bottom_over_ustar=u, u_bottom_over_ustar_err=u_err)
+                     for study in studies]
+    return pd.DataFrame(rows, columns=list(CONVERGENCE_COLUMNS))
+
+
 def stage_measured(config, out: Path, progress):
     """Frey's (2014) flume runs (bedload.frey2014) against their measured profiles: the
     periodic length study (the first run at each of `lengths` columns, its bed as thick),
@@ -474,7 +548,8 @@ def measured_tables(root: Path, tables, progress) -> tuple[pd.DataFrame, pd.Data
 
 RUNNERS = {"stability": stage_stability, "work-precision": stage_work_precision,
            "bench": stage_bench, "sweep": stage_sweep, "sensitivity": stage_sensitivity,
-           "threshold": stage_threshold, "measured": stage_measured,
+           "threshold": stage_threshold, "convergence": stage_convergence,
+           "measured": stage_measured,
            "crosscheck": stage_crosscheck,
            "mutants": stage_mutants}
 

@@ -14,6 +14,8 @@ writes into DEST (validation/README.md, "The committed summary"):
     threshold/threshold.csv, thresholds.csv        q* against tau* of each bed, and its
                                                    threshold of motion (stage threshold)
     threshold/BED/tauT/transport.csv, sweep_claims.csv   each of its sweeps' tables
+    convergence/convergence.csv                    q* against the width and the depth
+                                                   (stage convergence)
     measured/measured.csv, measured_profiles.csv   the flume runs against their data
                                                    (stage measured)
     sweep-NAME/transport.csv, sweep_claims.csv     each sweep's tables
@@ -42,7 +44,8 @@ PACKAGE = Path(__file__).resolve().parents[1]
 COPIED = ("campaign.json", "extremes.csv", "bench.json", "crosscheck/cells.csv",
           "crosscheck/records.csv", "crosscheck/stiffness/boundary.csv",
           "mutants/mutants.json", "mutants/mutants.csv", "threshold/threshold.csv",
-          "threshold/thresholds.csv", "measured/measured.csv", "measured/measured_profiles.csv")
+          "threshold/thresholds.csv", "convergence/convergence.csv", "measured/measured.csv",
+          "measured/measured_profiles.csv")
 TABLES_OF_THE_SUMMARY = ("records", "cells", "runs")
 SWEEP_TABLES = ("transport.csv", "sweep_claims.csv")
 SENSITIVITY_COLUMNS = ("engine", "case", "shields", "seeds", "q_star", "q_star_err",

@@ -61,17 +61,21 @@ EXTREMES_COLUMNS = ("case", "code", "kn", "dt", "dt_crit", "predicted", "observe
 MEASURED = "measured.csv"  # the measured stage: each flume run against its data
 MEASURED_FIELDS = ("q_star_run", "q_star_run_err", "q_star_run_all", "q_star_run_all_err",
                    "q_star_data", "rms_phi", "rms_u_p_m_per_s", "channel_bottom_over_d")
-MEASURED_COLUMNS = ("sweep", "data", "code", "coupling", "seed", "columns") + MEASURED_FIELDS + (
-    "moving_layer_run_d", "moving_layer_data_d", "bed_surface_run_d", "bed_surface_data_d")
+MEASURED_COLUMNS = ("sweep", "data", "code", "coupling", "seed", "columns") + \
+    MEASURED_FIELDS + ("moving_layer_run_d", "moving_layer_data_d", "bed_surface_run_d", "bed_surface_data_d")
 MEASURED_PROFILES = "measured_profiles.csv"  # ... and their profiles on the data's grid
-MEASURED_PROFILE_COLUMNS = ("sweep", "data", "code", "coupling", "seed", "z_over_d", "phi_data",
-                            "u_p_data_m_per_s", "phi_run", "phi_run_err", "u_p_run_m_per_s",
+MEASURED_PROFILE_COLUMNS = ("sweep", "data", "code", "coupling", "seed", "z_over_d",
+                            "phi_data", "u_p_data_m_per_s", "phi_run", "phi_run_err", "u_p_run_m_per_s",
                             "u_p_run_err_m_per_s")
 THRESHOLD = "threshold.csv"  # the threshold stage: q* of each bed and tau*
 THRESHOLD_COLUMNS = ("bed", "shields", "seeds", "q_star", "q_star_err")
 THRESHOLDS = "thresholds.csv"  # ... and each bed's threshold (bedload.analysis.threshold)
 THRESHOLDS_COLUMNS = ("bed", "tau_c", "err", "below", "above", "q_ref", "draws",
                       "undefined_draws", "d_star", "shields_curve")
+CONVERGENCE = "convergence.csv"  # the convergence stage: q* of each case and setting
+CONVERGENCE_COLUMNS = ("study", "case", "shields", "columns", "layers", "seeds", "q_star",
+                       "q_star_err", "rel_err", "err_ok", "non_stationary_seeds",
+                       "u_bottom_over_ustar", "u_bottom_over_ustar_err")
 CAMPAIGN = "campaign.json"
 DEFAULT_ANALYSIS = "analysis"  # RUN_DIR/analysis: where `bedload analyze` writes
 CROSSCHECK_RUNS = "runs"  # a cross-check's run directories, beside its summary.json
@@ -160,6 +164,7 @@ class Inputs:
     measured_profiles: pd.DataFrame | None = None  # ... their profiles on its grid
     threshold: pd.DataFrame | None = None  # q* against tau* of each bed
     thresholds: pd.DataFrame | None = None  # each bed's threshold of motion
+    convergence: pd.DataFrame | None = None  # q* against the numerical choices
     scenes: dict = field(default_factory=dict)  # name -> Scene, from campaigns' scenes/
     campaigns: list = field(default_factory=list)  # (dir, campaign.json dict)
     problems: list = field(default_factory=list)  # inputs that break the contract
@@ -171,7 +176,7 @@ class Inputs:
                     or self.campaigns
                     or self.sweeps or self.work_precision is not None
                     or self.extremes is not None or self.thresholds is not None
-                    or self.measured is not None)
+                    or self.measured is not None or self.convergence is not None)
 
     @property
     def cells(self) -> pd.DataFrame | None:
@@ -254,6 +259,9 @@ def _read_dir(here: Path, files: set, found: Inputs, analyses: list) -> bool:
                                                         found))
         found.thresholds = _concat(found.thresholds, _csv(here / THRESHOLDS,
                                                           THRESHOLDS_COLUMNS, found))
+    if CONVERGENCE in files:
+        found.convergence = _concat(found.convergence, _csv(here / CONVERGENCE,
+                                                            CONVERGENCE_COLUMNS, found))
     if CAMPAIGN in files:
         record = _json(here / CAMPAIGN, found)
         if isinstance(record, dict):

@@ -5,7 +5,8 @@ choices the paper leaves open (the scene keys a variant changes: the spring caps
 inertia, the flow origin offset, the exposure, the turbulence renewal time), each
 against the paper's case at the same tau*, with its trend in tau* and the model-form band
 of q* (the range of q* over the paper's case and its variants, beside q* in every table of
-it); and the threshold of motion on each bed (the threshold stage). A
+it); the threshold of motion on each bed (the threshold stage); and q* against the
+periodic width and the bed's depth (the convergence stage, bedload.report.convergence). A
 seed mean's error is the larger of the
 runs' errors propagated and the seeds' spread over sqrt(n) (bedload.analysis.stats); beside
 q* stands each window's stationarity test (transport.json's `stationary`, `drift_z`)."""
@@ -19,7 +20,7 @@ import numpy as np
 from ...analysis import formulas
 from ...analysis.sensitivity import BASE
 from ...analysis.stats import seed_mean
-from .. import sensitivity
+from .. import convergence, sensitivity
 from ..cases import case_of, groups, in_words, longest, setting, variant_of
 from ..figures import embed, panels, style
 from ..page import Cell, Check, Missing, Section, Table, num, pm
@@ -69,6 +70,7 @@ def build(inputs) -> Section:
         section.add(*_rate_figure([r for r in runs if not variant_of(r.scene)], bands))
     section.add(*_sensitivity(found, bands))
     section.add(*_threshold(inputs))
+    section.add(*convergence.blocks(inputs))
     return section
 
 
