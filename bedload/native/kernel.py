@@ -444,7 +444,8 @@ def _steps(n_steps, t0, grains, pairs, work, law, friction, cap_n, cap_s, tally,
             if invm[i] == 0.0:
                 continue
             if fluid is not None:
-                fx += fdx[i] + f_gx
+                fx += fdx[i]
+                fx += f_gx  # its own addition: the drag rounds as without the slope
                 fy += fdy[i]
             if weight is not None:
                 fy -= weight
