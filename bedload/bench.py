@@ -73,14 +73,17 @@ def packed_bed(scene: Scene, workdir: Path):
 
 SCALE_STEPS = 5000  # steps of every scale case from rest (10 ms of the paper scene)
 SCALE_WORK = 1e7  # particle-steps a small scale case repeats its run up to
-SCALE_TARGETS = {"size": 1.2, "threads": 1.8}  # 74 -> 10^5 grains at most; 2 threads at least
+# 74 -> 10^5 grains at most; 2 threads at least; the two-way column on the paper bed at most
+SCALE_TARGETS = {"size": 1.2, "threads": 1.8, "two_way": 1.15}
 
 
 def cases(quick: bool):
     """(name, scene changes, copies of the 5-wide bed, sheared steps, threads, runs).
     "full-at-rest", "packing-only" and "collision-only" keep the packed bed's grains
     and contacts (no flow moves them) and differ only in what their kernels hold: full
-    physics, then no fluid, then no gravity and no friction either. The scale cases run
+    physics, then no fluid, then no gravity and no friction either. "paper-two-way" is
+    "paper" with the fluid column of two-way coupling (bedload.native.coupling) in place
+    of the log law, the same steps from the same bed. The scale cases run
     the same steps at every size from the same packed start (module docstring), two
     threads beside one from 7400 grains."""
     full = {}
@@ -88,7 +91,9 @@ def cases(quick: bool):
     packing_only = {"fluid.enabled": False, "turbulence.enabled": False}
     collision_only = {**packing_only, "run.gravity": 0.0, "contact.mu": 0.0}
     small = 200_000 if not quick else 20_000
-    out = [("paper", full, 1, small, 1, 1), ("full-at-rest", at_rest, 1, small, 1, 1),
+    out = [("paper", full, 1, small, 1, 1),
+           ("paper-two-way", {"fluid.coupling": "two-way"}, 1, small, 1, 1),
+           ("full-at-rest", at_rest, 1, small, 1, 1),
            ("packing-only", packing_only, 1, small, 1, 1),
            ("collision-only", collision_only, 1, small, 1, 1)]
     base = paper_scene()
@@ -104,9 +109,9 @@ def cases(quick: bool):
 
 
 def scale_ratios(records):
-    """(what, ratio, target, met) of the scale cases: the cost per particle-step of the
-    largest bed over the smallest's (one thread), and one thread's over two threads' on
-    the largest."""
+    """(what, ratio, target, met) of the native cases: the cost per particle-step of the
+    largest scale bed over the smallest's (one thread), one thread's over two threads' on
+    the largest, and the paper case's two-way over its one-way."""
     cost = {(r.n, r.threads): r.ns_per_particle_step for r in records
             if r.case.startswith("scale-")}
     one = sorted(n for n, threads in cost if threads == 1)
@@ -120,6 +125,12 @@ def scale_ratios(records):
         ratio = cost[two[-1], 1] / cost[two[-1], 2]
         out.append((f"two threads at {two[-1]}", ratio, SCALE_TARGETS["threads"],
                     ratio >= SCALE_TARGETS["threads"]))
+    paper = {r.case: r.ns_per_particle_step for r in records
+             if r.case in ("paper", "paper-two-way") and r.threads == 1}
+    if len(paper) == 2:
+        ratio = paper["paper-two-way"] / paper["paper"]
+        out.append(("two-way coupling, paper bed", ratio, SCALE_TARGETS["two_way"],
+                    ratio <= SCALE_TARGETS["two_way"]))
     return out
 
 
@@ -339,7 +350,7 @@ def main(args):
                   f"particle-step (marginal): {ratio:5.2f}x (target {target:g}x, {verdict})")
         for what, ratio, target, met in scale_ratios(records):
             verdict = "met" if met else "missed"
-            print(f"native scale   {what}: {ratio:5.2f}x (target {target:g}x, {verdict})")
+            print(f"native         {what}: {ratio:5.2f}x (target {target:g}x, {verdict})")
         print(f"({time.perf_counter() - started:.0f} s in all)")
     return 0
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from bedload.bench import COLUMNS, SCALE_STEPS, SCALE_TARGETS, Record, cases, scale_ratios
 from bedload.cli import main
 
@@ -65,3 +67,14 @@ def test_scale_ratios_against_their_targets():
     assert (r_size, t_size, met_size) == (1.25, SCALE_TARGETS["size"], False)
     assert (r_thr, t_thr, met_thr) == (2.0, SCALE_TARGETS["threads"], True)
     assert "74" in size and "100048" in size and "100048" in threads
+
+
+def test_the_two_way_ratio_is_the_paper_case_coupled_over_one_way():
+    """1.12 is within the 15 % the column may add, 1.3 is not; without the coupled case
+    there is no ratio."""
+    for coupled, met in ((56.0, True), (65.0, False)):
+        records = [_record("paper", 74, 50.0), _record("paper-two-way", 74, coupled)]
+        ((what, ratio, target, ok),) = scale_ratios(records)
+        assert (ratio, target, ok) == (pytest.approx(coupled / 50.0), 1.15, met)
+        assert what == "two-way coupling, paper bed"
+    assert scale_ratios([_record("paper", 74, 50.0)]) == []
