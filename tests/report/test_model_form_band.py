@@ -14,10 +14,11 @@ import pandas as pd
 import pytest
 
 from bedload import Scene
-from bedload.analysis.sensitivity import BASE, model_form_band
+from bedload.analysis.sensitivity import BASE
 from bedload.report import sensitivity
 from bedload.report.inputs import collect
 from bedload.report.sections import transport, work_precision
+from support.bands import MUTANTS
 from support.synthetic import analysed_run
 
 # (folder, tau*, the keys of its variant, seed, q*, its error); the paper's case at 1.5 is
@@ -80,22 +81,7 @@ def test_the_report_s_sensitivity_table_is_the_seeds_mean_of_each_variant(tmp_pa
     assert set(found["shields"]) == {1.5}  # tau* = 0.5 has no variant
 
 
-def _paper_row_alone(table):
-    """Mutant: the band of the paper's q* alone."""
-    band = model_form_band(table)
-    paper = table[table["variant"] == BASE].set_index("shields")["q_star"]
-    return band.assign(q_min=band["shields"].map(paper), q_max=band["shields"].map(paper))
-
-
-def _statistical_error(table):
-    """Mutant: the paper's q* +- its statistical error taken for the band."""
-    band = model_form_band(table)
-    paper = table[table["variant"] == BASE].set_index("shields")
-    q, err = band["shields"].map(paper["q_star"]), band["shields"].map(paper["q_star_err"])
-    return band.assign(q_min=q - err, q_max=q + err)
-
-
-@pytest.mark.parametrize("mutant", [_paper_row_alone, _statistical_error])
+@pytest.mark.parametrize("mutant", MUTANTS)
 def test_the_band_test_catches_a_band_not_taken_over_the_variants(tmp_path, monkeypatch,
                                                                    mutant):
     found = inputs(tmp_path)

@@ -9,8 +9,8 @@ import pytest
 
 from bedload.analysis import sensitivity
 from bedload.analysis.sensitivity import BASE
+from support.bands import MUTANTS
 
-BAND = sensitivity.model_form_band  # the correct one, kept for the mutants that wrap it
 # (variant, shields, q_star, q_star_err): at tau* = 1.5 the paper's case lies inside the
 # band, at 3.0 it is its top; the errors are wider than the spread of the variants
 ROWS = [(BASE, 1.5, 24.0, 3.0), ("spring-caps-off", 1.5, 25.4, 0.4),
@@ -48,22 +48,7 @@ def test_a_case_without_its_paper_row_or_a_variant_has_no_band():
     assert band.loc[1.5, ["q_min", "variants"]].tolist() == [23.1, 2]
 
 
-def _paper_row_alone(rows):
-    """Mutant: the band of the paper's q* alone."""
-    band = BAND(rows)
-    paper = rows[rows["variant"] == BASE].set_index("shields")["q_star"]
-    return band.assign(q_min=band["shields"].map(paper), q_max=band["shields"].map(paper))
-
-
-def _statistical_error(rows):
-    """Mutant: the paper's q* +- its statistical error taken for the band."""
-    band = BAND(rows)
-    paper = rows[rows["variant"] == BASE].set_index("shields")
-    q, err = band["shields"].map(paper["q_star"]), band["shields"].map(paper["q_star_err"])
-    return band.assign(q_min=q - err, q_max=q + err)
-
-
-@pytest.mark.parametrize("mutant", [_paper_row_alone, _statistical_error])
+@pytest.mark.parametrize("mutant", MUTANTS)
 def test_the_band_test_catches_a_band_not_taken_over_the_variants(monkeypatch, mutant):
     monkeypatch.setattr(sensitivity, "model_form_band", mutant)
     with pytest.raises(AssertionError):
