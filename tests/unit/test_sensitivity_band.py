@@ -53,3 +53,22 @@ def test_the_band_test_catches_a_band_not_taken_over_the_variants(monkeypatch, m
     monkeypatch.setattr(sensitivity, "model_form_band", mutant)
     with pytest.raises(AssertionError):
         check_band()
+
+
+def test_two_way_coupling_stands_outside_the_band_of_the_paper_s_model():
+    """The two-way variant (as sensitivity.csv and as the report name it) moves q* far
+    above the band: the band stays that of the one-way variants. Mutant: taken over every
+    variant, its top would be the two-way's."""
+    import tomllib
+    from bedload.campaign.stages import CAMPAIGN_FILE, _slug
+
+    variants = tomllib.loads(CAMPAIGN_FILE.read_text())["sensitivity"]["variant"]
+    coupled = [_slug(v["name"]) for v in variants
+               if v["set"].get("fluid.coupling") == "two-way"]
+    assert coupled and all(name in sensitivity.OTHER_MODEL for name in coupled)
+    for name in coupled + ["fluid.coupling = two-way"]:
+        rows = pd.concat([table(), pd.DataFrame([dict(
+            variant=name, engine="native", case="paper_tau1.50", shields=1.5, seeds=3,
+            q_star=40.0, q_star_err=1.0)])], ignore_index=True)
+        band = sensitivity.model_form_band(rows).set_index("shields")
+        assert band.loc[1.5, ["q_max", "variants"]].tolist() == [25.4, 3]
