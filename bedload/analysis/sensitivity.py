@@ -29,8 +29,8 @@ def model_form_band(table: pd.DataFrame) -> pd.DataFrame:
     beside it)."""
     rows = []
     other = table["variant"].map(lambda v: any(part.strip() in OTHER_MODEL
-                                               for part in str(v).split(",")))
-    measured = table[~other].dropna(subset=["q_star"])
+                                               for part in str(v).split(","))).astype(bool)
+    measured = table.loc[~other].dropna(subset=["q_star"])
     for (engine, shields), case in measured.groupby(["engine", "shields"], sort=True):
         variants = case.loc[case["variant"] != BASE, "variant"]
         if variants.empty or len(variants) == len(case):

@@ -72,3 +72,10 @@ def test_two_way_coupling_stands_outside_the_band_of_the_paper_s_model():
             q_star=40.0, q_star_err=1.0)])], ignore_index=True)
         band = sensitivity.model_form_band(rows).set_index("shields")
         assert band.loc[1.5, ["q_max", "variants"]].tolist() == [25.4, 3]
+
+
+def test_an_empty_table_has_no_band():
+    """No analysed run with a variant (a campaign without the sensitivity stage)."""
+    empty = table().iloc[0:0]
+    assert sensitivity.model_form_band(empty).empty
+    assert list(sensitivity.model_form_band(empty).columns) == list(sensitivity.BAND_COLUMNS)
