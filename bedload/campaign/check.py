@@ -3,7 +3,9 @@
     python -m bedload.campaign.check runs/validation
 
 the page's sections are the report's, in its order (bedload.report.sections.ANCHORS);
-every section holds tables or figures and names no missing input; the dashboard's
+every section holds tables or figures and names no missing input but the output of a
+named stage the campaign did not run (a block that says `bedload validate --only
+STAGE` for a stage its campaign.json does not list); the dashboard's
 work-precision rows are the CSVs' errors at the finest step, falling with dt; the
 transport section's q* are the sweeps' transport.csv values; and the cross-check's
 counts. tests/report/test_report.py runs it on the short campaign; validation/README.md
@@ -19,6 +21,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..report.page import pm
+from .stages import STAGES
 from ..report.sections import ANCHORS as SECTIONS
 from ..report.sections.work_precision import observed_order
 
@@ -87,11 +90,18 @@ def check(campaign: Path) -> list[str]:
     html = (campaign / "report.html").read_text()
     sections, _ = sections_of(html)
     assert tuple(sections) == SECTIONS, tuple(sections)
+    ran = {s["name"] for s in json.loads((campaign / "campaign.json").read_text())["stages"]}
+    not_run = {f"bedload validate --only {stage}": stage for stage in STAGES
+               if stage not in ran}
     said = []
     for name, s in sections.items():
-        assert not s["missing"], f"section {name}: {s['missing']}"
-        assert s["tables"] + s["images"], f"section {name} is empty"
-        said.append(f"{name}: {s['tables']} tables, {s['images']} figures")
+        missing = [m for m in s["missing"] if m["command"].strip() not in not_run]
+        assert not missing, f"section {name}: {missing}"
+        # a section of a stage not run holds its block alone
+        assert s["tables"] + s["images"] or s["missing"], f"section {name} is empty"
+        said.append(f"{name}: {s['tables']} tables, {s['images']} figures" + "".join(
+            f"; stage {not_run[m['command'].strip()]} not run (the block says how)"
+            for m in s["missing"] if m not in missing))
     assert "Inputs that break the contract" not in html
     text = {k: " ".join(s["text"].split()) for k, s in sections.items()}
     wp = pd.concat([pd.read_csv(p) for p in campaign.glob("work_precision/*/*.csv")])

@@ -432,3 +432,37 @@ def test_summary_holds_the_campaign_tables_without_this_machine_paths(campaign, 
     paper = sensitivity[sensitivity["variant"] == "paper"]
     assert (paper["change"] == 0).all() and sensitivity["change_err"].notna().all()
     assert summary_main([str(tmp_path / "nothing"), str(dest)]) == 1
+
+
+def test_the_check_lets_a_named_stage_not_run_say_so_and_nothing_else(campaign, tmp_path):
+    """A block that says how to run a named stage the campaign did not run (its
+    campaign.json lacks it) is what the report should show; the same block for a stage
+    that ran, or a block of another command, fails the check."""
+    html = (campaign / "report.html").read_text()
+    block = ('<div class="missing"><p>Missing: q* against the width.</p><p>Produced by: '
+             '<code>bedload validate --only convergence</code></p></div>')
+    at = html.index('<section id="transport">')
+    at = html.index("</h2>", at) + len("</h2>")
+    record = json.loads((campaign / "campaign.json").read_text())
+    for stages, command, passes in (
+            ([s for s in record["stages"] if s["name"] != "convergence"],
+             "bedload validate --only convergence", True),
+            (record["stages"], "bedload validate --only convergence", False),
+            ([s for s in record["stages"] if s["name"] != "convergence"],
+             "bedload sweep --out DIR", False)):
+        case = tmp_path / f"case-{len(stages)}-{passes}-{command.split()[1]}"
+        case.mkdir()
+        (case / "report.html").write_text(
+            html[:at] + block.replace("bedload validate --only convergence", command)
+            + html[at:])
+        (case / "campaign.json").write_text(json.dumps(dict(record, stages=stages)))
+        for table in [*campaign.glob("work_precision/*/*.csv"),
+                      *campaign.glob("sweep/*/transport.csv"),
+                      campaign / "crosscheck" / "summary.json"]:  # what check reads
+            (case / table.relative_to(campaign)).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(table, case / table.relative_to(campaign))
+        if passes:
+            check(case)
+        else:
+            with pytest.raises(AssertionError):
+                check(case)
