@@ -350,7 +350,7 @@ def main(args):
                   f"particle-step (marginal): {ratio:5.2f}x (target {target:g}x, {verdict})")
         for what, ratio, target, met in scale_ratios(records):
             verdict = "met" if met else "missed"
-            print(f"native         {what}: {ratio:5.2f}x (target {target:g}x, {verdict})")
+            print(f"{NATIVE:<15}{what}: {ratio:5.2f}x (target {target:g}x, {verdict})")
         print(f"({time.perf_counter() - started:.0f} s in all)")
     return 0
 

@@ -165,7 +165,7 @@ def q_star(edges, phi, u_p, d, density_ratio, gravity, slope_rad) -> float:
 @dataclass
 class Comparison:
     """The run's profiles on the data's grid beside the data (`table`), and the numbers
-    (`record`: comparison.json)."""
+    (`record`: data_comparison.json)."""
 
     table: pd.DataFrame
     record: dict
@@ -342,22 +342,22 @@ def figure(comparison: Comparison, label: str = "run"):
 
 
 def write(comparison: Comparison, out, figures: bool = True) -> list[Path]:
-    """profiles.csv, comparison.json and figure.png/.svg into `out`."""
+    """data_profiles.csv, data_comparison.json and figure.png/.svg into `out`."""
     from .figures import save
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     text = comparison.table.to_csv(index=False, float_format="%.10g").encode()
-    atomic_write(out / "profiles.csv", lambda fh: fh.write(text))
-    paths = [out / "profiles.csv"]
+    atomic_write(out / "data_profiles.csv", lambda fh: fh.write(text))
+    paths = [out / "data_profiles.csv"]
     if figures:
         paths += save(figure(comparison), out / "figure")
-    atomic_write_json(out / "comparison.json", _json(comparison.record))
-    paths.append(out / "comparison.json")
+    atomic_write_json(out / "data_comparison.json", _json(comparison.record))
+    paths.append(out / "data_comparison.json")
     return paths
 
 
 def _json(obj):
-    """NaN as null: comparison.json is strict JSON."""
+    """NaN as null: data_comparison.json is strict JSON."""
     if isinstance(obj, dict):
         return {k: _json(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):

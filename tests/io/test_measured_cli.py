@@ -28,20 +28,20 @@ def test_compare_data_writes_its_files(tmp_path):
     proc = bedload("compare-data", str(run), "frey2014_exp6", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     assert "Q* run" in proc.stdout and "data 0.066" in proc.stdout
-    for name in ("profiles.csv", "comparison.json", "figure.png", "figure.svg"):
+    for name in ("data_profiles.csv", "data_comparison.json", "figure.png", "figure.svg"):
         assert (out / name).is_file(), name
-    record = json.loads((out / "comparison.json").read_text())
+    record = json.loads((out / "data_comparison.json").read_text())
     assert record["channel_width_m"] == 6.5e-3
     assert abs(record["q_star_data"] - 0.066) < 0.001
     assert "no slope" in record["run_slope_source"]
-    header = (out / "profiles.csv").read_text().splitlines()[0]
+    header = (out / "data_profiles.csv").read_text().splitlines()[0]
     for column in ("z_over_d", "phi_data", "phi_run", "phi_run_err", "u_p_run_m_per_s",
                    "in_bedload_layer"):
         assert column in header
     # the default output is inside the run, named after the data
     proc = bedload("compare-data", str(run), "frey2014_exp14", "--no-figures")
     assert proc.returncode == 0, proc.stderr
-    assert (run / "measured" / "frey2014_exp14" / "comparison.json").is_file()
+    assert (run / "measured" / "frey2014_exp14" / "data_comparison.json").is_file()
 
 
 def test_compare_data_errors_are_one_line(tmp_path):
